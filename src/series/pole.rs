@@ -1,0 +1,634 @@
+//! The local expansion of the shape equations at a pole, with the `s ln s` terms a point force
+//! brings, and the choice of the offset `s0` at which integration starts.
+//!
+//! # Derivation
+//! Near the north pole (`s -> 0`, `r ~ s`, `psi -> 0`) write `rho = r/s = 1 + O(s^2)`.
+//! Multiplying the `psi` equation ([`crate::model::rhs`], paper Eq. `eq JulicherSeifert 1`
+//! with this crate's sign of `eta`, see [`crate::conventions`]) by `s^2` gives
+//!
+//! ```text
+//!   s^2 psi_ss + s psi_s - psi
+//!     = [sin psi cos psi - psi]/rho^2 + psi (1/rho^2 - 1) + s psi_s (1 - s cos psi / r)
+//!       + (P/2) s^2 r cos psi + s gamma sin psi / rho - eta s cos psi / rho.            (1)
+//! ```
+//!
+//! The operator on the left, `Lpole = s^2 d^2/ds^2 + s d/ds - 1`, maps `s^k (ln s)^j` to
+//! `s^k [(k^2 - 1) L^j + 2 k j L^(j-1) + j (j-1) L^(j-2)]` (`L = ln s`). For `k = 1` it is
+//! resonant: `s` is a free homogeneous solution (its coefficient is the pole slope `a`), and the
+//! forcing `-eta s` from the last term of (1) is met by the particular solution
+//! `-(eta/2) s ln s` (paper Eq. `eq tilt sol local s=0`). For `k >= 3` the map is triangular in
+//! `j` and is inverted from the highest power of `L` down.
+//!
+//! The right side of (1) is cubic in small quantities, so one pass of
+//! `psi <- a s + Lpole^{-1}[rhs(psi, gamma, r)]`, with `r = int cos psi` and
+//! `gamma = int gamma_s` (paper Eq. `eq JulicherSeifert 2 C0`) computed from the current `psi`,
+//! gains two orders of `s`. Starting from `psi = a s - (eta/2) s ln s` (exact through `s^2`),
+//! `n` passes give `psi` exact through `s^(2n+2)`. The bookkeeping of which orders are exact is
+//! done by [`LogSeries`] itself, so every derived series (`psi_s`, `gamma`, `r`, `z` and the
+//! quadratures of area, volume and energy) carries its own honest accuracy.
+//!
+//! The first terms, checked in the tests against the ODE residual and the Hamiltonian:
+//!
+//! ```text
+//!   psi   = a s - (eta/2) s ln s + O(s^3 ln^3 s)
+//!   gamma = s [Sigma + C0^2/2 - C0 a - (eta/2)(a + eta/4)] + s ln s [eta^2/4 + C0 eta/2] + ...
+//!   r     = s - (eta^2/24) s^3 ln^2 s + eta (a/6 + eta/36) s^3 ln s
+//!             - (a^2/6 + a eta/18 + eta^2/108) s^3 + ...
+//!   z - h = (eta/4) s^2 ln s - (a/2 + eta/8) s^2 + ...
+//! ```
+//!
+//! The paper's `r3 = -a/6 - ...` (Eq. `eq local coeffs r`) lacks a power of `a`, and its
+//! spontaneous-curvature coefficients (Eqs. `eq gamma_0 C0`, `eq gamma_1`) drop the
+//! `-C0 psi~/r` term of its own Eq. `eq Gamma asymptotic C0`: with `C0 != 0` they leave an
+//! `O(1)` residual in the `gamma` equation. No rescaling of `psi` is needed: the expansion above
+//! keeps `C0` explicitly, and its parity (odd powers of `s` in `psi`, `gamma`, `r`; even in `z`)
+//! holds for any `C0`.
+
+use super::logseries::{
+    LogSeries, MAX_LOG, MAX_ORDER, cos_coefficient, sin_coefficient, sin_cos_minus_identity_coefficient,
+};
+use super::scalar::{Dual, Scalar};
+use crate::model::{Parameters, State, idx};
+use nalgebra::SMatrix;
+use std::f64::consts::PI;
+
+/// Highest odd power of `s` kept in `psi` that the storage supports.
+pub const MAX_SERIES_ORDER: usize = MAX_ORDER - 4;
+
+/// The expansion of every state component about a pole.
+#[derive(Clone, Copy, Debug)]
+pub struct PoleExpansion<T: Scalar> {
+    /// Tilt angle.
+    pub psi: LogSeries<T>,
+    /// Its arclength derivative.
+    pub psi_s: LogSeries<T>,
+    /// The multiplier function `gamma` (zero at the pole, so that the Hamiltonian vanishes).
+    pub gamma: LogSeries<T>,
+    /// Distance from the axis.
+    pub r: LogSeries<T>,
+    /// Height relative to the pole, `z - z(pole)`.
+    pub z: LogSeries<T>,
+    /// Area swept from the pole, `int 2 pi r ds`.
+    pub area: LogSeries<T>,
+    /// Volume swept from the pole, `int pi r^2 sin psi ds`.
+    pub volume: LogSeries<T>,
+    /// Reduced bending energy swept from the pole, `(1/8) int r (psi_s + sin psi / r - C0)^2 ds`.
+    pub energy: LogSeries<T>,
+    /// Highest power of `s` kept in `psi` (odd).
+    pub series_order: usize,
+}
+
+/// Expands the pole of a shape with pole slope `a` (the coefficient of `s` in `psi`) and
+/// multipliers `eta, sigma, pressure`, spontaneous curvature `c0`, keeping `psi` through
+/// `s^series_order` (odd, at most [`MAX_SERIES_ORDER`]).
+pub fn expand<T: Scalar>(
+    a: T,
+    eta: T,
+    sigma: T,
+    pressure: T,
+    c0: f64,
+    series_order: usize,
+) -> PoleExpansion<T> {
+    assert!(
+        series_order % 2 == 1 && series_order <= MAX_SERIES_ORDER,
+        "series order must be odd and at most {MAX_SERIES_ORDER}"
+    );
+    let accuracy = series_order + 1;
+    let log_coefficient = crate::conventions::pole_log_coefficient(eta);
+    let mut psi = LogSeries::zero(2);
+    psi.set(1, 0, a);
+    psi.set(1, 1, log_coefficient);
+
+    let c0_t = T::constant(c0);
+    let half_c0_sq = T::constant(0.5 * c0 * c0);
+    loop {
+        let parts = Parts::new(&psi, sigma, pressure, c0_t, half_c0_sq);
+        if psi.order() >= accuracy {
+            return parts.finish(psi, c0_t, series_order);
+        }
+        // The right side of Eq. (1) of the module documentation.
+        // sin psi cos psi - psi: the linear parts cancel exactly, so it is summed from the cubic
+        // term on and keeps the accuracy of that term.
+        let [sin_cos_minus_psi] = psi.power_series([sin_cos_minus_identity_coefficient]);
+        let inv_rho_sq = parts.inv_rho.mul(&parts.inv_rho);
+        let one = LogSeries::constant(T::constant(1.0), MAX_ORDER);
+        let q = parts.cos.mul(&parts.inv_rho); // s cos(psi) / r
+        let rhs = sin_cos_minus_psi
+            .mul(&inv_rho_sq)
+            .add(&psi.mul(&inv_rho_sq.sub(&one)))
+            .add(&psi.theta().mul(&one.sub(&q)))
+            .add(&parts.r.mul(&parts.cos).shift_up().shift_up().scale(pressure * 0.5))
+            .add(&parts.gamma.mul(&parts.sin).mul(&parts.inv_rho).shift_up())
+            .sub(&q.shift_up().scale(eta));
+        let next = invert_pole_operator(&rhs, a);
+        assert!(
+            next.order() > psi.order(),
+            "a pass of the pole recursion must gain accuracy"
+        );
+        psi = next;
+    }
+}
+
+/// Every series derived from a given `psi`.
+struct Parts<T: Scalar> {
+    sin: LogSeries<T>,
+    cos: LogSeries<T>,
+    r: LogSeries<T>,
+    inv_rho: LogSeries<T>,
+    psi_s: LogSeries<T>,
+    sin_over_r: LogSeries<T>,
+    gamma: LogSeries<T>,
+}
+
+impl<T: Scalar> Parts<T> {
+    fn new(psi: &LogSeries<T>, sigma: T, pressure: T, c0: T, half_c0_sq: T) -> Self {
+        let (sin, cos) = psi.sin_cos();
+        let r = cos.integral();
+        let inv_rho = r.shift_down().add_constant(T::constant(-1.0)).recip_one_plus();
+        let psi_s = psi.derivative();
+        let sin_over_r = sin.shift_down().mul(&inv_rho);
+        // gamma_s = (psi_s - C0)^2/2 - sin^2 psi/(2 r^2) + Sigma + P r sin psi, written with the
+        // factor (psi_s - sin psi / r) so that no intermediate carries spurious powers of ln s.
+        let gamma_s = psi_s
+            .sub(&sin_over_r)
+            .mul(&psi_s.add(&sin_over_r))
+            .scale_f64(0.5)
+            .sub(&psi_s.scale(c0))
+            .add_constant(half_c0_sq + sigma)
+            .add(&r.mul(&sin).scale(pressure));
+        let gamma = gamma_s.integral();
+        Self {
+            sin,
+            cos,
+            r,
+            inv_rho,
+            psi_s,
+            sin_over_r,
+            gamma,
+        }
+    }
+
+    fn finish(self, psi: LogSeries<T>, c0: T, series_order: usize) -> PoleExpansion<T> {
+        let z = self.sin.integral().scale_f64(-1.0);
+        let area = self.r.integral().scale_f64(2.0 * PI);
+        let volume = self
+            .r
+            .mul(&self.r)
+            .mul(&self.sin)
+            .integral()
+            .scale_f64(PI);
+        let w = self
+            .psi_s
+            .add(&self.sin_over_r)
+            .add_constant(T::constant(-1.0) * c0);
+        let energy = self.r.mul(&w.mul(&w)).integral().scale_f64(0.125);
+        PoleExpansion {
+            psi,
+            psi_s: self.psi_s,
+            gamma: self.gamma,
+            r: self.r,
+            z,
+            area,
+            volume,
+            energy,
+            series_order,
+        }
+    }
+}
+
+/// Solves `Lpole[psi] = rhs` with `Lpole = s^2 d^2/ds^2 + s d/ds - 1`, choosing `a` for the
+/// free coefficient of `s` (see the module documentation).
+fn invert_pole_operator<T: Scalar>(rhs: &LogSeries<T>, a: T) -> LogSeries<T> {
+    let mut psi = LogSeries::zero(rhs.order());
+    debug_assert!(rhs.lowest() >= 1, "the pole operator is inverted on O(s) data only");
+    for k in 1..=rhs.order() {
+        let Some(deg) = rhs.log_degree(k) else {
+            if k == 1 {
+                psi.set(1, 0, a);
+            }
+            continue;
+        };
+        if k == 1 {
+            // 2 (j+1) c_{j+1} + (j+1)(j+2) c_{j+2} = g_j, solved for c_{j+1} from the top.
+            let mut c = [T::constant(0.0); MAX_LOG + 3];
+            for j in (0..=deg).rev() {
+                let g = rhs.coeff(1, j);
+                c[j + 1] = (g - c[j + 2] * ((j + 1) * (j + 2)) as f64) * (1.0 / (2 * (j + 1)) as f64);
+            }
+            c[0] = a;
+            for (j, v) in c.iter().enumerate().take(deg + 2) {
+                if !v.is_zero() {
+                    psi.set(1, j, *v);
+                }
+            }
+        } else {
+            // (k^2-1) c_j + 2k(j+1) c_{j+1} + (j+1)(j+2) c_{j+2} = g_j, from the top.
+            let kf = k as f64;
+            let mut c = [T::constant(0.0); MAX_LOG + 3];
+            for j in (0..=deg).rev() {
+                let g = rhs.coeff(k, j);
+                c[j] = (g
+                    - c[j + 1] * (2.0 * kf * (j + 1) as f64)
+                    - c[j + 2] * ((j + 1) * (j + 2)) as f64)
+                    * (1.0 / (kf * kf - 1.0));
+            }
+            for (j, v) in c.iter().enumerate().take(deg + 1) {
+                if !v.is_zero() {
+                    psi.set(k, j, *v);
+                }
+            }
+        }
+    }
+    psi
+}
+
+fn factorial(n: usize) -> f64 {
+    (1..=n).map(|i| i as f64).product()
+}
+
+impl<T: Scalar> PoleExpansion<T> {
+    /// The full state at `s` (quadratures swept from the pole, `z` relative to the pole).
+    pub fn state_at(&self, s: f64) -> [T; idx::LEN] {
+        let mut y = [T::constant(0.0); idx::LEN];
+        y[idx::PSI] = self.psi.eval(s);
+        y[idx::PSI_S] = self.psi_s.eval(s);
+        y[idx::GAMMA] = self.gamma.eval(s);
+        y[idx::R] = self.r.eval(s);
+        y[idx::Z] = self.z.eval(s);
+        y[idx::AREA] = self.area.eval(s);
+        y[idx::VOLUME] = self.volume.eval(s);
+        y[idx::ENERGY] = self.energy.eval(s);
+        y
+    }
+
+    /// A conservative estimate of the truncation error at `s`: the size of the last retained
+    /// terms, `max(|psi_K|/s, |d psi_K/ds|, |gamma_K|)` with `K` the series order. The error
+    /// of the state is smaller by a further factor `~ (s / l_local)^2`.
+    pub fn truncation_estimate(&self, s: f64) -> f64 {
+        let k = self.series_order;
+        let psi_k = self.psi.eval_term(k, s).value().abs() / s;
+        let psi_s_k = self.psi_s.eval_term(k - 1, s).value().abs();
+        let gamma_k = self.gamma.eval_term(k, s).value().abs();
+        psi_k.max(psi_s_k).max(gamma_k)
+    }
+
+    /// The largest offset in `[s_min, s_max]` at which [`Self::truncation_estimate`] is at most
+    /// `tolerance` (the estimate grows like `s^(K-1) |ln s|^K`).
+    pub fn choose_offset(&self, tolerance: f64, s_min: f64, s_max: f64) -> f64 {
+        let exponent = (self.series_order.max(3) - 1) as f64;
+        let mut s = s_max;
+        for _ in 0..8 {
+            let estimate = self.truncation_estimate(s);
+            if !(estimate > tolerance) {
+                // Below tolerance (or zero: an exact sphere); keep the largest admissible s.
+                if s >= s_max {
+                    return s_max;
+                }
+            }
+            let ratio = if estimate > 0.0 {
+                (tolerance / estimate).powf(1.0 / exponent)
+            } else {
+                2.0
+            };
+            let next = (s * ratio.min(2.0)).clamp(s_min, s_max);
+            if (next / s - 1.0).abs() < 1e-3 {
+                s = next;
+                break;
+            }
+            s = next;
+        }
+        // Make sure the chosen point satisfies the bound (the fixed point may sit just above).
+        while s > s_min && self.truncation_estimate(s) > tolerance {
+            s = (s * 0.9).max(s_min);
+        }
+        s
+    }
+}
+
+/// The start of an integration at a pole: the offset, the state there, and the state's
+/// derivatives with respect to `(a, eta, sigma, pressure)`.
+#[derive(Clone, Copy, Debug)]
+pub struct PoleStart {
+    /// Arclength offset from the pole at which the series hands over to the integrator.
+    pub s0: f64,
+    /// The state at `s0` (`z` relative to the pole, quadratures swept from the pole).
+    pub state: State,
+    /// `d state / d (a, eta, sigma, pressure)`.
+    pub jacobian: SMatrix<f64, { idx::LEN }, 4>,
+    /// The truncation estimate at `s0` (see [`PoleExpansion::truncation_estimate`]).
+    pub truncation: f64,
+}
+
+/// How the pole offset is chosen.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct OffsetRule {
+    /// Highest odd power of `s` kept in `psi`.
+    pub series_order: usize,
+    /// Target for [`PoleExpansion::truncation_estimate`] at `s0`.
+    pub tolerance: f64,
+    /// A fixed offset, overriding the automatic choice.
+    pub fixed: Option<f64>,
+    /// Smallest offset the automatic choice may take.
+    pub s_min: f64,
+    /// Largest offset the automatic choice may take.
+    pub s_max: f64,
+}
+
+/// The pole start for slope `a` and parameters `params`, with derivatives.
+pub fn pole_start(a: f64, params: &Parameters, rule: &OffsetRule) -> PoleStart {
+    let seed = |value, i| Dual::<4>::variable(value, i);
+    let expansion = expand(
+        seed(a, 0),
+        seed(params.eta, 1),
+        seed(params.sigma, 2),
+        seed(params.pressure, 3),
+        params.c0,
+        rule.series_order,
+    );
+    let s0 = rule
+        .fixed
+        .unwrap_or_else(|| expansion.choose_offset(rule.tolerance, rule.s_min, rule.s_max));
+    let y = expansion.state_at(s0);
+    let mut state = State::zeros();
+    let mut jacobian = SMatrix::<f64, { idx::LEN }, 4>::zeros();
+    for (i, component) in y.iter().enumerate() {
+        state[i] = component.re;
+        for j in 0..4 {
+            jacobian[(i, j)] = component.eps[j];
+        }
+    }
+    PoleStart {
+        s0,
+        state,
+        jacobian,
+        truncation: expansion.truncation_estimate(s0),
+    }
+}
+
+/// The pole start without derivatives (cheaper; for residual-only evaluations).
+pub fn pole_start_value(a: f64, params: &Parameters, rule: &OffsetRule) -> (f64, State) {
+    let expansion = expand(
+        a,
+        params.eta,
+        params.sigma,
+        params.pressure,
+        params.c0,
+        rule.series_order,
+    );
+    let s0 = rule
+        .fixed
+        .unwrap_or_else(|| expansion.choose_offset(rule.tolerance, rule.s_min, rule.s_max));
+    (s0, State::from(expansion.state_at(s0)))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::integrate::{IntegratorSettings, shoot};
+    use crate::model::{hamiltonian, rhs};
+    use approx::assert_relative_eq;
+
+    const A: f64 = 1.3;
+    const ETA: f64 = 2.5;
+    const SIGMA: f64 = 8.0;
+    const PRESSURE: f64 = -20.0;
+    const C0: f64 = 0.7;
+
+    fn params() -> Parameters {
+        Parameters {
+            eta: ETA,
+            sigma: SIGMA,
+            pressure: PRESSURE,
+            c0: C0,
+        }
+    }
+
+    fn expansion(order: usize) -> PoleExpansion<f64> {
+        expand(A, ETA, SIGMA, PRESSURE, C0, order)
+    }
+
+    #[test]
+    fn leading_coefficients_match_the_closed_forms() {
+        let e = expansion(7);
+        let (a, eta, c0) = (A, ETA, C0);
+        assert_relative_eq!(e.psi.coeff(1, 0), a);
+        assert_relative_eq!(e.psi.coeff(1, 1), -eta / 2.0);
+        let gamma0 = SIGMA + c0 * c0 / 2.0 - c0 * a - eta / 2.0 * (a + eta / 4.0);
+        let gamma1 = eta * eta / 4.0 + c0 * eta / 2.0;
+        assert_relative_eq!(e.gamma.coeff(1, 0), gamma0, epsilon = 1e-14);
+        assert_relative_eq!(e.gamma.coeff(1, 1), gamma1, epsilon = 1e-14);
+        assert_relative_eq!(e.r.coeff(1, 0), 1.0);
+        assert_relative_eq!(e.r.coeff(3, 2), -eta * eta / 24.0, epsilon = 1e-14);
+        assert_relative_eq!(e.r.coeff(3, 1), eta * (a / 6.0 + eta / 36.0), epsilon = 1e-14);
+        // r3 = -a^2/6 - a eta/18 - eta^2/108 (the paper prints -a/6 for the first term).
+        assert_relative_eq!(
+            e.r.coeff(3, 0),
+            -a * a / 6.0 - a * eta / 18.0 - eta * eta / 108.0,
+            epsilon = 1e-14
+        );
+        assert_relative_eq!(e.z.coeff(2, 1), eta / 4.0, epsilon = 1e-14);
+        assert_relative_eq!(e.z.coeff(2, 0), -(a / 2.0 + eta / 8.0), epsilon = 1e-14);
+    }
+
+    #[test]
+    fn parity_and_log_powers() {
+        // psi, gamma, r odd in s; z even; the power of ln s at s^k never exceeds k + 1.
+        let e = expansion(7);
+        for k in 0..=e.psi.order() {
+            if k % 2 == 0 {
+                assert!(e.psi.log_degree(k).is_none(), "psi has s^{k}");
+                assert!(e.gamma.log_degree(k).is_none(), "gamma has s^{k}");
+                assert!(e.r.log_degree(k).is_none(), "r has s^{k}");
+            } else {
+                assert!(e.z.log_degree(k).is_none(), "z has s^{k}");
+            }
+            for series in [&e.psi, &e.gamma, &e.r, &e.z] {
+                if let Some(d) = series.log_degree(k) {
+                    assert!(d <= k + 1, "ln^{d} s at s^{k}");
+                }
+            }
+        }
+        // The s ln s terms bring s^3 ln^2 s into psi and r (in psi the s^3 ln^3 s
+        // contributions of sin psi cos psi, psi/rho^2 and s psi_s cos psi/rho cancel).
+        assert_eq!(e.psi.log_degree(3), Some(2));
+        assert_eq!(e.r.log_degree(3), Some(2));
+    }
+
+    /// Residuals of the three shape equations evaluated on the truncated series at `s`.
+    fn residuals(e: &PoleExpansion<f64>, p: &Parameters, s: f64) -> [f64; 3] {
+        let y = State::from(e.state_at(s));
+        let f = rhs(&y, p);
+        // s^2 psi_ss = theta(theta psi) - theta psi.
+        let s2_psi_ss = e.psi.theta().theta().sub(&e.psi.theta()).eval(s);
+        [
+            s2_psi_ss / (s * s) - f[idx::PSI_S],
+            e.gamma.derivative().eval(s) - f[idx::GAMMA],
+            e.r.derivative().eval(s) - f[idx::R],
+        ]
+    }
+
+    #[test]
+    fn series_solves_the_equations_to_its_order() {
+        // Without a pole force the series is a power series, and truncating psi after s^K
+        // leaves the psi equation unsatisfied at s^K, the gamma equation at s^(K+1) and the r
+        // equation at s^(K+3) (C0 != 0 keeps every coefficient generic).
+        let p = Parameters { eta: 0.0, ..params() };
+        for (order, s1) in [(3, 0.04), (5, 0.08), (7, 0.2)] {
+            let e = expand(A, 0.0, SIGMA, PRESSURE, C0, order);
+            let r1 = residuals(&e, &p, s1);
+            let r2 = residuals(&e, &p, s1 / 2.0);
+            let expected = [order as f64, order as f64 + 1.0, order as f64 + 3.0];
+            for i in 0..3 {
+                let slope = (r1[i].abs() / r2[i].abs()).log2();
+                assert!(
+                    (slope - expected[i]).abs() < 0.35,
+                    "order {order}, equation {i}: slope {slope} ({:e} -> {:e})",
+                    r1[i],
+                    r2[i]
+                );
+            }
+        }
+        // With a pole force the residuals carry up to K+2 powers of ln s, which lower the
+        // apparent slope between s and s/2 by at most (K+2) log2(ln s / ln(s/2)).
+        let (s1, s2) = (0.02f64, 0.01f64);
+        let log_bits = (s2.ln() / s1.ln()).log2();
+        for order in [3, 5] {
+            let e = expansion(order);
+            let r1 = residuals(&e, &params(), s1);
+            let r2 = residuals(&e, &params(), s2);
+            let expected = [order as f64, order as f64 + 1.0, order as f64 + 3.0];
+            for i in 0..3 {
+                let slope = (r1[i].abs() / r2[i].abs()).log2();
+                let floor = expected[i] - (order as f64 + 2.0) * log_bits;
+                assert!(slope > floor, "order {order}, equation {i}: slope {slope} < {floor}");
+            }
+        }
+    }
+
+    #[test]
+    fn hamiltonian_vanishes_on_the_series() {
+        let e = expansion(7);
+        let h1 = hamiltonian(&State::from(e.state_at(0.08)), &params()).abs();
+        let h2 = hamiltonian(&State::from(e.state_at(0.04)), &params()).abs();
+        assert!(h1 < 1e-5, "Ham = {h1:e}");
+        assert!((h1 / h2).log2() > 7.0, "Ham slope {}", (h1 / h2).log2());
+    }
+
+    #[test]
+    fn paper_spontaneous_curvature_coefficients_leave_an_order_one_residual() {
+        // The paper's Eqs. (gamma_0 C0), (gamma_1): gamma ~ s [Sigma - C0^2/2 - (eta/2)(a~ + eta/4)]
+        // + (eta^2/4) s ln s with a~ = a - C0 the slope of psi~ = psi - C0 r. Its gamma_s at the
+        // pole differs from the gamma equation by an O(1) amount (and by O(ln s) in the log term).
+        let e = expansion(7);
+        let a_tilde = A - C0;
+        let paper_gamma0 = SIGMA - C0 * C0 / 2.0 - ETA / 2.0 * (a_tilde + ETA / 4.0);
+        let paper_gamma1 = ETA * ETA / 4.0;
+        for s in [1e-3f64, 1e-4] {
+            let ln_s = s.ln();
+            let paper_gamma_s = paper_gamma0 + paper_gamma1 * (ln_s + 1.0);
+            let ours = e.gamma.derivative().eval(s);
+            let y = State::from(e.state_at(s));
+            let exact = rhs(&y, &params())[idx::GAMMA];
+            assert!((ours - exact).abs() < 1e-4);
+            // The missing terms are C0 (C0 - a - eta/2) + (C0 eta/2)(ln s + 1): not small.
+            let missing = C0 * (C0 - A - ETA / 2.0) + C0 * ETA / 2.0 * (ln_s + 1.0);
+            assert_relative_eq!(exact - paper_gamma_s, missing, max_relative = 1e-3);
+            assert!((exact - paper_gamma_s).abs() > 0.5);
+        }
+    }
+
+    #[test]
+    fn series_agrees_with_integration_at_the_expected_order() {
+        // Start deep inside the pole region with a high-order series (error ~ 1e-20),
+        // integrate out to s1 and compare with the series truncated after s^5 there: the
+        // difference must be the first dropped term, s^7 (ln s)^j, up to O(s^9) corrections.
+        let deep = expansion(7);
+        let s_start = 1e-3;
+        let y_start = State::from(deep.state_at(s_start));
+        let settings = IntegratorSettings::with_tolerance(1e-14);
+        let low = expansion(5);
+        let mut previous: Option<(f64, f64)> = None;
+        for s1 in [0.08, 0.04, 0.02] {
+            let shot = shoot(&params(), y_start, s_start, s1, &settings).unwrap();
+            let series = low.state_at(s1);
+            for (i, series_k) in [(idx::PSI, &deep.psi), (idx::GAMMA, &deep.gamma)] {
+                let error = shot.end[i] - series[i];
+                let next_term = series_k.eval_term(7, s1);
+                let mismatch = (error / next_term - 1.0).abs();
+                assert!(mismatch < 0.15, "s1 = {s1}, component {i}: mismatch {mismatch}");
+                if i == idx::PSI {
+                    if let Some((s_prev, m_prev)) = previous {
+                        // The mismatch itself shrinks like s^2 (up to logs).
+                        assert!(mismatch < m_prev * 0.6, "{s_prev} -> {s1}: {m_prev} -> {mismatch}");
+                    }
+                    previous = Some((s1, mismatch));
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn sphere_series_is_exact() {
+        // a = 1, eta = 0, P = -2 Sigma: psi = s, r = sin s, gamma = (Sigma/2) sin 2s.
+        let sigma = 3.0;
+        let e = expand(1.0, 0.0, sigma, -2.0 * sigma, 0.0, 7);
+        for k in 2..=e.psi.order() {
+            assert!(e.psi.coeff(k, 0).abs() < 1e-15, "psi has s^{k}");
+        }
+        let s = 0.1;
+        assert_relative_eq!(e.r.eval(s), s.sin(), epsilon = 1e-14);
+        // gamma is exact through s^8; the first dropped term is (Sigma/2)(2s)^9/9! ~ 2e-12.
+        assert_relative_eq!(e.gamma.eval(s), 0.5 * sigma * (2.0 * s).sin(), epsilon = 5e-12);
+        assert_relative_eq!(e.z.eval(s), s.cos() - 1.0, epsilon = 1e-14);
+        assert_relative_eq!(e.area.eval(s), 2.0 * PI * (1.0 - s.cos()), epsilon = 1e-14);
+        // psi is exact, so only the gamma series limits the offset.
+        let s0 = e.choose_offset(1e-12, 1e-6, 0.25);
+        assert!(e.truncation_estimate(s0) <= 1e-12 && s0 > 0.02, "s0 = {s0}");
+    }
+
+    #[test]
+    fn dual_derivatives_match_finite_differences() {
+        let rule = OffsetRule {
+            series_order: 7,
+            tolerance: 1e-12,
+            fixed: Some(0.03),
+            s_min: 1e-6,
+            s_max: 0.1,
+        };
+        let p = params();
+        let start = pole_start(A, &p, &rule);
+        let h = 1e-6;
+        for col in 0..4 {
+            let bumped = |d: f64| {
+                let (mut a, mut q) = (A, p);
+                match col {
+                    0 => a += d,
+                    1 => q.eta += d,
+                    2 => q.sigma += d,
+                    _ => q.pressure += d,
+                }
+                pole_start_value(a, &q, &rule).1
+            };
+            let fd = (bumped(h) - bumped(-h)) / (2.0 * h);
+            for row in 0..idx::LEN {
+                assert_relative_eq!(
+                    start.jacobian[(row, col)],
+                    fd[row],
+                    epsilon = 1e-8,
+                    max_relative = 1e-7
+                );
+            }
+        }
+    }
+
+    #[test]
+    fn offset_meets_the_tolerance() {
+        let e = expansion(7);
+        for tol in [1e-8, 1e-10, 1e-12] {
+            let s0 = e.choose_offset(tol, 1e-6, 0.2);
+            assert!(e.truncation_estimate(s0) <= tol);
+            // ... and is not needlessly small.
+            assert!(e.truncation_estimate(s0 * 1.5) > tol || s0 == 0.2);
+        }
+    }
+}
