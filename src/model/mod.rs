@@ -87,9 +87,8 @@ pub fn rhs(y: &State, p: &Parameters) -> State {
     let w = psi_s + sin_over_r - p.c0;
     let mut dy = State::zeros();
     dy[idx::PSI] = psi_s;
-    dy[idx::PSI_S] = cs * inv_r * (sin_over_r - psi_s - p.eta)
-        + 0.5 * p.pressure * r * cs
-        + gamma * sin_over_r;
+    dy[idx::PSI_S] =
+        cs * inv_r * (sin_over_r - psi_s - p.eta) + 0.5 * p.pressure * r * cs + gamma * sin_over_r;
     dy[idx::GAMMA] = 0.5 * (psi_s - p.c0).powi(2) - 0.5 * sin_over_r * sin_over_r
         + p.sigma
         + p.pressure * r * sn;
@@ -221,6 +220,10 @@ mod tests {
         for i in [idx::AREA, idx::VOLUME, idx::ENERGY] {
             assert_relative_eq!(g[i], f[i], epsilon = 1e-14);
         }
-        assert_relative_eq!(hamiltonian(&reflect(&y), &p), hamiltonian(&y, &p), epsilon = 1e-14);
+        assert_relative_eq!(
+            hamiltonian(&reflect(&y), &p),
+            hamiltonian(&y, &p),
+            epsilon = 1e-14
+        );
     }
 }

@@ -38,16 +38,14 @@ pub fn state_jacobian(y: &State, p: &Parameters) -> SMatrix<f64, { idx::LEN }, {
     // psi' = psi_s
     j[(idx::PSI, idx::PSI_S)] = 1.0;
     // psi_s' = sin cos / r^2 - psi_s cos / r + (P/2) r cos + gamma sin / r - eta cos / r
-    j[(idx::PSI_S, idx::PSI)] = (cs * cs - sn * sn) * inv_r * inv_r
-        + (psi_s + p.eta) * sin_over_r
+    j[(idx::PSI_S, idx::PSI)] = (cs * cs - sn * sn) * inv_r * inv_r + (psi_s + p.eta) * sin_over_r
         - 0.5 * p.pressure * r * sn
         + gamma * cs * inv_r;
     j[(idx::PSI_S, idx::PSI_S)] = -cs * inv_r;
     j[(idx::PSI_S, idx::GAMMA)] = sin_over_r;
-    j[(idx::PSI_S, idx::R)] = (-2.0 * sn * cs * inv_r + (psi_s + p.eta) * cs - gamma * sn)
-        * inv_r
-        * inv_r
-        + 0.5 * p.pressure * cs;
+    j[(idx::PSI_S, idx::R)] =
+        (-2.0 * sn * cs * inv_r + (psi_s + p.eta) * cs - gamma * sn) * inv_r * inv_r
+            + 0.5 * p.pressure * cs;
     // gamma' = (psi_s - C0)^2/2 - sin^2/(2 r^2) + Sigma + P r sin
     j[(idx::GAMMA, idx::PSI)] = -sn * cs * inv_r * inv_r + p.pressure * r * cs;
     j[(idx::GAMMA, idx::PSI_S)] = psi_s - p.c0;

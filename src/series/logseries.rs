@@ -112,90 +112,134 @@ impl<T: Scalar> LogSeries<T> {
             .unwrap_or(MAX_ORDER + 1)
     }
 
-    fn terms(&self) -> impl Iterator<Item = (usize, usize, T)> + '_ {
-        (0..=self.order).flat_map(move |k| {
-            (0..=self.top[k].max(-1))
-                .filter(|j| *j >= 0)
-                .map(move |j| (k, j as usize, self.c[k][j as usize]))
-        })
+    /// `self += factor * other`, in place.
+    pub fn add_scaled(&mut self, other: &Self, factor: T) {
+        self.order = self.order.min(other.order);
+        for k in 0..=self.order {
+            for j in 0..=other.top[k].max(-1) {
+                let j = j as usize;
+                self.add_to(k, j, other.c[k][j] * factor);
+            }
+        }
+    }
+
+    /// `self += factor * other` for a real factor, in place.
+    pub fn add_scaled_f64(&mut self, other: &Self, factor: f64) {
+        self.order = self.order.min(other.order);
+        for k in 0..=self.order {
+            for j in 0..=other.top[k].max(-1) {
+                let j = j as usize;
+                self.add_to(k, j, other.c[k][j] * factor);
+            }
+        }
     }
 
     /// `self + other`.
     pub fn add(&self, other: &Self) -> Self {
-        let mut out = Self::zero(self.order.min(other.order));
-        for (k, j, v) in self.terms().chain(other.terms()) {
-            out.add_to(k, j, v);
-        }
+        let mut out = *self;
+        out.add_scaled_f64(other, 1.0);
         out
     }
 
     /// `self - other`.
     pub fn sub(&self, other: &Self) -> Self {
-        self.add(&other.scale(T::constant(-1.0)))
+        let mut out = *self;
+        out.add_scaled_f64(other, -1.0);
+        out
     }
 
     /// `factor * self`.
     pub fn scale(&self, factor: T) -> Self {
-        let mut out = Self::zero(self.order);
-        for (k, j, v) in self.terms() {
-            out.set(k, j, v * factor);
+        let mut out = *self;
+        for k in 0..=out.order {
+            for j in 0..=out.top[k].max(-1) {
+                let j = j as usize;
+                out.c[k][j] = out.c[k][j] * factor;
+            }
         }
         out
     }
 
     /// `factor * self` for a real factor.
     pub fn scale_f64(&self, factor: f64) -> Self {
-        let mut out = Self::zero(self.order);
-        for (k, j, v) in self.terms() {
-            out.set(k, j, v * factor);
+        let mut out = *self;
+        for k in 0..=out.order {
+            for j in 0..=out.top[k].max(-1) {
+                let j = j as usize;
+                out.c[k][j] = out.c[k][j] * factor;
+            }
         }
         out
     }
 
     /// `self + value` (a constant).
     pub fn add_constant(&self, value: T) -> Self {
-        self.add(&Self::constant(value, MAX_ORDER))
+        let mut out = *self;
+        out.add_to(0, 0, value);
+        out
+    }
+
+    /// `self += value` (a constant), in place.
+    pub fn add_to_constant(&mut self, value: T) {
+        self.add_to(0, 0, value);
+    }
+
+    /// `self *= factor`, in place.
+    pub fn scale_in_place(&mut self, factor: T) {
+        for k in 0..=self.order {
+            for j in 0..=self.top[k].max(-1) {
+                let j = j as usize;
+                self.c[k][j] = self.c[k][j] * factor;
+            }
+        }
+    }
+
+    /// Accuracy of the product of `self` and `other` (the big-O rule).
+    fn product_order(&self, other: &Self) -> usize {
+        (self.order + other.lowest())
+            .min(other.order + self.lowest())
+            .min(MAX_ORDER)
+    }
+
+    /// `self += factor * a * b`, in place, without forming the product.
+    pub fn add_product(&mut self, a: &Self, b: &Self, factor: f64) {
+        let order = self.order.min(a.product_order(b));
+        self.order = order;
+        for k1 in 0..=a.order.min(order) {
+            if a.top[k1] < 0 {
+                continue;
+            }
+            for k2 in 0..=b.order.min(order - k1) {
+                if b.top[k2] < 0 {
+                    continue;
+                }
+                let row_a = &a.c[k1];
+                let row_b = &b.c[k2];
+                let k = k1 + k2;
+                for (j1, x) in row_a.iter().enumerate().take(a.top[k1] as usize + 1) {
+                    let xf = *x * factor;
+                    for (j2, y) in row_b.iter().enumerate().take(b.top[k2] as usize + 1) {
+                        self.c[k][j1 + j2] += xf * *y;
+                    }
+                }
+                self.top[k] = self.top[k].max(a.top[k1] + b.top[k2]);
+            }
+        }
     }
 
     /// The truncated product; its accuracy follows the big-O rule of the module documentation.
     pub fn mul(&self, other: &Self) -> Self {
-        let order = (self.order + other.lowest())
-            .min(other.order + self.lowest())
-            .min(MAX_ORDER);
-        let mut out = Self::zero(order);
-        for k1 in 0..=self.order.min(order) {
-            if self.top[k1] < 0 {
-                continue;
-            }
-            for k2 in 0..=other.order.min(order - k1) {
-                if other.top[k2] < 0 {
-                    continue;
-                }
-                for j1 in 0..=self.top[k1] as usize {
-                    let a = self.c[k1][j1];
-                    if a.is_zero() {
-                        continue;
-                    }
-                    for j2 in 0..=other.top[k2] as usize {
-                        let b = other.c[k2][j2];
-                        if b.is_zero() {
-                            continue;
-                        }
-                        out.add_to(k1 + k2, j1 + j2, a * b);
-                    }
-                }
-            }
-        }
+        let mut out = Self::zero(self.product_order(other));
+        out.add_product(self, other, 1.0);
         out
     }
 
     /// `s * self`.
     pub fn shift_up(&self) -> Self {
         let mut out = Self::zero((self.order + 1).min(MAX_ORDER));
-        for (k, j, v) in self.terms() {
-            if k < MAX_ORDER {
-                out.set(k + 1, j, v);
-            }
+        for k in (0..=self.order.min(MAX_ORDER - 1)).rev() {
+            out.c[k + 1] = self.c[k];
+            out.top[k + 1] = self.top[k];
         }
         out
     }
@@ -204,10 +248,9 @@ impl<T: Scalar> LogSeries<T> {
     pub fn shift_down(&self) -> Self {
         debug_assert!(self.top[0] < 0 || self.c[0].iter().all(|v| v.is_zero()));
         let mut out = Self::zero(self.order.saturating_sub(1));
-        for (k, j, v) in self.terms() {
-            if k >= 1 {
-                out.set(k - 1, j, v);
-            }
+        for k in 1..=self.order {
+            out.c[k - 1] = self.c[k];
+            out.top[k - 1] = self.top[k];
         }
         out
     }
@@ -216,12 +259,16 @@ impl<T: Scalar> LogSeries<T> {
     /// `s d/ds [s^k L^j] = s^k (k L^j + j L^(j-1))` with `L = ln s`.
     pub fn theta(&self) -> Self {
         let mut out = Self::zero(self.order);
-        for (k, j, v) in self.terms() {
-            if k > 0 {
-                out.add_to(k, j, v * k as f64);
-            }
-            if j > 0 {
-                out.add_to(k, j - 1, v * j as f64);
+        for k in 0..=self.order {
+            for j in 0..=self.top[k].max(-1) {
+                let j = j as usize;
+                let v = self.c[k][j];
+                if k > 0 {
+                    out.add_to(k, j, v * k as f64);
+                }
+                if j > 0 {
+                    out.add_to(k, j - 1, v * j as f64);
+                }
             }
         }
         out
@@ -240,16 +287,17 @@ impl<T: Scalar> LogSeries<T> {
     /// `int_0^s t^k L^j dt = s^(k+1) sum_{i=0}^{j} (-1)^i j!/(j-i)! L^(j-i) / (k+1)^(i+1)`.
     pub fn integral(&self) -> Self {
         let mut out = Self::zero((self.order + 1).min(MAX_ORDER));
-        for (k, j, v) in self.terms() {
-            if k + 1 > MAX_ORDER {
-                continue;
-            }
-            let kp = (k + 1) as f64;
-            // factor = (-1)^i j!/(j-i)! / (k+1)^(i+1)
-            let mut factor = 1.0 / kp;
-            for i in 0..=j {
-                out.add_to(k + 1, j - i, v * factor);
-                factor *= -((j - i) as f64) / kp;
+        for k in 0..=self.order.min(MAX_ORDER - 1) {
+            for j in 0..=self.top[k].max(-1) {
+                let j = j as usize;
+                let v = self.c[k][j];
+                let kp = (k + 1) as f64;
+                // factor = (-1)^i j!/(j-i)! / (k+1)^(i+1)
+                let mut factor = 1.0 / kp;
+                for i in 0..=j {
+                    out.add_to(k + 1, j - i, v * factor);
+                    factor *= -((j - i) as f64) / kp;
+                }
             }
         }
         out
@@ -260,7 +308,10 @@ impl<T: Scalar> LogSeries<T> {
     /// `x^n` lies wholly beyond its own accuracy.
     pub fn power_series<const M: usize>(&self, coefficients: [fn(usize) -> f64; M]) -> [Self; M] {
         let lowest = self.lowest();
-        debug_assert!(lowest >= 1, "power series need an argument that vanishes at s = 0");
+        debug_assert!(
+            lowest >= 1,
+            "power series need an argument that vanishes at s = 0"
+        );
         let mut sums = coefficients.map(|c| Self::constant(T::constant(c(0)), MAX_ORDER));
         let mut power = *self;
         let mut n = 1;
@@ -272,7 +323,7 @@ impl<T: Scalar> LogSeries<T> {
             for (sum, c) in sums.iter_mut().zip(coefficients) {
                 let c = c(n);
                 if c != 0.0 && n * lowest <= sum.order {
-                    *sum = sum.add(&power.scale_f64(c));
+                    sum.add_scaled_f64(&power, c);
                 }
             }
             n += 1;
@@ -399,7 +450,13 @@ mod tests {
         let exact = f.integral().eval(x);
         let n = 20_000;
         let h = x / n as f64;
-        let g = |t: f64| if t == 0.0 { 0.0 } else { t * t * t.ln() * t.ln() };
+        let g = |t: f64| {
+            if t == 0.0 {
+                0.0
+            } else {
+                t * t * t.ln() * t.ln()
+            }
+        };
         let mut simpson = g(0.0) + g(x);
         for i in 1..n {
             simpson += g(i as f64 * h) * if i % 2 == 1 { 4.0 } else { 2.0 };

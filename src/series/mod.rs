@@ -6,8 +6,11 @@
 
 pub mod logseries;
 pub mod pole;
+mod recursion;
 pub mod scalar;
 
 pub use logseries::LogSeries;
-pub use pole::{OffsetRule, PoleExpansion, PoleStart, expand, pole_start, pole_start_value};
+pub use pole::{
+    OffsetRule, PoleExpansion, PoleStart, expand, expand_reference, pole_start, pole_start_value,
+};
 pub use scalar::{Dual, Scalar};

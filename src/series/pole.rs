@@ -45,7 +45,8 @@
 //! holds for any `C0`.
 
 use super::logseries::{
-    LogSeries, MAX_LOG, MAX_ORDER, cos_coefficient, sin_coefficient, sin_cos_minus_identity_coefficient,
+    LogSeries, MAX_LOG, MAX_ORDER, cos_coefficient, sin_coefficient,
+    sin_cos_minus_identity_coefficient,
 };
 use super::scalar::{Dual, Scalar};
 use crate::model::{Parameters, State, idx};
@@ -81,7 +82,27 @@ pub struct PoleExpansion<T: Scalar> {
 /// Expands the pole of a shape with pole slope `a` (the coefficient of `s` in `psi`) and
 /// multipliers `eta, sigma, pressure`, spontaneous curvature `c0`, keeping `psi` through
 /// `s^series_order` (odd, at most [`MAX_SERIES_ORDER`]).
+///
+/// Computed order by order ([`super::recursion`]); [`expand_reference`] is the same series by
+/// the fixed-point passes of the module documentation.
 pub fn expand<T: Scalar>(
+    a: T,
+    eta: T,
+    sigma: T,
+    pressure: T,
+    c0: f64,
+    series_order: usize,
+) -> PoleExpansion<T> {
+    assert!(
+        series_order % 2 == 1 && series_order <= MAX_SERIES_ORDER,
+        "series order must be odd and at most {MAX_SERIES_ORDER}"
+    );
+    super::recursion::expand_recursive(a, eta, sigma, pressure, c0, series_order)
+}
+
+/// The pole expansion by the fixed-point passes of the module documentation, written with the
+/// generic series algebra: slower than [`expand`], and kept as its independent cross-check.
+pub fn expand_reference<T: Scalar>(
     a: T,
     eta: T,
     sigma: T,
@@ -106,20 +127,26 @@ pub fn expand<T: Scalar>(
         if psi.order() >= accuracy {
             return parts.finish(psi, c0_t, series_order);
         }
-        // The right side of Eq. (1) of the module documentation.
-        // sin psi cos psi - psi: the linear parts cancel exactly, so it is summed from the cubic
-        // term on and keeps the accuracy of that term.
-        let [sin_cos_minus_psi] = psi.power_series([sin_cos_minus_identity_coefficient]);
-        let inv_rho_sq = parts.inv_rho.mul(&parts.inv_rho);
-        let one = LogSeries::constant(T::constant(1.0), MAX_ORDER);
-        let q = parts.cos.mul(&parts.inv_rho); // s cos(psi) / r
-        let rhs = sin_cos_minus_psi
-            .mul(&inv_rho_sq)
-            .add(&psi.mul(&inv_rho_sq.sub(&one)))
-            .add(&psi.theta().mul(&one.sub(&q)))
-            .add(&parts.r.mul(&parts.cos).shift_up().shift_up().scale(pressure * 0.5))
-            .add(&parts.gamma.mul(&parts.sin).mul(&parts.inv_rho).shift_up())
-            .sub(&q.shift_up().scale(eta));
+        // The right side of Eq. (1) of the module documentation, accumulated in place.
+        let mut inv_rho_sq_minus_one = parts.inv_rho.mul(&parts.inv_rho);
+        inv_rho_sq_minus_one.add_to_constant(T::constant(-1.0));
+        // 1 - s cos(psi) / r
+        let mut one_minus_q = LogSeries::constant(T::constant(1.0), MAX_ORDER);
+        one_minus_q.add_product(&parts.cos, &parts.inv_rho, -1.0);
+        // (P/2) s^2 r cos psi and s gamma sin psi / rho - eta s cos psi / rho
+        let mut r_cos = parts.r.mul(&parts.cos);
+        r_cos.scale_in_place(pressure * 0.5);
+        let mut inner = parts.gamma.mul(&parts.sin);
+        inner.add_scaled(&parts.cos, -eta);
+        let rhs = {
+            let mut acc = parts.sin_cos_minus_psi.mul(&inv_rho_sq_minus_one);
+            acc.add_scaled_f64(&parts.sin_cos_minus_psi, 1.0);
+            acc.add_product(&psi, &inv_rho_sq_minus_one, 1.0);
+            acc.add_product(&psi.theta(), &one_minus_q, 1.0);
+            acc.add_scaled_f64(&r_cos.shift_up().shift_up(), 1.0);
+            acc.add_product(&inner, &parts.inv_rho.shift_up(), 1.0);
+            acc
+        };
         let next = invert_pole_operator(&rhs, a);
         assert!(
             next.order() > psi.order(),
@@ -133,6 +160,8 @@ pub fn expand<T: Scalar>(
 struct Parts<T: Scalar> {
     sin: LogSeries<T>,
     cos: LogSeries<T>,
+    /// `sin psi cos psi - psi`, summed from its cubic term so that it keeps that accuracy.
+    sin_cos_minus_psi: LogSeries<T>,
     r: LogSeries<T>,
     inv_rho: LogSeries<T>,
     psi_s: LogSeries<T>,
@@ -142,24 +171,31 @@ struct Parts<T: Scalar> {
 
 impl<T: Scalar> Parts<T> {
     fn new(psi: &LogSeries<T>, sigma: T, pressure: T, c0: T, half_c0_sq: T) -> Self {
-        let (sin, cos) = psi.sin_cos();
+        let [sin, cos, sin_cos_minus_psi] = psi.power_series([
+            sin_coefficient,
+            cos_coefficient,
+            sin_cos_minus_identity_coefficient,
+        ]);
         let r = cos.integral();
-        let inv_rho = r.shift_down().add_constant(T::constant(-1.0)).recip_one_plus();
+        let mut u = r.shift_down();
+        u.add_to_constant(T::constant(-1.0));
+        let inv_rho = u.recip_one_plus();
         let psi_s = psi.derivative();
         let sin_over_r = sin.shift_down().mul(&inv_rho);
         // gamma_s = (psi_s - C0)^2/2 - sin^2 psi/(2 r^2) + Sigma + P r sin psi, written with the
         // factor (psi_s - sin psi / r) so that no intermediate carries spurious powers of ln s.
-        let gamma_s = psi_s
-            .sub(&sin_over_r)
-            .mul(&psi_s.add(&sin_over_r))
-            .scale_f64(0.5)
-            .sub(&psi_s.scale(c0))
-            .add_constant(half_c0_sq + sigma)
-            .add(&r.mul(&sin).scale(pressure));
+        let mut gamma_s = psi_s.sub(&sin_over_r).mul(&psi_s.add(&sin_over_r));
+        gamma_s.scale_in_place(T::constant(0.5));
+        gamma_s.add_scaled(&psi_s, -c0);
+        gamma_s.add_to_constant(half_c0_sq + sigma);
+        let mut r_sin = r.mul(&sin);
+        r_sin.scale_in_place(pressure);
+        gamma_s.add_scaled_f64(&r_sin, 1.0);
         let gamma = gamma_s.integral();
         Self {
             sin,
             cos,
+            sin_cos_minus_psi,
             r,
             inv_rho,
             psi_s,
@@ -171,16 +207,9 @@ impl<T: Scalar> Parts<T> {
     fn finish(self, psi: LogSeries<T>, c0: T, series_order: usize) -> PoleExpansion<T> {
         let z = self.sin.integral().scale_f64(-1.0);
         let area = self.r.integral().scale_f64(2.0 * PI);
-        let volume = self
-            .r
-            .mul(&self.r)
-            .mul(&self.sin)
-            .integral()
-            .scale_f64(PI);
-        let w = self
-            .psi_s
-            .add(&self.sin_over_r)
-            .add_constant(T::constant(-1.0) * c0);
+        let volume = self.r.mul(&self.r).mul(&self.sin).integral().scale_f64(PI);
+        let mut w = self.psi_s.add(&self.sin_over_r);
+        w.add_to_constant(-c0);
         let energy = self.r.mul(&w.mul(&w)).integral().scale_f64(0.125);
         PoleExpansion {
             psi,
@@ -200,7 +229,10 @@ impl<T: Scalar> Parts<T> {
 /// free coefficient of `s` (see the module documentation).
 fn invert_pole_operator<T: Scalar>(rhs: &LogSeries<T>, a: T) -> LogSeries<T> {
     let mut psi = LogSeries::zero(rhs.order());
-    debug_assert!(rhs.lowest() >= 1, "the pole operator is inverted on O(s) data only");
+    debug_assert!(
+        rhs.lowest() >= 1,
+        "the pole operator is inverted on O(s) data only"
+    );
     for k in 1..=rhs.order() {
         let Some(deg) = rhs.log_degree(k) else {
             if k == 1 {
@@ -213,7 +245,8 @@ fn invert_pole_operator<T: Scalar>(rhs: &LogSeries<T>, a: T) -> LogSeries<T> {
             let mut c = [T::constant(0.0); MAX_LOG + 3];
             for j in (0..=deg).rev() {
                 let g = rhs.coeff(1, j);
-                c[j + 1] = (g - c[j + 2] * ((j + 1) * (j + 2)) as f64) * (1.0 / (2 * (j + 1)) as f64);
+                c[j + 1] =
+                    (g - c[j + 2] * ((j + 1) * (j + 2)) as f64) * (1.0 / (2 * (j + 1)) as f64);
             }
             c[0] = a;
             for (j, v) in c.iter().enumerate().take(deg + 2) {
@@ -240,10 +273,6 @@ fn invert_pole_operator<T: Scalar>(rhs: &LogSeries<T>, a: T) -> LogSeries<T> {
         }
     }
     psi
-}
-
-fn factorial(n: usize) -> f64 {
-    (1..=n).map(|i| i as f64).product()
 }
 
 impl<T: Scalar> PoleExpansion<T> {
@@ -279,26 +308,29 @@ impl<T: Scalar> PoleExpansion<T> {
         let mut s = s_max;
         for _ in 0..8 {
             let estimate = self.truncation_estimate(s);
-            if !(estimate > tolerance) {
-                // Below tolerance (or zero: an exact sphere); keep the largest admissible s.
-                if s >= s_max {
-                    return s_max;
-                }
+            if !estimate.is_finite() {
+                return s_min;
+            }
+            if estimate <= tolerance && s >= s_max {
+                return s_max;
             }
             let ratio = if estimate > 0.0 {
-                (tolerance / estimate).powf(1.0 / exponent)
+                (tolerance / estimate).powf(1.0 / exponent).min(2.0)
             } else {
                 2.0
             };
-            let next = (s * ratio.min(2.0)).clamp(s_min, s_max);
-            if (next / s - 1.0).abs() < 1e-3 {
-                s = next;
+            let next = (s * ratio).clamp(s_min, s_max);
+            let settled = (next / s - 1.0).abs() < 1e-3;
+            s = next;
+            if settled {
                 break;
             }
-            s = next;
         }
-        // Make sure the chosen point satisfies the bound (the fixed point may sit just above).
-        while s > s_min && self.truncation_estimate(s) > tolerance {
+        // The fixed point may sit just above the bound: step down until it holds.
+        while s > s_min {
+            if self.truncation_estimate(s) <= tolerance {
+                break;
+            }
             s = (s * 0.9).max(s_min);
         }
         s
@@ -419,7 +451,11 @@ mod tests {
         assert_relative_eq!(e.gamma.coeff(1, 1), gamma1, epsilon = 1e-14);
         assert_relative_eq!(e.r.coeff(1, 0), 1.0);
         assert_relative_eq!(e.r.coeff(3, 2), -eta * eta / 24.0, epsilon = 1e-14);
-        assert_relative_eq!(e.r.coeff(3, 1), eta * (a / 6.0 + eta / 36.0), epsilon = 1e-14);
+        assert_relative_eq!(
+            e.r.coeff(3, 1),
+            eta * (a / 6.0 + eta / 36.0),
+            epsilon = 1e-14
+        );
         // r3 = -a^2/6 - a eta/18 - eta^2/108 (the paper prints -a/6 for the first term).
         assert_relative_eq!(
             e.r.coeff(3, 0),
@@ -472,7 +508,10 @@ mod tests {
         // Without a pole force the series is a power series, and truncating psi after s^K
         // leaves the psi equation unsatisfied at s^K, the gamma equation at s^(K+1) and the r
         // equation at s^(K+3) (C0 != 0 keeps every coefficient generic).
-        let p = Parameters { eta: 0.0, ..params() };
+        let p = Parameters {
+            eta: 0.0,
+            ..params()
+        };
         for (order, s1) in [(3, 0.04), (5, 0.08), (7, 0.2)] {
             let e = expand(A, 0.0, SIGMA, PRESSURE, C0, order);
             let r1 = residuals(&e, &p, s1);
@@ -500,7 +539,10 @@ mod tests {
             for i in 0..3 {
                 let slope = (r1[i].abs() / r2[i].abs()).log2();
                 let floor = expected[i] - (order as f64 + 2.0) * log_bits;
-                assert!(slope > floor, "order {order}, equation {i}: slope {slope} < {floor}");
+                assert!(
+                    slope > floor,
+                    "order {order}, equation {i}: slope {slope} < {floor}"
+                );
             }
         }
     }
@@ -555,11 +597,17 @@ mod tests {
                 let error = shot.end[i] - series[i];
                 let next_term = series_k.eval_term(7, s1);
                 let mismatch = (error / next_term - 1.0).abs();
-                assert!(mismatch < 0.15, "s1 = {s1}, component {i}: mismatch {mismatch}");
+                assert!(
+                    mismatch < 0.15,
+                    "s1 = {s1}, component {i}: mismatch {mismatch}"
+                );
                 if i == idx::PSI {
                     if let Some((s_prev, m_prev)) = previous {
                         // The mismatch itself shrinks like s^2 (up to logs).
-                        assert!(mismatch < m_prev * 0.6, "{s_prev} -> {s1}: {m_prev} -> {mismatch}");
+                        assert!(
+                            mismatch < m_prev * 0.6,
+                            "{s_prev} -> {s1}: {m_prev} -> {mismatch}"
+                        );
                     }
                     previous = Some((s1, mismatch));
                 }
@@ -578,7 +626,11 @@ mod tests {
         let s = 0.1;
         assert_relative_eq!(e.r.eval(s), s.sin(), epsilon = 1e-14);
         // gamma is exact through s^8; the first dropped term is (Sigma/2)(2s)^9/9! ~ 2e-12.
-        assert_relative_eq!(e.gamma.eval(s), 0.5 * sigma * (2.0 * s).sin(), epsilon = 5e-12);
+        assert_relative_eq!(
+            e.gamma.eval(s),
+            0.5 * sigma * (2.0 * s).sin(),
+            epsilon = 5e-12
+        );
         assert_relative_eq!(e.z.eval(s), s.cos() - 1.0, epsilon = 1e-14);
         assert_relative_eq!(e.area.eval(s), 2.0 * PI * (1.0 - s.cos()), epsilon = 1e-14);
         // psi is exact, so only the gamma series limits the offset.
@@ -629,6 +681,48 @@ mod tests {
             assert!(e.truncation_estimate(s0) <= tol);
             // ... and is not needlessly small.
             assert!(e.truncation_estimate(s0 * 1.5) > tol || s0 == 0.2);
+        }
+    }
+}
+
+#[cfg(test)]
+mod cross_check {
+    use super::*;
+
+    /// The order-by-order recursion and the fixed-point passes give the same series.
+    #[test]
+    fn recursion_matches_reference() {
+        for (a, eta, sigma, pressure, c0) in [
+            (1.3, 2.5, 8.0, -20.0, 0.7),
+            (0.9, 0.0, -5.1, 11.3, 0.0),
+            (2.0, -1.2, 3.0, 6.0, -1.5),
+        ] {
+            for order in [1, 3, 5, 7] {
+                let fast = expand(a, eta, sigma, pressure, c0, order);
+                let slow = expand_reference(a, eta, sigma, pressure, c0, order);
+                let pairs = [
+                    ("psi", &fast.psi, &slow.psi),
+                    ("psi_s", &fast.psi_s, &slow.psi_s),
+                    ("gamma", &fast.gamma, &slow.gamma),
+                    ("r", &fast.r, &slow.r),
+                    ("z", &fast.z, &slow.z),
+                    ("area", &fast.area, &slow.area),
+                    ("volume", &fast.volume, &slow.volume),
+                    ("energy", &fast.energy, &slow.energy),
+                ];
+                for (name, f, g) in pairs {
+                    assert_eq!(f.order(), g.order(), "{name} accuracy at order {order}");
+                    for k in 0..=f.order() {
+                        for j in 0..=MAX_LOG {
+                            let (x, y) = (f.coeff(k, j), g.coeff(k, j));
+                            assert!(
+                                (x - y).abs() <= 1e-12 * (1.0 + y.abs()),
+                                "{name} s^{k} ln^{j} s at order {order}: {x} vs {y}"
+                            );
+                        }
+                    }
+                }
+            }
         }
     }
 }
