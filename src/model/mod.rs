@@ -80,8 +80,13 @@ pub struct Parameters {
 /// The right-hand side `dy/ds` of the shape equations (module documentation).
 #[inline]
 pub fn rhs(y: &State, p: &Parameters) -> State {
-    let (psi, psi_s, gamma, r) = (y[idx::PSI], y[idx::PSI_S], y[idx::GAMMA], y[idx::R]);
-    let (sn, cs) = psi.sin_cos();
+    rhs_with(y, p, y[idx::PSI].sin_cos())
+}
+
+/// [`rhs`] with `(sin psi, cos psi)` supplied.
+#[inline]
+pub(crate) fn rhs_with(y: &State, p: &Parameters, (sn, cs): (f64, f64)) -> State {
+    let (psi_s, gamma, r) = (y[idx::PSI_S], y[idx::GAMMA], y[idx::R]);
     let inv_r = 1.0 / r;
     let sin_over_r = sn * inv_r;
     let w = psi_s + sin_over_r - p.c0;

@@ -22,6 +22,14 @@ pub const COL_SIGMA: usize = idx::DYNAMIC + 1;
 /// Column of `P` in the sensitivity matrix.
 pub const COL_PRESSURE: usize = idx::DYNAMIC + 2;
 
+/// Weight of the sensitivities in the extended state. Dop853 controls one mixed error
+/// `atol + rtol |y_i|` over every component; carrying `w S` instead of `S` holds the
+/// sensitivities to an absolute `atol / w` (about `1e3 atol`) instead of `atol`, so the steps
+/// are set by the shape, not by its derivatives. A Jacobian a few digits less accurate than the
+/// residual leaves Newton's convergence quadratic down to the tolerance (the tests in
+/// `tests/solve.rs` check the iteration counts).
+pub const SENSITIVITY_WEIGHT: f64 = 1e-3;
+
 /// The extended state.
 pub type Extended = SVector<f64, EXT_LEN>;
 /// The sensitivity matrix `dy / d(y0_dyn, eta, Sigma, P)`.
@@ -29,8 +37,15 @@ pub type Sensitivity = SMatrix<f64, { idx::LEN }, SENS_COLS>;
 
 /// `df/dy` restricted to the dynamic columns `(psi, psi_s, gamma, r)`.
 pub fn state_jacobian(y: &State, p: &Parameters) -> SMatrix<f64, { idx::LEN }, { idx::DYNAMIC }> {
-    let (psi, psi_s, gamma, r) = (y[idx::PSI], y[idx::PSI_S], y[idx::GAMMA], y[idx::R]);
-    let (sn, cs) = psi.sin_cos();
+    state_jacobian_with(y, p, y[idx::PSI].sin_cos())
+}
+
+fn state_jacobian_with(
+    y: &State,
+    p: &Parameters,
+    (sn, cs): (f64, f64),
+) -> SMatrix<f64, { idx::LEN }, { idx::DYNAMIC }> {
+    let (psi_s, gamma, r) = (y[idx::PSI_S], y[idx::GAMMA], y[idx::R]);
     let inv_r = 1.0 / r;
     let sin_over_r = sn * inv_r;
     let w = psi_s + sin_over_r - p.c0;
@@ -65,8 +80,11 @@ pub fn state_jacobian(y: &State, p: &Parameters) -> SMatrix<f64, { idx::LEN }, {
 
 /// `df/d(eta, Sigma, P)`.
 pub fn parameter_jacobian(y: &State, _p: &Parameters) -> SMatrix<f64, { idx::LEN }, 3> {
-    let (psi, r) = (y[idx::PSI], y[idx::R]);
-    let (sn, cs) = psi.sin_cos();
+    parameter_jacobian_with(y, y[idx::PSI].sin_cos())
+}
+
+fn parameter_jacobian_with(y: &State, (sn, cs): (f64, f64)) -> SMatrix<f64, { idx::LEN }, 3> {
+    let r = y[idx::R];
     let mut j = SMatrix::<f64, { idx::LEN }, 3>::zeros();
     j[(idx::PSI_S, 0)] = -cs / r;
     j[(idx::PSI_S, 2)] = 0.5 * r * cs;
@@ -75,24 +93,25 @@ pub fn parameter_jacobian(y: &State, _p: &Parameters) -> SMatrix<f64, { idx::LEN
     j
 }
 
-/// Packs a state and its sensitivity into an extended state.
+/// Packs a state and its sensitivity into an extended state (sensitivities weighted by
+/// [`SENSITIVITY_WEIGHT`]).
 pub fn pack(y: &State, sens: &Sensitivity) -> Extended {
     let mut ext = Extended::zeros();
     ext.fixed_rows_mut::<{ idx::LEN }>(0).copy_from(y);
     for c in 0..SENS_COLS {
         ext.fixed_rows_mut::<{ idx::LEN }>(idx::LEN * (1 + c))
-            .copy_from(&sens.column(c));
+            .copy_from(&(sens.column(c) * SENSITIVITY_WEIGHT));
     }
     ext
 }
 
-/// Splits an extended state into the state and its sensitivity.
+/// Splits an extended state into the state and its (unweighted) sensitivity.
 pub fn unpack(ext: &Extended) -> (State, Sensitivity) {
     let y = State::from(ext.fixed_rows::<{ idx::LEN }>(0));
     let mut sens = Sensitivity::zeros();
     for c in 0..SENS_COLS {
         sens.column_mut(c)
-            .copy_from(&ext.fixed_rows::<{ idx::LEN }>(idx::LEN * (1 + c)));
+            .copy_from(&(ext.fixed_rows::<{ idx::LEN }>(idx::LEN * (1 + c)) / SENSITIVITY_WEIGHT));
     }
     (y, sens)
 }
@@ -106,13 +125,14 @@ pub fn initial_sensitivity() -> Sensitivity {
     sens
 }
 
-/// The right-hand side of the extended system.
+/// The right-hand side of the extended system (in the weighted sensitivities).
 #[inline]
 pub fn extended_rhs(ext: &Extended, p: &Parameters) -> Extended {
     let y = State::from(ext.fixed_rows::<{ idx::LEN }>(0));
-    let f = super::rhs(&y, p);
-    let jy = state_jacobian(&y, p);
-    let jp = parameter_jacobian(&y, p);
+    let trig = y[idx::PSI].sin_cos();
+    let f = super::rhs_with(&y, p, trig);
+    let jy = state_jacobian_with(&y, p, trig);
+    let jp = parameter_jacobian_with(&y, trig);
     let mut out = Extended::zeros();
     out.fixed_rows_mut::<{ idx::LEN }>(0).copy_from(&f);
     for c in 0..SENS_COLS {
@@ -120,7 +140,7 @@ pub fn extended_rhs(ext: &Extended, p: &Parameters) -> Extended {
         let dyn_part = ext.fixed_rows::<{ idx::DYNAMIC }>(base);
         let mut col = jy * dyn_part;
         if c >= idx::DYNAMIC {
-            col += jp.column(c - idx::DYNAMIC);
+            col += jp.column(c - idx::DYNAMIC) * SENSITIVITY_WEIGHT;
         }
         out.fixed_rows_mut::<{ idx::LEN }>(base).copy_from(&col);
     }

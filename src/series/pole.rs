@@ -290,21 +290,31 @@ impl<T: Scalar> PoleExpansion<T> {
         y
     }
 
-    /// A conservative estimate of the truncation error at `s`: the size of the last retained
-    /// terms, `max(|psi_K|/s, |d psi_K/ds|, |gamma_K|)` with `K` the series order. The error
-    /// of the state is smaller by a further factor `~ (s / l_local)^2`.
+    /// An estimate of the truncation error at `s`: the first dropped terms of `psi / s`,
+    /// `psi_s` and `gamma`, each estimated as the last retained term times its ratio to the
+    /// one before (capped at 1, and taken as 1 when the earlier term vanishes or the series
+    /// has a single order). It scales like `s^(K+1)` up to powers of `ln s`.
     pub fn truncation_estimate(&self, s: f64) -> f64 {
         let k = self.series_order;
-        let psi_k = self.psi.eval_term(k, s).value().abs() / s;
-        let psi_s_k = self.psi_s.eval_term(k - 1, s).value().abs();
-        let gamma_k = self.gamma.eval_term(k, s).value().abs();
-        psi_k.max(psi_s_k).max(gamma_k)
+        let terms = |order: usize| {
+            [
+                self.psi.eval_term(order, s).value().abs() / s,
+                self.psi_s.eval_term(order - 1, s).value().abs(),
+                self.gamma.eval_term(order, s).value().abs(),
+            ]
+        };
+        let last = terms(k);
+        let prev = if k >= 3 { terms(k - 2) } else { [0.0; 3] };
+        last.iter()
+            .zip(prev)
+            .map(|(l, p)| if p > 0.0 { l * (l / p).min(1.0) } else { *l })
+            .fold(0.0, f64::max)
     }
 
     /// The largest offset in `[s_min, s_max]` at which [`Self::truncation_estimate`] is at most
     /// `tolerance` (the estimate grows like `s^(K-1) |ln s|^K`).
     pub fn choose_offset(&self, tolerance: f64, s_min: f64, s_max: f64) -> f64 {
-        let exponent = (self.series_order.max(3) - 1) as f64;
+        let exponent = (self.series_order + 1) as f64;
         let mut s = s_max;
         for _ in 0..8 {
             let estimate = self.truncation_estimate(s);

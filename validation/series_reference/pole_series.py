@@ -64,6 +64,34 @@ CHECK_PREC = 11    # orders carried when substituting truncated series back
 
 
 # --------------------------------------------------------------------------
+# Coefficient domain.  The order-by-order solve uses plain sympy expressions
+# (it needs the unknowns c_j); the back-substitution checks, which multiply
+# large polynomials, switch to the sparse polynomial ring
+# QQ[a, eta, Sigma, P, C0, pi] (pi treated as an indeterminate, which is
+# stronger than needed).  Both are exact.
+# --------------------------------------------------------------------------
+RING = None
+
+
+def use_ring(on):
+    global RING
+    RING = sp.ring(list(PARAMS) + [sp.pi], sp.QQ)[0] if on else None
+
+
+def cf(x):
+    """a constant converted into the current coefficient domain."""
+    return sp.sympify(x) if RING is None else RING(sp.sympify(x))
+
+
+def to_ring(series):
+    return LS({key: RING(c) for key, c in series.t.items()}, series.prec)
+
+
+def as_expr(c):
+    return c.as_expr() if RING is not None and not isinstance(c, sp.Basic) else c
+
+
+# --------------------------------------------------------------------------
 # Truncated log-power series
 # --------------------------------------------------------------------------
 class LS:
@@ -73,7 +101,7 @@ class LS:
         d = {}
         for (k, j), c in terms.items():
             if k <= prec:
-                c = sp.expand(c)
+                c = sp.expand(c) if RING is None else c
                 if c != 0:
                     d[(k, j)] = c
         self.t = d
@@ -107,6 +135,7 @@ class LS:
 
     def __mul__(self, o):
         if not isinstance(o, LS):  # constant factor
+            o = cf(o)
             return LS({key: o * c for key, c in self.t.items()}, self.prec)
         p = min(self.prec + o.val(), o.prec + self.val())
         acc = {}
@@ -114,7 +143,9 @@ class LS:
             for (k2, j2), c2 in o.t.items():
                 if k1 + k2 <= p:
                     acc.setdefault((k1 + k2, j1 + j2), []).append(c1 * c2)
-        return LS({key: sp.Add(*v) for key, v in acc.items()}, p)
+        if RING is None:
+            return LS({key: sp.Add(*v) for key, v in acc.items()}, p)
+        return LS({key: sum(v[1:], v[0]) for key, v in acc.items()}, p)
 
     __rmul__ = __mul__
 
@@ -140,7 +171,7 @@ class LS:
             # int_0^s t^m ln(t)^j dt = s^n sum_i (-1)^i j!/(j-i)! L^(j-i) / n^(i+1)
             for i in range(j + 1):
                 coef = sp.Integer(-1) ** i * sp.factorial(j) / sp.factorial(j - i)
-                coef = coef / sp.Integer(n) ** (i + 1)
+                coef = cf(coef / sp.Integer(n) ** (i + 1))
                 acc[(n, j - i)] = acc.get((n, j - i), 0) + coef * c
         return LS(acc, self.prec + 1)
 
@@ -167,7 +198,7 @@ class LS:
 
 
 def const(c, prec):
-    return LS({(0, 0): c}, prec)
+    return LS({(0, 0): cf(c)}, prec)
 
 
 def _power_series(f, coeffs, target):
@@ -374,7 +405,7 @@ def leading(series):
         return None
     k = ks[0]
     j = series.maxlog(k)
-    return k, j, sp.factor(series.t[(k, j)])
+    return k, j, sp.factor(as_expr(series.t[(k, j)]))
 
 
 # --------------------------------------------------------------------------
@@ -473,10 +504,10 @@ def main():
     for n in NAMES:
         sym_out[n] = {}
         for k in S[n].orders():
-            cpoly = sp.collect(S[n].coeff_poly(k, Lsym), Lsym, sp.factor)
-            sym_out[n][k] = str(cpoly)
-            if k <= 3 or n in ("psi", "gamma") and k <= 3:
-                print("  %s_%d = %s" % (n, k, cpoly))
+            cpoly = S[n].coeff_poly(k, Lsym)
+            sym_out[n][k] = str(sp.collect(cpoly, Lsym))
+            if k <= 3:
+                print("  %s_%d = %s" % (n, k, sp.collect(cpoly, Lsym, sp.factor)))
 
     # ------------------------------------------------------------------
     # Residual checks with the truncated finite sums regarded as exact.
@@ -486,8 +517,9 @@ def main():
         "maximal": dict(psi=7, gamma=7, r=9, z=8, area=10, volume=10, energy=8),
     }
     residuals = {}
+    use_ring(True)
     for sch, tr in schemes.items():
-        T = {n: S[n].truncated(tr[n], CHECK_PREC + 2) for n in NAMES}
+        T = {n: to_ring(S[n].truncated(tr[n], CHECK_PREC + 2)) for n in NAMES}
         R = {
             "E1 (psi_ss - rhs)": E1_residual(T["psi"], T["gamma"], T["r"]),
             "E2 (gamma_s - rhs)": E2_residual(T["psi"], T["gamma"], T["r"]),
@@ -512,6 +544,8 @@ def main():
                                         "exact_through": res.prec,
                                         "coefficient_of_top_log_power": str(c)}
             print("  %-22s %s" % (name, txt), flush=True)
+
+    use_ring(False)
 
     # ------------------------------------------------------------------
     # Numbers

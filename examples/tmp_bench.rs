@@ -1,0 +1,20 @@
+use spindle::scene::{Quantity, Scene, Symmetry};
+use spindle::solve::{Run, solve};
+fn main() {
+    let scene = Scene::new(
+        &[(Quantity::ReducedVolume, 0.9), (Quantity::Force, 0.0)],
+        0.0,
+        Symmetry::Mirror,
+    )
+    .unwrap();
+    let run = Run::new(scene);
+    let n = 200;
+    let t = std::time::Instant::now();
+    let mut rhs = 0;
+    for _ in 0..n {
+        let r = solve(&run);
+        assert!(r.converged);
+        rhs = r.rhs_evaluations;
+    }
+    println!("{:?} per solve, rhs {}", t.elapsed() / n, rhs);
+}

@@ -1,0 +1,365 @@
+//! Newton starting points: the scalars from the config's `[guess]` or from defaults, and the
+//! shooting nodes from a spheroid or from single shooting.
+//!
+//! * **Spheroid profile** (default): the spheroid of area `4 pi` that matches the run's fixed
+//!   length, else its guessed length, else its fixed reduced volume, else its fixed height, else
+//!   the unit sphere. The nodes carry its exact `psi`, `psi_s` and `r`, and the `gamma` that the
+//!   `gamma` equation gives along it for the guessed `Sigma`, `P` (starting from
+//!   `gamma(0) = 0`). The pole slope defaults to its pole curvature `c/b^2`, the length to its
+//!   meridian.
+//! * **Shooting profile** (`profile = "shooting"`): integrate from the pole series with the
+//!   guessed scalars, segment after segment; the segment ends are the nodes. This is the right
+//!   start when the guess comes from a nearby solution (a continuation step, or another
+//!   solver's multipliers). If a shot fails, the remaining nodes come from the spheroid.
+//!
+//! Defaults for unset multipliers: `eta = 0`; `Sigma = -6`, `P = 12` when both are free (the
+//! values at which the `l = 2` mode of the sphere turns neutral, where the free prolate branch
+//! starts, see [`crate::conventions`]); when one is fixed, the other from the sphere relation
+//! `P = -2 Sigma + 2 C0 - C0^2`.
+
+use crate::model::idx;
+use crate::scene::{Quantity, Scene};
+use crate::shooting::{ChainSpec, Layout, Point};
+use serde::Serialize;
+use std::f64::consts::PI;
+
+/// How the starting nodes are built.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Profile {
+    /// From a spheroid (module documentation).
+    Spheroid,
+    /// By single shooting from the guessed scalars.
+    Shooting,
+}
+
+/// The config's `[guess]`: optional starting values of the scalars.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize)]
+pub struct Guess {
+    /// Pole slope `a` (north pole).
+    pub pole_slope: Option<f64>,
+    /// Pole slope at the south pole (`symmetry = "none"`).
+    pub pole_slope_south: Option<f64>,
+    /// `eta` (the force).
+    pub eta: Option<f64>,
+    /// Tension.
+    pub tension: Option<f64>,
+    /// Pressure.
+    pub pressure: Option<f64>,
+    /// Length.
+    pub length: Option<f64>,
+    /// Node profile (default: spheroid).
+    pub profile: Option<Profile>,
+}
+
+/// A spheroid with semi-axes `b` (equatorial) and `c` (polar).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Spheroid {
+    /// Equatorial semi-axis.
+    pub b: f64,
+    /// Polar semi-axis.
+    pub c: f64,
+}
+
+impl Spheroid {
+    /// The spheroid of area `4 pi` with aspect ratio `c / b = aspect`.
+    pub fn with_aspect(aspect: f64) -> Self {
+        let unit = Spheroid { b: 1.0, c: aspect };
+        let b = (4.0 * PI / unit.area()).sqrt();
+        Spheroid { b, c: aspect * b }
+    }
+
+    /// Surface area.
+    pub fn area(&self) -> f64 {
+        let (b, c) = (self.b, self.c);
+        if (c - b).abs() < 1e-9 * b {
+            return 4.0 * PI * b * b;
+        }
+        if c > b {
+            let e = (1.0 - (b / c).powi(2)).sqrt();
+            2.0 * PI * b * b * (1.0 + c / (b * e) * e.asin())
+        } else {
+            let e = (1.0 - (c / b).powi(2)).sqrt();
+            2.0 * PI * b * b * (1.0 + (c / b).powi(2) * e.atanh() / e)
+        }
+    }
+
+    /// Reduced volume (area `4 pi` assumed).
+    pub fn reduced_volume(&self) -> f64 {
+        self.b * self.b * self.c
+    }
+
+    /// Height (pole to pole).
+    pub fn height(&self) -> f64 {
+        2.0 * self.c
+    }
+
+    fn speed(&self, theta: f64) -> f64 {
+        (self.b * theta.cos()).hypot(self.c * theta.sin())
+    }
+
+    /// Arclength from the north pole to the point at angle `theta`, by 16-point Gauss–Legendre.
+    fn arclength(&self, theta: f64) -> f64 {
+        gauss_legendre(0.0, theta, |t| self.speed(t))
+    }
+
+    /// Meridional length, by the trapezoid rule on the periodic integrand (spectrally exact).
+    pub fn length(&self) -> f64 {
+        let n = 128;
+        let h = PI / n as f64;
+        (0..n)
+            .map(|i| self.speed((i as f64 + 0.5) * h))
+            .sum::<f64>()
+            * h
+    }
+
+    /// Pole curvature `c / b^2`.
+    pub fn pole_slope(&self) -> f64 {
+        self.c / (self.b * self.b)
+    }
+
+    /// The area-`4 pi` spheroid whose `measure` equals `target`, by bisection in the aspect
+    /// ratio over `[lowest, highest]` where `measure` must increase with it; the sphere if no
+    /// aspect there fits.
+    pub fn matching(
+        measure: impl Fn(&Spheroid) -> f64,
+        target: f64,
+        lowest: f64,
+        highest: f64,
+    ) -> Self {
+        let (mut lo, mut hi) = (lowest.ln(), highest.ln());
+        let f = |la: f64| measure(&Spheroid::with_aspect(la.exp())) - target;
+        if f(lo) > 0.0 || f(hi) < 0.0 {
+            return Spheroid::with_aspect(1.0);
+        }
+        for _ in 0..60 {
+            let mid = 0.5 * (lo + hi);
+            if f(mid) > 0.0 {
+                hi = mid;
+            } else {
+                lo = mid;
+            }
+        }
+        Spheroid::with_aspect((0.5 * (lo + hi)).exp())
+    }
+
+    /// The dynamic state `(psi, psi_s, gamma, r)` at arclength `s` from the north pole, away
+    /// from the poles. `gamma` is the value that makes the `psi` equation hold on the spheroid,
+    /// `gamma = [r psi_ss - sin psi cos psi / r + psi_s cos psi - (P/2) r^2 cos psi
+    /// + eta cos psi] / sin psi`; it vanishes at the equator, as the mirror condition wants.
+    pub fn state_at(&self, s: f64, params: &crate::model::Parameters) -> [f64; idx::DYNAMIC] {
+        let (b, c) = (self.b, self.c);
+        // theta with arclength(theta) = s, by Newton from the proportional guess.
+        let mut theta = PI * s / (PI * (self.b + self.c) / 2.0);
+        for _ in 0..30 {
+            let step = (self.arclength(theta) - s) / self.speed(theta);
+            theta -= step;
+            if step.abs() < 1e-14 {
+                break;
+            }
+        }
+        let (st, ct) = theta.sin_cos();
+        let v = self.speed(theta);
+        let psi = (c * st).atan2(b * ct);
+        let psi_s = b * c / v.powi(3);
+        let psi_ss = -3.0 * b * c * (c * c - b * b) * st * ct / v.powi(6);
+        let r = b * st;
+        let (sn, cs) = psi.sin_cos();
+        let gamma = (r * psi_ss - sn * cs / r + psi_s * cs - 0.5 * params.pressure * r * r * cs
+            + params.eta * cs)
+            / sn;
+        [psi, psi_s, gamma, r]
+    }
+}
+
+/// 16-point Gauss–Legendre on `[lo, hi]`, in four panels.
+fn gauss_legendre(lo: f64, hi: f64, f: impl Fn(f64) -> f64) -> f64 {
+    const X: [f64; 8] = [
+        0.095_012_509_837_637_44,
+        0.281_603_550_779_258_9,
+        0.458_016_777_657_227_4,
+        0.617_876_244_402_643_8,
+        0.755_404_408_355_003,
+        0.865_631_202_387_831_8,
+        0.944_575_023_073_232_6,
+        0.989_400_934_991_649_9,
+    ];
+    const W: [f64; 8] = [
+        0.189_450_610_455_068_5,
+        0.182_603_415_044_923_6,
+        0.169_156_519_395_002_5,
+        0.149_595_988_816_576_7,
+        0.124_628_971_255_533_9,
+        0.095_158_511_682_492_78,
+        0.062_253_523_938_647_89,
+        0.027_152_459_411_754_09,
+    ];
+    let panels = 4;
+    let width = (hi - lo) / panels as f64;
+    let mut total = 0.0;
+    for p in 0..panels {
+        let mid = lo + (p as f64 + 0.5) * width;
+        let half = 0.5 * width;
+        for (x, w) in X.iter().zip(W) {
+            total += w * (f(mid - half * x) + f(mid + half * x));
+        }
+    }
+    total * 0.5 * width
+}
+
+/// The scalars of the starting point (guess, fixed values, defaults) and the spheroid.
+fn scalars(scene: &Scene, guess: &Guess) -> (Point, Spheroid) {
+    // Length and height grow with the aspect ratio over oblate and prolate spheroids alike;
+    // the reduced volume peaks at the sphere, and the prolate side is taken.
+    let spheroid = if let Some(l) = scene.get(Quantity::Length).or(guess.length) {
+        Spheroid::matching(Spheroid::length, l, 0.05, 20.0)
+    } else if let Some(nu) = scene.get(Quantity::ReducedVolume) {
+        Spheroid::matching(|s| -s.reduced_volume(), -nu, 1.0, 20.0)
+    } else if let Some(h) = scene.get(Quantity::Height) {
+        Spheroid::matching(Spheroid::height, h, 0.05, 20.0)
+    } else {
+        Spheroid::with_aspect(1.0)
+    };
+    let c0 = scene.c0;
+    let sphere_pressure = |sigma: f64| -2.0 * sigma + 2.0 * c0 - c0 * c0;
+    let tension = scene.get(Quantity::Tension).or(guess.tension);
+    let pressure = scene.get(Quantity::Pressure).or(guess.pressure);
+    let (sigma, pressure) = match (tension, pressure) {
+        (Some(t), Some(p)) => (t, p),
+        (Some(t), None) => (t, sphere_pressure(t)),
+        (None, Some(p)) => ((2.0 * c0 - c0 * c0 - p) / 2.0, p),
+        (None, None) => (-6.0, 12.0),
+    };
+    let length = scene
+        .get(Quantity::Length)
+        .or(guess.length)
+        .unwrap_or_else(|| spheroid.length());
+    let scale = spheroid.length() / length;
+    // The spheroid's tip is more pointed than a vesicle's: its mean tilt rate over the first
+    // eighth of the meridian is the better pole slope.
+    let s1 = spheroid.length() / 8.0;
+    let slope = guess.pole_slope.unwrap_or_else(|| {
+        spheroid.state_at(
+            s1,
+            &crate::model::Parameters {
+                eta: 0.0,
+                sigma: 0.0,
+                pressure: 0.0,
+                c0,
+            },
+        )[idx::PSI]
+            / s1
+            * scale
+    });
+    let point = Point {
+        slope,
+        slope_south: guess.pole_slope_south.unwrap_or(slope),
+        params: crate::model::Parameters {
+            eta: scene
+                .get(Quantity::Force)
+                .map(crate::conventions::eta_from_force)
+                .or(guess.eta)
+                .unwrap_or(0.0),
+            sigma,
+            pressure,
+            c0,
+        },
+        length,
+        nodes: Vec::new(),
+    };
+    (point, spheroid)
+}
+
+/// The Newton starting point for `scene` on `layout`.
+pub fn starting_point(
+    scene: &Scene,
+    guess: &Guess,
+    layout: &Layout,
+    shooting: &crate::shooting::ShootingProblem,
+) -> Point {
+    let (mut point, spheroid) = scalars(scene, guess);
+    let breakpoints: Vec<f64> = (0..=layout.segments)
+        .map(|i| layout.breakpoint(i))
+        .collect();
+    // The spheroid is laid along the run's length: node i at the same scaled arclength.
+    let scale = spheroid.length() / point.length;
+    let spheroid_nodes = || -> Vec<[f64; idx::DYNAMIC]> {
+        (1..layout.segments)
+            .map(|i| {
+                let s = breakpoints[i] * point.length * scale;
+                let mut n = spheroid.state_at(s, &point.params);
+                // Lengths shrink by `scale`, curvatures and gamma grow by it.
+                n[idx::PSI_S] *= scale;
+                n[idx::GAMMA] *= scale;
+                n[idx::R] /= scale;
+                n
+            })
+            .collect()
+    };
+    let profile = guess.profile.unwrap_or(Profile::Spheroid);
+    let slopes = [point.slope, point.slope_south];
+    point.nodes = (0..layout.chains())
+        .map(|chain| match profile {
+            Profile::Spheroid => spheroid_nodes(),
+            Profile::Shooting => {
+                let spec = ChainSpec {
+                    pole: if chain == 0 { "north" } else { "south" },
+                    slope: slopes[chain],
+                    params: &point.params,
+                    length: point.length,
+                    breakpoints: &breakpoints,
+                    offset: &shooting.offset,
+                    integrator: &shooting.integrator,
+                };
+                let (mut nodes, _failure) = spec.march();
+                let fallback = spheroid_nodes();
+                nodes.extend_from_slice(&fallback[nodes.len()..]);
+                nodes
+            }
+        })
+        .collect();
+    point
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use approx::assert_relative_eq;
+
+    #[test]
+    fn unit_area_spheroids() {
+        for aspect in [0.3, 1.0, 1.7, 5.0] {
+            let s = Spheroid::with_aspect(aspect);
+            assert_relative_eq!(s.area(), 4.0 * PI, max_relative = 1e-12);
+        }
+        let sphere = Spheroid::with_aspect(1.0);
+        assert_relative_eq!(sphere.length(), PI, max_relative = 1e-12);
+        assert_relative_eq!(sphere.reduced_volume(), 1.0, max_relative = 1e-12);
+    }
+
+    #[test]
+    fn matching_hits_the_target() {
+        let s = Spheroid::matching(|s| -s.reduced_volume(), -0.9, 1.0, 20.0);
+        assert_relative_eq!(s.reduced_volume(), 0.9, max_relative = 1e-10);
+        assert!(s.c > s.b);
+        let s = Spheroid::matching(Spheroid::length, 3.5, 0.05, 20.0);
+        assert_relative_eq!(s.length(), 3.5, max_relative = 1e-10);
+    }
+
+    #[test]
+    fn sphere_profile_is_exact() {
+        let s = Spheroid::with_aspect(1.0);
+        let sigma = 2.0;
+        let params = crate::model::Parameters {
+            eta: 0.0,
+            sigma,
+            pressure: -2.0 * sigma,
+            c0: 0.0,
+        };
+        let y = s.state_at(1.1, &params);
+        assert_relative_eq!(y[idx::PSI], 1.1, epsilon = 1e-12);
+        assert_relative_eq!(y[idx::PSI_S], 1.0, epsilon = 1e-12);
+        assert_relative_eq!(y[idx::R], 1.1f64.sin(), epsilon = 1e-12);
+        assert_relative_eq!(y[idx::GAMMA], 0.5 * sigma * 2.2f64.sin(), epsilon = 1e-10);
+    }
+}

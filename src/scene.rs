@@ -1,0 +1,278 @@
+//! What a run fixes, and therefore what it solves for.
+//!
+//! The area is always fixed: it is the unit of length (see [`crate::conventions`]). Of the six
+//! quantities `reduced_volume, force, length, height, pressure, tension` a run fixes exactly
+//! two. Fixing `force`, `length`, `pressure` or `tension` removes the corresponding multiplier
+//! (`eta`, `L`, `P`, `Sigma`) from the unknowns; fixing `reduced_volume` or `height` adds an
+//! equation. Either way the count balances (see [`crate::shooting::Layout`]), and nothing that
+//! the run does not need is solved for.
+//!
+//! | scene | fixed |
+//! |---|---|
+//! | free vesicle | `reduced_volume`, `force = 0` |
+//! | the paper's Table 1 branch | `length`, `pressure` |
+//! | fixed height (a pulled or pushed vesicle) | `reduced_volume`, `height` |
+//! | fixed force | `reduced_volume`, `force` |
+//! | a sphere of given tension | `tension`, `pressure` |
+
+use serde::Serialize;
+use std::fmt;
+
+/// A quantity a run may fix.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord, Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Quantity {
+    /// `nu = V / (4 pi / 3)`, in `(0, 1]`.
+    ReducedVolume,
+    /// Tensile pole force `F l_c / (2 pi kappa)` (equal to `eta`).
+    Force,
+    /// Meridional length `L` (pole to pole along the contour).
+    Length,
+    /// Pole-to-pole distance along the axis.
+    Height,
+    /// `P = p_ex - p_in`.
+    Pressure,
+    /// Tension `Sigma`.
+    Tension,
+}
+
+impl Quantity {
+    /// All six, in the order of the config file.
+    pub const ALL: [Quantity; 6] = [
+        Quantity::ReducedVolume,
+        Quantity::Force,
+        Quantity::Length,
+        Quantity::Height,
+        Quantity::Pressure,
+        Quantity::Tension,
+    ];
+
+    /// The config key.
+    pub fn key(self) -> &'static str {
+        match self {
+            Quantity::ReducedVolume => "reduced_volume",
+            Quantity::Force => "force",
+            Quantity::Length => "length",
+            Quantity::Height => "height",
+            Quantity::Pressure => "pressure",
+            Quantity::Tension => "tension",
+        }
+    }
+}
+
+impl fmt::Display for Quantity {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.write_str(self.key())
+    }
+}
+
+/// Up-down symmetry imposed on the contour.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Symmetry {
+    /// Two-fold symmetric: integrate north pole to equator, where `psi = pi/2`, `gamma = 0`.
+    Mirror,
+    /// No symmetry: series at both poles, matched at mid-arclength.
+    None,
+}
+
+/// A rejected scene, with the field to change.
+#[derive(Clone, Debug, PartialEq, thiserror::Error)]
+pub enum SceneError {
+    /// Not exactly two quantities fixed.
+    #[error(
+        "[fixed] sets {count} quantities ({given}); set exactly two of reduced_volume, force, length, height, pressure, tension"
+    )]
+    WrongCount {
+        /// How many were set.
+        count: usize,
+        /// Which.
+        given: String,
+    },
+    /// A value that is not a finite number.
+    #[error("{field} = {value} is not a finite number")]
+    NotFinite {
+        /// The offending field.
+        field: String,
+        /// Its value.
+        value: f64,
+    },
+    /// `nu` outside `(0, 1]`.
+    #[error(
+        "reduced_volume = {0} is impossible: it must lie in (0, 1] (1 is the sphere, smaller is more deflated)"
+    )]
+    ReducedVolume(f64),
+    /// A non-positive length or height.
+    #[error("{field} = {value} must be positive")]
+    NotPositive {
+        /// The offending field.
+        field: &'static str,
+        /// Its value.
+        value: f64,
+    },
+    /// A scene with a continuum of solutions.
+    #[error("{0}")]
+    Degenerate(String),
+    /// A scene with no solution at all.
+    #[error("{0}")]
+    Impossible(String),
+}
+
+/// The fixed quantities and material of a run, checked.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct Scene {
+    fixed: Vec<(Quantity, f64)>,
+    /// Spontaneous curvature `C0` in `1 / l_c`.
+    pub c0: f64,
+    /// Imposed symmetry.
+    pub symmetry: Symmetry,
+}
+
+impl Scene {
+    /// Checks a set of fixed quantities: exactly two, finite, in range, not degenerate.
+    pub fn new(fixed: &[(Quantity, f64)], c0: f64, symmetry: Symmetry) -> Result<Self, SceneError> {
+        let mut fixed = fixed.to_vec();
+        fixed.sort_by_key(|(q, _)| *q);
+        fixed.dedup_by_key(|(q, _)| *q);
+        if fixed.len() != 2 {
+            let given: Vec<&str> = fixed.iter().map(|(q, _)| q.key()).collect();
+            return Err(SceneError::WrongCount {
+                count: fixed.len(),
+                given: if given.is_empty() {
+                    "none".to_string()
+                } else {
+                    given.join(", ")
+                },
+            });
+        }
+        for (q, v) in &fixed {
+            if !v.is_finite() {
+                return Err(SceneError::NotFinite {
+                    field: format!("fixed.{q}"),
+                    value: *v,
+                });
+            }
+        }
+        if !c0.is_finite() {
+            return Err(SceneError::NotFinite {
+                field: "membrane.spontaneous_curvature".into(),
+                value: c0,
+            });
+        }
+        let scene = Scene {
+            fixed,
+            c0,
+            symmetry,
+        };
+        if let Some(nu) = scene.get(Quantity::ReducedVolume) {
+            if !(nu > 0.0 && nu <= 1.0) {
+                return Err(SceneError::ReducedVolume(nu));
+            }
+        }
+        for q in [Quantity::Length, Quantity::Height] {
+            if let Some(v) = scene.get(q) {
+                if v <= 0.0 {
+                    return Err(SceneError::NotPositive {
+                        field: q.key(),
+                        value: v,
+                    });
+                }
+            }
+        }
+        scene.check_sphere()?;
+        Ok(scene)
+    }
+
+    /// `nu = 1` admits only the sphere: its length is `pi`, its height 2, its force 0, and it
+    /// is stationary for every tension (with `P = -2 Sigma + 2 C0 - C0^2`). So `nu = 1` with
+    /// force, length or height fixed is either degenerate or impossible.
+    fn check_sphere(&self) -> Result<(), SceneError> {
+        let Some(nu) = self.get(Quantity::ReducedVolume) else {
+            return Ok(());
+        };
+        if nu < 1.0 {
+            return Ok(());
+        }
+        let (other, value) = self
+            .fixed
+            .iter()
+            .copied()
+            .find(|(q, _)| *q != Quantity::ReducedVolume)
+            .expect("two fixed quantities");
+        let sphere_value = match other {
+            Quantity::Force => 0.0,
+            Quantity::Length => std::f64::consts::PI,
+            Quantity::Height => 2.0,
+            Quantity::Pressure | Quantity::Tension => return Ok(()),
+            Quantity::ReducedVolume => unreachable!("deduplicated"),
+        };
+        if (value - sphere_value).abs() <= 1e-12 * sphere_value.abs().max(1.0) {
+            Err(SceneError::Degenerate(format!(
+                "reduced_volume = 1 with {other} = {value} is degenerate: the unit sphere is stationary for every tension. Fix tension or pressure instead of {other} (e.g. tension = 1 with pressure = -2)"
+            )))
+        } else {
+            Err(SceneError::Impossible(format!(
+                "reduced_volume = 1 admits only the unit sphere, whose {other} is {sphere_value}, not {value}: lower reduced_volume or set {other} = {sphere_value}"
+            )))
+        }
+    }
+
+    /// The value of `q` if it is fixed.
+    pub fn get(&self, q: Quantity) -> Option<f64> {
+        self.fixed.iter().find(|(p, _)| *p == q).map(|(_, v)| *v)
+    }
+
+    /// The two fixed quantities with their values.
+    pub fn fixed(&self) -> &[(Quantity, f64)] {
+        &self.fixed
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn scene(fixed: &[(Quantity, f64)]) -> Result<Scene, SceneError> {
+        Scene::new(fixed, 0.0, Symmetry::Mirror)
+    }
+
+    #[test]
+    fn exactly_two_quantities() {
+        assert!(matches!(
+            scene(&[(Quantity::ReducedVolume, 0.9)]),
+            Err(SceneError::WrongCount { count: 1, .. })
+        ));
+        assert!(matches!(
+            scene(&[
+                (Quantity::ReducedVolume, 0.9),
+                (Quantity::Force, 0.0),
+                (Quantity::Length, 3.0)
+            ]),
+            Err(SceneError::WrongCount { count: 3, .. })
+        ));
+        assert!(scene(&[(Quantity::ReducedVolume, 0.9), (Quantity::Force, 0.0)]).is_ok());
+    }
+
+    #[test]
+    fn ranges_are_checked() {
+        for nu in [0.0, -0.2, 1.01, f64::NAN] {
+            assert!(scene(&[(Quantity::ReducedVolume, nu), (Quantity::Force, 0.0)]).is_err());
+        }
+        assert!(matches!(
+            scene(&[(Quantity::Length, -1.0), (Quantity::Pressure, 1.0)]),
+            Err(SceneError::NotPositive {
+                field: "length",
+                ..
+            })
+        ));
+    }
+
+    #[test]
+    fn unit_reduced_volume_is_degenerate_or_impossible() {
+        let degenerate = scene(&[(Quantity::ReducedVolume, 1.0), (Quantity::Force, 0.0)]);
+        assert!(matches!(degenerate, Err(SceneError::Degenerate(_))));
+        let impossible = scene(&[(Quantity::ReducedVolume, 1.0), (Quantity::Force, 2.0)]);
+        assert!(matches!(impossible, Err(SceneError::Impossible(_))));
+        assert!(scene(&[(Quantity::ReducedVolume, 1.0), (Quantity::Tension, 2.0)]).is_ok());
+    }
+}

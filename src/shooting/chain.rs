@@ -1,0 +1,291 @@
+//! Integration of one chain of shooting segments, from a pole to the matching point, with or
+//! without the derivatives of every segment end.
+//!
+//! Segment 0 starts at the pole offset `s0` from the pole series; segment `i >= 1` starts at
+//! node `i` with zero quadratures. All shots run forward in the chain's own arclength (`s` for
+//! the north chain, `sigma = L - s` for the south one). The equations are autonomous, so the
+//! derivative of a segment end with respect to `L` is `f(end)` times the scaled length of the
+//! segment (`t_1` for segment 0, whose start `s0` does not move with `L`).
+
+use crate::integrate::{IntegratorSettings, Path, ShotError, record, shoot, shoot_variational};
+use crate::model::variational::{
+    COL_ETA, COL_PRESSURE, COL_SIGMA, Sensitivity, initial_sensitivity, pack, unpack,
+};
+use crate::model::{Parameters, State, idx, rhs};
+use crate::series::{OffsetRule, pole_start, pole_start_value};
+use nalgebra::SMatrix;
+
+/// Derivatives of a segment end.
+#[derive(Clone, Copy, Debug)]
+pub struct SegmentDerivative {
+    /// With respect to the dynamic components of the segment's start node (segments >= 1).
+    pub start: SMatrix<f64, { idx::LEN }, { idx::DYNAMIC }>,
+    /// With respect to the chain's pole slope (segment 0).
+    pub slope: State,
+    /// With respect to `(eta, Sigma, P)`.
+    pub params: SMatrix<f64, { idx::LEN }, 3>,
+    /// With respect to the length `L`.
+    pub length: State,
+}
+
+/// The end of a segment.
+#[derive(Clone, Copy, Debug)]
+pub struct SegmentEnd {
+    /// The state at the end (quadratures over this segment, plus the series for segment 0).
+    pub end: State,
+    /// Its derivatives, when asked for.
+    pub derivative: Option<SegmentDerivative>,
+}
+
+/// One evaluated chain.
+#[derive(Clone, Debug)]
+pub struct Chain {
+    /// The pole offset used.
+    pub s0: f64,
+    /// The pole series' truncation estimate at `s0`.
+    pub truncation: f64,
+    /// Segment ends, in order.
+    pub segments: Vec<SegmentEnd>,
+    /// Right-hand-side evaluations spent.
+    pub rhs_evaluations: u64,
+}
+
+/// Where a chain failed.
+#[derive(Clone, Debug, PartialEq, thiserror::Error)]
+#[error("segment {segment} of the {pole} chain: {source}")]
+pub struct ChainError {
+    /// Which pole the chain starts at.
+    pub pole: &'static str,
+    /// Which segment.
+    pub segment: usize,
+    /// What went wrong.
+    pub source: ShotError,
+}
+
+/// Everything a chain needs besides its nodes.
+#[derive(Clone, Copy, Debug)]
+pub struct ChainSpec<'a> {
+    /// `"north"` or `"south"`, for messages.
+    pub pole: &'static str,
+    /// The chain's pole slope.
+    pub slope: f64,
+    /// Multipliers and spontaneous curvature.
+    pub params: &'a Parameters,
+    /// Meridional length `L`.
+    pub length: f64,
+    /// Scaled breakpoints `t_0 = 0 < t_1 < ... < t_m`.
+    pub breakpoints: &'a [f64],
+    /// How the pole offset is chosen.
+    pub offset: &'a OffsetRule,
+    /// Integrator tolerances.
+    pub integrator: &'a IntegratorSettings,
+}
+
+impl ChainSpec<'_> {
+    /// The offset rule with its upper bound capped at a quarter of the first segment.
+    fn offset_rule(&self) -> OffsetRule {
+        let mut rule = *self.offset;
+        rule.s_max = rule.s_max.min(0.25 * self.length * self.breakpoints[1]);
+        rule.s_min = rule.s_min.min(rule.s_max);
+        rule
+    }
+
+    fn start_of(&self, node: &[f64; idx::DYNAMIC]) -> State {
+        let mut y = State::zeros();
+        y.fixed_rows_mut::<{ idx::DYNAMIC }>(0)
+            .copy_from_slice(node);
+        y
+    }
+
+    fn fail(&self, segment: usize, source: ShotError) -> ChainError {
+        ChainError {
+            pole: self.pole,
+            segment,
+            source,
+        }
+    }
+
+    /// Integrates the chain through `nodes` (one per segment after the first).
+    pub fn evaluate(
+        &self,
+        nodes: &[[f64; idx::DYNAMIC]],
+        with_derivatives: bool,
+    ) -> Result<Chain, ChainError> {
+        let m = self.breakpoints.len() - 1;
+        debug_assert_eq!(nodes.len(), m - 1);
+        let rule = self.offset_rule();
+        let mut segments = Vec::with_capacity(m);
+        let mut evaluations = 0;
+        let (s0, truncation);
+        // Segment 0, from the pole series.
+        if with_derivatives {
+            let start = pole_start(self.slope, self.params, &rule);
+            s0 = start.s0;
+            truncation = start.truncation;
+            let y0 = pack(&start.state, &initial_sensitivity());
+            let shot = shoot_variational(
+                self.params,
+                y0,
+                s0,
+                self.length * self.breakpoints[1],
+                self.integrator,
+            )
+            .map_err(|e| self.fail(0, e))?;
+            evaluations += shot.rhs_evaluations;
+            let (end, sens) = unpack(&shot.end);
+            // d end / d(a, eta, Sigma, P) through the start state, plus the direct dependence.
+            let through_start = sens.fixed_columns::<{ idx::DYNAMIC }>(0)
+                * start.jacobian.fixed_rows::<{ idx::DYNAMIC }>(0);
+            let mut total = through_start;
+            for row in idx::DYNAMIC..idx::LEN {
+                for col in 0..4 {
+                    total[(row, col)] += start.jacobian[(row, col)];
+                }
+            }
+            let mut params = total.fixed_columns::<3>(1).into_owned();
+            add_direct(&mut params, &sens);
+            segments.push(SegmentEnd {
+                end,
+                derivative: Some(SegmentDerivative {
+                    start: SMatrix::zeros(),
+                    slope: total.column(0).into_owned(),
+                    params,
+                    length: rhs(&end, self.params) * self.breakpoints[1],
+                }),
+            });
+        } else {
+            let (offset, state) = pole_start_value(self.slope, self.params, &rule);
+            s0 = offset;
+            truncation = f64::NAN;
+            let shot = shoot(
+                self.params,
+                state,
+                s0,
+                self.length * self.breakpoints[1],
+                self.integrator,
+            )
+            .map_err(|e| self.fail(0, e))?;
+            evaluations += shot.rhs_evaluations;
+            segments.push(SegmentEnd {
+                end: shot.end,
+                derivative: None,
+            });
+        }
+        // Segments 1.., from the nodes.
+        for (i, node) in nodes.iter().enumerate() {
+            let segment = i + 1;
+            let (from, to) = (self.breakpoints[segment], self.breakpoints[segment + 1]);
+            let start = self.start_of(node);
+            let (s_start, s_end) = (self.length * from, self.length * to);
+            if with_derivatives {
+                let shot = shoot_variational(
+                    self.params,
+                    pack(&start, &initial_sensitivity()),
+                    s_start,
+                    s_end,
+                    self.integrator,
+                )
+                .map_err(|e| self.fail(segment, e))?;
+                evaluations += shot.rhs_evaluations;
+                let (end, sens) = unpack(&shot.end);
+                let mut params = SMatrix::<f64, { idx::LEN }, 3>::zeros();
+                add_direct(&mut params, &sens);
+                segments.push(SegmentEnd {
+                    end,
+                    derivative: Some(SegmentDerivative {
+                        start: sens.fixed_columns::<{ idx::DYNAMIC }>(0).into_owned(),
+                        slope: State::zeros(),
+                        params,
+                        length: rhs(&end, self.params) * (to - from),
+                    }),
+                });
+            } else {
+                let shot = shoot(self.params, start, s_start, s_end, self.integrator)
+                    .map_err(|e| self.fail(segment, e))?;
+                evaluations += shot.rhs_evaluations;
+                segments.push(SegmentEnd {
+                    end: shot.end,
+                    derivative: None,
+                });
+            }
+        }
+        Ok(Chain {
+            s0,
+            truncation,
+            segments,
+            rhs_evaluations: evaluations,
+        })
+    }
+
+    /// Integrates the chain once more, keeping every accepted step (for output), with the
+    /// quadratures and `z` accumulated along the whole chain.
+    pub fn record(&self, nodes: &[[f64; idx::DYNAMIC]]) -> Result<(f64, Path), ChainError> {
+        let rule = self.offset_rule();
+        let (s0, state) = pole_start_value(self.slope, self.params, &rule);
+        let mut path = record(
+            self.params,
+            state,
+            s0,
+            self.length * self.breakpoints[1],
+            self.integrator,
+        )
+        .map_err(|e| self.fail(0, e))?;
+        for (i, node) in nodes.iter().enumerate() {
+            let segment = i + 1;
+            let mut start = self.start_of(node);
+            let carried = *path.states.last().expect("a recorded shot has samples");
+            for c in idx::DYNAMIC..idx::LEN {
+                start[c] = carried[c];
+            }
+            let piece = record(
+                self.params,
+                start,
+                self.length * self.breakpoints[segment],
+                self.length * self.breakpoints[segment + 1],
+                self.integrator,
+            )
+            .map_err(|e| self.fail(segment, e))?;
+            // The first sample repeats the node.
+            path.s.extend_from_slice(&piece.s[1..]);
+            path.states.extend_from_slice(&piece.states[1..]);
+            path.rhs_evaluations += piece.rhs_evaluations;
+        }
+        Ok((s0, path))
+    }
+}
+
+/// Adds the direct dependence of a segment end on `(eta, Sigma, P)`.
+fn add_direct(params: &mut SMatrix<f64, { idx::LEN }, 3>, sens: &Sensitivity) {
+    for (k, col) in [COL_ETA, COL_SIGMA, COL_PRESSURE].into_iter().enumerate() {
+        for row in 0..idx::LEN {
+            params[(row, k)] += sens[(row, col)];
+        }
+    }
+}
+
+impl ChainSpec<'_> {
+    /// Single shooting: integrates segment after segment, each from the end of the one
+    /// before, and returns those ends as nodes (a starting profile for multiple shooting).
+    /// Stops at the first failure, returning the nodes found so far.
+    pub fn march(&self) -> (Vec<[f64; idx::DYNAMIC]>, Option<ChainError>) {
+        let m = self.breakpoints.len() - 1;
+        let rule = self.offset_rule();
+        let (s0, mut state) = pole_start_value(self.slope, self.params, &rule);
+        let mut nodes = Vec::with_capacity(m.saturating_sub(1));
+        let mut from = s0;
+        for segment in 0..m - 1 {
+            let to = self.length * self.breakpoints[segment + 1];
+            match shoot(self.params, state, from, to, self.integrator) {
+                Ok(shot) => {
+                    let mut node = [0.0; idx::DYNAMIC];
+                    node.copy_from_slice(&shot.end.as_slice()[..idx::DYNAMIC]);
+                    nodes.push(node);
+                    state = self.start_of(&node);
+                    from = to;
+                }
+                Err(e) => return (nodes, Some(self.fail(segment, e))),
+            }
+        }
+        (nodes, None)
+    }
+}
