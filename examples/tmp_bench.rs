@@ -7,7 +7,8 @@ fn main() {
         Symmetry::Mirror,
     )
     .unwrap();
-    let run = Run::new(scene);
+    let mut run = Run::new(scene);
+    run.solver.segments = std::env::args().nth(1).map_or(4, |s| s.parse().unwrap());
     let n = 200;
     let t = std::time::Instant::now();
     let mut rhs = 0;

@@ -31,10 +31,12 @@ pub enum Profile {
     Spheroid,
     /// By single shooting from the guessed scalars.
     Shooting,
+    /// Interpolated from an earlier run's contour ([`Guess::previous`]).
+    Previous,
 }
 
 /// The config's `[guess]`: optional starting values of the scalars.
-#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize)]
+#[derive(Clone, Debug, Default, PartialEq, Serialize)]
 pub struct Guess {
     /// Pole slope `a` (north pole).
     pub pole_slope: Option<f64>,
@@ -48,8 +50,13 @@ pub struct Guess {
     pub pressure: Option<f64>,
     /// Length.
     pub length: Option<f64>,
-    /// Node profile (default: spheroid).
+    /// Node profile (default: the previous shape if there is one, else the spheroid).
     pub profile: Option<Profile>,
+    /// Where [`Self::previous`] was read from.
+    pub from: Option<std::path::PathBuf>,
+    /// An earlier run's shape to start from (its contour gives the nodes).
+    #[serde(skip)]
+    pub previous: Option<std::sync::Arc<crate::output::PreviousShape>>,
 }
 
 /// A spheroid with semi-axes `b` (equatorial) and `c` (polar).
@@ -170,6 +177,61 @@ impl Spheroid {
             / sn;
         [psi, psi_s, gamma, r]
     }
+}
+
+/// The dynamic state of an earlier run's contour at scaled arclength `t` from the north pole
+/// (or, for `south`, from the south pole, mirrored into that pole's frame), by cubic Hermite
+/// interpolation between its samples with slopes from the shape equations.
+fn previous_node(
+    previous: &crate::output::PreviousShape,
+    t: f64,
+    south: bool,
+) -> [f64; idx::DYNAMIC] {
+    let params = crate::model::Parameters {
+        eta: previous.eta,
+        sigma: previous.tension,
+        pressure: previous.pressure,
+        c0: previous.c0,
+    };
+    let s = if south {
+        previous.length * (1.0 - t)
+    } else {
+        previous.length * t
+    };
+    let contour = &previous.contour;
+    let k = contour
+        .partition_point(|p| p.s <= s)
+        .clamp(1, contour.len() - 1);
+    let state = |p: &crate::observables::ContourPoint| {
+        let mut y = crate::model::State::zeros();
+        y[idx::PSI] = p.psi;
+        y[idx::PSI_S] = p.psi_s;
+        y[idx::GAMMA] = p.gamma;
+        y[idx::R] = p.r;
+        y
+    };
+    let (p0, p1) = (&contour[k - 1], &contour[k]);
+    let (y0, y1) = (state(p0), state(p1));
+    let (f0, f1) = (
+        crate::model::rhs(&y0, &params),
+        crate::model::rhs(&y1, &params),
+    );
+    let h = p1.s - p0.s;
+    let u = ((s - p0.s) / h).clamp(0.0, 1.0);
+    let (h00, h10, h01, h11) = (
+        (1.0 + 2.0 * u) * (1.0 - u).powi(2),
+        u * (1.0 - u).powi(2),
+        u * u * (3.0 - 2.0 * u),
+        u * u * (u - 1.0),
+    );
+    let mut y = crate::model::State::zeros();
+    for c in 0..idx::DYNAMIC {
+        y[c] = h00 * y0[c] + h10 * h * f0[c] + h01 * y1[c] + h11 * h * f1[c];
+    }
+    if south {
+        y = crate::model::reflect(&y);
+    }
+    std::array::from_fn(|c| y[c])
 }
 
 /// 16-point Gauss–Legendre on `[lo, hi]`, in four panels.
@@ -296,7 +358,11 @@ pub fn starting_point(
             })
             .collect()
     };
-    let profile = guess.profile.unwrap_or(Profile::Spheroid);
+    let profile = guess.profile.unwrap_or(if guess.previous.is_some() {
+        Profile::Previous
+    } else {
+        Profile::Spheroid
+    });
     let slopes = [point.slope, point.slope_south];
     point.nodes = (0..layout.chains())
         .map(|chain| match profile {
@@ -316,6 +382,12 @@ pub fn starting_point(
                 nodes.extend_from_slice(&fallback[nodes.len()..]);
                 nodes
             }
+            Profile::Previous => match &guess.previous {
+                Some(previous) => (1..layout.segments)
+                    .map(|i| previous_node(previous, breakpoints[i], chain == 1))
+                    .collect(),
+                None => spheroid_nodes(),
+            },
         })
         .collect();
     point

@@ -105,6 +105,12 @@ fn run<const N: usize>(
     s_end: f64,
     settings: &IntegratorSettings,
 ) -> Result<(Samples<N>, u64), ShotError> {
+    if s_end.partial_cmp(&s_start) != Some(std::cmp::Ordering::Greater) {
+        return Err(ShotError::Unphysical {
+            s: s_start,
+            reason: "empty segment (the pole offset reaches past the first node)",
+        });
+    }
     let mut stepper = Dop853::from_param(
         Equations { params, field },
         s_start,

@@ -1,0 +1,93 @@
+//! The serde mirror of a TOML config: field names exactly as written, unknown keys refused,
+//! every number kept with its location so that a later check can name the line.
+
+use serde::Deserialize;
+use toml::Spanned;
+
+/// A whole config file.
+#[derive(Debug, Default, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RawConfig {
+    /// `[membrane]`
+    pub membrane: Option<RawMembrane>,
+    /// `[fixed]`
+    pub fixed: Option<RawFixed>,
+    /// `[shape]`
+    pub shape: Option<RawShape>,
+    /// `[guess]`
+    pub guess: Option<RawGuess>,
+    /// `[solver]`
+    pub solver: Option<RawSolver>,
+}
+
+/// `[membrane]`
+#[derive(Debug, Default, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RawMembrane {
+    /// `C0` in `1 / l_c`.
+    pub spontaneous_curvature: Option<Spanned<f64>>,
+}
+
+/// `[fixed]`: exactly two of these.
+#[derive(Debug, Default, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RawFixed {
+    /// `nu` in `(0, 1]`.
+    pub reduced_volume: Option<Spanned<f64>>,
+    /// Tensile force `F l_c / (2 pi kappa)`.
+    pub force: Option<Spanned<f64>>,
+    /// Meridional length.
+    pub length: Option<Spanned<f64>>,
+    /// Pole-to-pole distance.
+    pub height: Option<Spanned<f64>>,
+    /// `P = p_ex - p_in`.
+    pub pressure: Option<Spanned<f64>>,
+    /// `Sigma`.
+    pub tension: Option<Spanned<f64>>,
+}
+
+/// `[shape]`
+#[derive(Debug, Default, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RawShape {
+    /// `"mirror"` or `"none"`.
+    pub symmetry: Option<Spanned<String>>,
+}
+
+/// `[guess]`
+#[derive(Debug, Default, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RawGuess {
+    /// North pole slope.
+    pub pole_slope: Option<Spanned<f64>>,
+    /// South pole slope.
+    pub pole_slope_south: Option<Spanned<f64>>,
+    /// `eta`.
+    pub eta: Option<Spanned<f64>>,
+    /// Tension.
+    pub tension: Option<Spanned<f64>>,
+    /// Pressure.
+    pub pressure: Option<Spanned<f64>>,
+    /// Length.
+    pub length: Option<Spanned<f64>>,
+    /// `"spheroid"`, `"shooting"` or `"previous"`.
+    pub profile: Option<Spanned<String>>,
+    /// An earlier run's `--out` directory to start from.
+    pub from: Option<Spanned<String>>,
+}
+
+/// `[solver]`
+#[derive(Debug, Default, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RawSolver {
+    /// Newton tolerance.
+    pub tolerance: Option<Spanned<f64>>,
+    /// Segments per chain.
+    pub segments: Option<Spanned<i64>>,
+    /// Newton iteration limit.
+    pub max_iterations: Option<Spanned<i64>>,
+    /// Highest power of `s` in the pole series.
+    pub series_order: Option<Spanned<i64>>,
+    /// Fixed pole offset.
+    pub pole_offset: Option<Spanned<f64>>,
+}
