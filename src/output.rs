@@ -172,6 +172,7 @@ pub fn summary(report: &SolveReport, run: &Run) -> Value {
         "jacobian_evaluations": report.jacobian_evaluations,
         "wall_seconds": report.wall_seconds,
         "newton_dampings": report.dampings,
+        "residual_history": report.residual_history,
     });
     let map = object.as_object_mut().expect("an object");
     if let Some(hint) = &report.hint {

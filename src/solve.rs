@@ -103,6 +103,8 @@ pub struct SolveReport {
     pub wall_seconds: f64,
     /// Damping factor of each accepted Newton step.
     pub dampings: Vec<f64>,
+    /// `max |F_i|` at the start and after each accepted step.
+    pub residual_history: Vec<f64>,
     /// The shape at the last iterate, if it could be integrated.
     #[serde(skip)]
     pub shape: Option<Shape>,
@@ -164,6 +166,7 @@ pub fn solve_from(
                 jacobian_evaluations: 0,
                 wall_seconds: started.elapsed().as_secs_f64(),
                 dampings: Vec::new(),
+                residual_history: Vec::new(),
                 shape: None,
                 unknowns: x0,
                 hint: Some(e.to_string()),
@@ -197,6 +200,7 @@ pub fn solve_from(
         jacobian_evaluations: work.linearizations,
         wall_seconds: started.elapsed().as_secs_f64(),
         dampings: solver.dampings,
+        residual_history: solver.residuals,
         shape,
         unknowns: x,
         hint,

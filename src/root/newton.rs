@@ -81,6 +81,8 @@ pub struct DampedNewton {
     stop: Option<StopReason>,
     /// Damping factors of the accepted steps, in order.
     pub dampings: Vec<f64>,
+    /// `max |F_i|` at the start and after each accepted step.
+    pub residuals: Vec<f64>,
     /// The message of the last failed evaluation, if any.
     pub last_failure: Option<String>,
 }
@@ -92,6 +94,7 @@ impl DampedNewton {
             settings,
             stop: None,
             dampings: Vec::new(),
+            residuals: Vec::new(),
             last_failure: None,
         }
     }
@@ -190,6 +193,7 @@ where
         match problem.jacobian(&x) {
             Ok(lin) => {
                 let cost = max_norm(&lin.residual);
+                self.residuals.push(cost);
                 Ok((
                     state
                         .param(x)
@@ -236,6 +240,7 @@ where
                 Trial::Accepted(residual, jacobian) => {
                     self.dampings.push(damping);
                     let cost = max_norm(&residual);
+                    self.residuals.push(cost);
                     let kv = argmin::kv!("damping" => damping; "residual" => cost;);
                     // A final iterate keeps the previous Jacobian: it is never used again.
                     let jacobian = jacobian.unwrap_or_else(|| jacobian_at_x.clone());

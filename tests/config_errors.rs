@@ -1,0 +1,201 @@
+//! Every way a config can be wrong gets an error naming the field (and line) and the fix.
+
+use spindle::config::{ConfigError, parse};
+
+/// Parses `text` and returns the error's display text, insisting on an error.
+fn error(text: &str) -> (String, Option<(usize, String)>) {
+    match parse(text, "case.toml") {
+        Ok(_) => panic!("accepted:\n{text}"),
+        Err(e) => {
+            let located = match &e {
+                ConfigError::Invalid { line, field, .. } => Some((*line, field.clone())),
+                _ => None,
+            };
+            (e.to_string(), located)
+        }
+    }
+}
+
+const OK_FIXED: &str = "[fixed]\nreduced_volume = 0.9\nforce = 0\n";
+
+#[test]
+fn syntax_and_unknown_keys() {
+    for (text, needle) in [
+        ("[fixed\nforce = 0\n", "line 1"),
+        ("[fixd]\nforce = 0\n", "fixd"),
+        (
+            "[fixed]\nreduced_volume = 0.9\nforce = 0\nvolume = 1\n",
+            "volume",
+        ),
+        ("[solver]\ntolerence = 1e-10\n", "tolerence"),
+        ("[fixed]\nreduced_volume = \"0.9\"\nforce = 0\n", "line 2"),
+        ("[solver]\nsegments = 2.5\n", "segments"),
+    ] {
+        let (message, _) = error(text);
+        assert!(message.contains(needle), "{needle} not in: {message}");
+    }
+}
+
+#[test]
+fn fixed_quantities() {
+    let cases = [
+        ("[fixed]\n", 1, "fixed", "exactly two"),
+        ("", 1, "fixed", "exactly two"),
+        ("[fixed]\nforce = 0\n", 1, "fixed", "exactly two"),
+        (
+            "[fixed]\nreduced_volume = 0.9\nforce = 0\nheight = 3\n",
+            1,
+            "fixed",
+            "3 quantities",
+        ),
+        (
+            "[fixed]\nreduced_volume = 0\nforce = 0\n",
+            2,
+            "fixed.reduced_volume",
+            "(0, 1]",
+        ),
+        (
+            "[fixed]\nforce = 0\nreduced_volume = -0.5\n",
+            3,
+            "fixed.reduced_volume",
+            "(0, 1]",
+        ),
+        (
+            "[fixed]\nreduced_volume = 1.01\nforce = 0\n",
+            2,
+            "fixed.reduced_volume",
+            "(0, 1]",
+        ),
+        (
+            "[fixed]\nreduced_volume = nan\nforce = 0\n",
+            2,
+            "fixed.reduced_volume",
+            "finite",
+        ),
+        (
+            "[fixed]\nreduced_volume = 0.9\nforce = inf\n",
+            3,
+            "fixed.force",
+            "finite",
+        ),
+        (
+            "[fixed]\nlength = -3\npressure = 1\n",
+            2,
+            "fixed.length",
+            "positive",
+        ),
+        (
+            "[fixed]\nreduced_volume = 0.9\nheight = 0\n",
+            3,
+            "fixed.height",
+            "positive",
+        ),
+        (
+            "[fixed]\nreduced_volume = 1\nforce = 0\n",
+            2,
+            "fixed",
+            "degenerate",
+        ),
+        (
+            "[fixed]\nreduced_volume = 1\nlength = 3.5\n",
+            2,
+            "fixed",
+            "only the unit sphere",
+        ),
+        (
+            "[fixed]\nreduced_volume = 1\nforce = 2\n",
+            2,
+            "fixed",
+            "only the unit sphere",
+        ),
+    ];
+    for (text, line, field, needle) in cases {
+        let (message, located) = error(text);
+        assert_eq!(located, Some((line, field.to_string())), "{message}");
+        assert!(message.contains(needle), "{needle} not in: {message}");
+    }
+}
+
+#[test]
+fn shape_guess_and_solver() {
+    let cases = [
+        (
+            "[shape]\nsymmetry = \"up\"\n",
+            "shape.symmetry",
+            "\"mirror\" or \"none\"",
+        ),
+        (
+            "[guess]\nprofile = \"cube\"\n",
+            "guess.profile",
+            "\"spheroid\"",
+        ),
+        (
+            "[guess]\nprofile = \"previous\"\n",
+            "guess.profile",
+            "guess.from",
+        ),
+        (
+            "[guess]\nfrom = \"no/such/dir\"\n",
+            "guess.from",
+            "summary.json",
+        ),
+        (
+            "[guess]\npole_slope_south = 1\n",
+            "guess.pole_slope_south",
+            "symmetry = \"none\"",
+        ),
+        ("[guess]\nlength = -1\n", "guess.length", "positive"),
+        (
+            "[solver]\ntolerance = 0\n",
+            "solver.tolerance",
+            "[1e-13, 1e-3]",
+        ),
+        (
+            "[solver]\ntolerance = 0.1\n",
+            "solver.tolerance",
+            "[1e-13, 1e-3]",
+        ),
+        ("[solver]\nsegments = 0\n", "solver.segments", "1..=64"),
+        (
+            "[solver]\nmax_iterations = 0\n",
+            "solver.max_iterations",
+            "1..=10000",
+        ),
+        ("[solver]\nseries_order = 4\n", "solver.series_order", "odd"),
+        (
+            "[solver]\nseries_order = 9\n",
+            "solver.series_order",
+            "1, 3, 5",
+        ),
+        (
+            "[solver]\nseries_order = 1\n",
+            "solver.series_order",
+            "pole_offset",
+        ),
+        (
+            "[solver]\npole_offset = 0.5\n",
+            "solver.pole_offset",
+            "(0, 0.25]",
+        ),
+    ];
+    for (tail, field, needle) in cases {
+        let text = format!("{OK_FIXED}{tail}");
+        let (message, located) = error(&text);
+        let (line, got) = located.unwrap_or_else(|| panic!("not located: {message}"));
+        assert_eq!(got, field, "{message}");
+        assert!(line >= 4, "{message}");
+        assert!(message.contains(needle), "{needle} not in: {message}");
+    }
+}
+
+#[test]
+fn a_valid_config_with_every_section_parses() {
+    let run = parse(
+        "[membrane]\nspontaneous_curvature = 0.5\n[fixed]\nheight = 3\nreduced_volume = 0.8\n[shape]\nsymmetry = \"none\"\n[guess]\npole_slope = 1\npole_slope_south = 2\neta = 1\ntension = 2\npressure = 3\nlength = 4\nprofile = \"shooting\"\n[solver]\ntolerance = 1e-9\nsegments = 6\nmax_iterations = 20\nseries_order = 5\npole_offset = 0.01\n",
+        "full.toml",
+    )
+    .unwrap();
+    assert_eq!(run.solver.segments, 6);
+    assert_eq!(run.guess.pole_slope_south, Some(2.0));
+    assert_eq!(run.scene.c0, 0.5);
+}

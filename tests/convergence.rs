@@ -1,0 +1,80 @@
+//! spindle's numbers are converged: refining the tolerance, the shooting segments, the pole
+//! series order and the pole offset moves the Table 1 observables by far less than the
+//! digits in which they differ from the paper (rows b and c), and the pole series order and
+//! offset leave the answer unchanged within the tolerance.
+
+mod common;
+use common::{config, solved};
+use spindle::observables::Observables;
+use spindle::solve::Run;
+
+fn observables(run: &Run) -> Observables {
+    solved(run).1
+}
+
+fn close(a: &Observables, b: &Observables, rel: f64, what: &str) {
+    for (name, x, y) in [
+        ("nu", a.reduced_volume, b.reduced_volume),
+        ("energy", a.energy, b.energy),
+        ("tension", a.tension, b.tension),
+        ("height", a.height, b.height),
+        ("force", a.force, b.force),
+        ("pole slope", a.pole_slope, b.pole_slope),
+    ] {
+        assert!(
+            (x - y).abs() <= rel * (1.0 + x.abs()),
+            "{what}, {name}: {x:.14} vs {y:.14}"
+        );
+    }
+}
+
+fn refined(run: &Run, tolerance: f64, segments: usize, order: usize) -> Run {
+    let mut r = run.clone();
+    r.solver.tolerance = tolerance;
+    r.solver.segments = segments;
+    r.solver.series_order = order;
+    r
+}
+
+#[test]
+fn table_rows_are_converged() {
+    for row in ["b", "c", "e"] {
+        let run = config(&format!("table1-{row}"));
+        let base = observables(&run);
+        let fine = observables(&refined(&run, 1e-12, 2 * run.solver.segments, 5));
+        close(
+            &base,
+            &fine,
+            1e-9,
+            &format!("row {row}: tolerance, segments, order"),
+        );
+    }
+    // The paper's row (b) prints Sigma = 215.0 and 2 Fbar = 22.02; spindle's converged values
+    // differ by far more than the refinement moves them.
+    let b = observables(&refined(&config("table1-b"), 1e-12, 16, 7));
+    assert!((b.tension - 215.589).abs() < 1e-3, "{}", b.tension);
+    assert!((b.force - 21.950).abs() < 1e-3, "{}", b.force);
+}
+
+#[test]
+fn pole_offset_does_not_move_the_answer() {
+    let run = config("table1-c");
+    let auto = solved(&run);
+    let s0 = auto.1.pole_offset;
+    for factor in [0.25, 0.5] {
+        let mut r = run.clone();
+        r.solver.pole_offset = Some(s0 * factor);
+        close(&auto.1, &observables(&r), 5e-10, &format!("s0 x {factor}"));
+    }
+    // A one-term series (psi = a s - (eta/2) s ln s) at a small enough offset agrees too, at
+    // its own accuracy.
+    let mut r = run.clone();
+    r.solver.series_order = 1;
+    r.solver.pole_offset = Some(1e-4);
+    close(
+        &auto.1,
+        &observables(&r),
+        1e-6,
+        "one-term series at s0 = 1e-4",
+    );
+}

@@ -1,0 +1,82 @@
+//! The free prolate branch: row (d) of the paper, the default run, and the approach to the
+//! sphere as nu -> 1, where the l = 2 mode turns neutral at Sigma = -6, P = +12.
+
+mod common;
+use common::{config, paper_row, parse, solved};
+use spindle::config::default_run;
+
+#[test]
+fn default_run_is_row_d() {
+    let (_, built_in) = solved(&default_run());
+    let (_, from_file) = solved(&config("prolate-0.90"));
+    assert_eq!(built_in, from_file);
+    let paper = paper_row("d");
+    let o = built_in;
+    assert!((o.reduced_volume - 0.9).abs() < 1e-10);
+    assert!(o.force == 0.0);
+    // Row (d) agrees to a unit of its last printed digit: Sigma, h and E round to the printed
+    // values; P = 11.3453 would round to 11.35, the paper prints 11.34.
+    assert!(
+        (o.pressure - paper.pressure).abs() < 0.01,
+        "P {}",
+        o.pressure
+    );
+    assert!(
+        (o.tension - paper.tension).abs() < 0.005,
+        "Sigma {}",
+        o.tension
+    );
+    assert!((o.height - paper.height).abs() < 0.005, "h {}", o.height);
+    assert!((o.energy - paper.energy).abs() < 0.005, "E {}", o.energy);
+}
+
+fn free(nu: f64) -> spindle::observables::Observables {
+    solved(&parse(&format!(
+        "[fixed]\nreduced_volume = {nu}\nforce = 0\n[solver]\ntolerance = 1e-12\n"
+    )))
+    .1
+}
+
+#[test]
+fn free_prolate_approaches_sphere_limit() {
+    // Near the sphere the prolate branch leaves the transcritical l = 2 bifurcation:
+    // Sigma + 6 and P - 12 vanish like sqrt(1 - nu). Extrapolating in sqrt(1 - nu) from
+    // nu = 1 - 1e-4 and 1 - 1e-5 gives the limits; their signs are those of row (d)
+    // (Sigma < 0 < P), not those of the paper's sentence "-P/2 = Sigma = 6".
+    let eps = [1e-3, 1e-4, 1e-5];
+    let o: Vec<_> = eps.iter().map(|e| free(1.0 - e)).collect();
+    for x in &o {
+        assert!(x.tension < 0.0 && x.pressure > 0.0);
+    }
+    // sqrt scaling: each decade of 1 - nu divides the distance to the limit by sqrt(10).
+    let ratio = (o[1].tension + 6.0) / (o[2].tension + 6.0);
+    assert!((ratio / 10f64.sqrt() - 1.0).abs() < 0.05, "ratio {ratio}");
+    let extrapolate = |a: f64, b: f64| {
+        let (ra, rb) = (eps[1].sqrt(), eps[2].sqrt());
+        (b * ra - a * rb) / (ra - rb)
+    };
+    let sigma = extrapolate(o[1].tension, o[2].tension);
+    let pressure = extrapolate(o[1].pressure, o[2].pressure);
+    assert!((sigma + 6.0).abs() < 2e-3, "Sigma -> {sigma}");
+    assert!((pressure - 12.0).abs() < 2e-3, "P -> {pressure}");
+    // ... and the branch meets the sphere: length -> pi, height -> 2.
+    assert!((o[2].length - std::f64::consts::PI).abs() < 5e-3);
+}
+
+#[test]
+fn newton_converges_quadratically() {
+    let (report, _) = solved(&default_run());
+    let r = &report.residual_history;
+    assert!(r.len() >= 4, "{r:?}");
+    // Above the noise floor each step at least squares the residual (up to a constant).
+    for w in r.windows(2) {
+        if w[1] > 1e-9 {
+            assert!(w[1] <= 10.0 * w[0] * w[0], "{r:?}");
+        }
+    }
+    assert!(
+        report.dampings.iter().all(|d| *d == 1.0),
+        "{:?}",
+        report.dampings
+    );
+}

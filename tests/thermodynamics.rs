@@ -1,0 +1,63 @@
+//! The force relation checked against thermodynamics: with area and volume fixed, the
+//! stationary shapes of E_b - F h satisfy F = dE_b/dh. In spindle's units (energy =
+//! E_b/(8 pi kappa), force = F l_c/(2 pi kappa)) that reads force = 4 d(energy)/dh. This pins
+//! both the sign convention (tensile positive) and F = 2 pi kappa eta.
+
+mod common;
+use common::{parse, solved};
+use spindle::observables::Observables;
+
+fn at_height(h: f64) -> Observables {
+    solved(&parse(&format!(
+        "[fixed]\nreduced_volume = 0.9\nheight = {h}\n[solver]\ntolerance = 1e-12\n"
+    )))
+    .1
+}
+
+#[test]
+fn force_is_the_derivative_of_energy_with_height() {
+    for h in [2.6, 3.2] {
+        let d = 1e-4;
+        let (lo, mid, hi) = (at_height(h - d), at_height(h), at_height(h + d));
+        let derivative = 4.0 * (hi.energy - lo.energy) / (2.0 * d);
+        assert!(
+            (mid.force - derivative).abs() < 1e-6 * (1.0 + mid.force.abs()),
+            "h = {h}: force {} vs 4 dE/dh {derivative}",
+            mid.force
+        );
+    }
+    // Pulled beyond the free height (2.86) the force is tensile, pushed below compressive.
+    assert!(at_height(3.2).force > 0.0);
+    assert!(at_height(2.6).force < 0.0);
+}
+
+#[test]
+fn fixed_force_and_fixed_height_ensembles_agree() {
+    let pulled = solved(&common::config("fixed-force")).1;
+    assert_eq!(pulled.force, 2.0);
+    let held = at_height(pulled.height);
+    assert!((held.force - 2.0).abs() < 1e-8, "{}", held.force);
+    assert!((held.energy - pulled.energy).abs() < 1e-10);
+}
+
+#[test]
+fn energy_changes_along_the_fixed_length_branch() {
+    // Neighbouring stationary shapes of E_b + Sigma A + P V - F h at fixed area obey
+    // dE_b = -P dV + F dh, i.e. d(energy) = -(P/6) d(nu) + (force/4) dh, whatever is held
+    // fixed to select them (here the length, stepping the pressure around row c).
+    let at = |p: f64| {
+        solved(&parse(&format!(
+            "[fixed]\nlength = 3.619846757804\npressure = {p}\n[guess]\npole_slope = -0.919\neta = 5.258\ntension = 23.58\nprofile = \"shooting\"\n[solver]\ntolerance = 1e-12\nsegments = 8\n"
+        )))
+        .1
+    };
+    let d = 1e-3;
+    let (lo, mid, hi) = (at(-42.11 - d), at(-42.11), at(-42.11 + d));
+    let de = hi.energy - lo.energy;
+    let predicted = -mid.pressure / 6.0 * (hi.reduced_volume - lo.reduced_volume)
+        + mid.force / 4.0 * (hi.height - lo.height);
+    assert!(
+        (de - predicted).abs() < 1e-6 * de.abs(),
+        "dE = {de:e}, predicted {predicted:e}"
+    );
+}
