@@ -105,7 +105,7 @@ impl Spheroid {
         (self.b * theta.cos()).hypot(self.c * theta.sin())
     }
 
-    /// Arclength from the north pole to the point at angle `theta`, by 16-point Gauss–Legendre.
+    /// Arclength from the north pole to the point at angle `theta`, by Gauss–Legendre.
     fn arclength(&self, theta: f64) -> f64 {
         gauss_legendre(0.0, theta, |t| self.speed(t))
     }
@@ -234,7 +234,8 @@ fn previous_node(
     std::array::from_fn(|c| y[c])
 }
 
-/// 16-point Gauss–Legendre on `[lo, hi]`, in four panels.
+/// 16-point Gauss–Legendre on `[lo, hi]`, in two panels (the integrands are smooth; a guess
+/// needs no more than about eight digits).
 fn gauss_legendre(lo: f64, hi: f64, f: impl Fn(f64) -> f64) -> f64 {
     const X: [f64; 8] = [
         0.095_012_509_837_637_44,
@@ -256,7 +257,7 @@ fn gauss_legendre(lo: f64, hi: f64, f: impl Fn(f64) -> f64) -> f64 {
         0.062_253_523_938_647_89,
         0.027_152_459_411_754_09,
     ];
-    let panels = 4;
+    let panels = 2;
     let width = (hi - lo) / panels as f64;
     let mut total = 0.0;
     for p in 0..panels {

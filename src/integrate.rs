@@ -23,6 +23,8 @@ pub struct IntegratorSettings {
     pub atol: f64,
     /// Largest number of steps before a shot is abandoned.
     pub max_steps: u32,
+    /// First step size to try; 0 lets Dop853 estimate it.
+    pub initial_step: f64,
 }
 
 impl IntegratorSettings {
@@ -32,6 +34,20 @@ impl IntegratorSettings {
             rtol: tolerance,
             atol: tolerance,
             max_steps: 200_000,
+            initial_step: 0.0,
+        }
+    }
+
+    /// The same settings starting with a step of `h` (at most half the shot); a chain passes
+    /// each segment the step its predecessor ended with, instead of re-estimating it.
+    pub fn starting_with(&self, h: f64, span: f64) -> Self {
+        Self {
+            initial_step: if h.is_finite() && h > 0.0 {
+                h.min(0.5 * span)
+            } else {
+                0.0
+            },
+            ..*self
         }
     }
 }
@@ -64,6 +80,8 @@ pub struct Shot<V> {
     pub end: V,
     /// Right-hand-side evaluations spent.
     pub rhs_evaluations: u64,
+    /// The last full step (the final one is cut to land on the end).
+    pub last_step: f64,
 }
 
 /// A recorded shot: one sample per accepted step, start and end included.
@@ -124,7 +142,7 @@ fn run<const N: usize>(
         0.333,
         6.0,
         s_end - s_start,
-        0.0,
+        settings.initial_step,
         settings.max_steps,
         u32::MAX,
         OutputType::Sparse,
@@ -163,6 +181,15 @@ fn run<const N: usize>(
     Ok((samples, u64::from(stats.num_eval)))
 }
 
+/// The step before the last (which is cut to land on the end), or the only step.
+fn last_full_step(s: &[f64]) -> f64 {
+    match s.len() {
+        0 | 1 => 0.0,
+        2 => s[1] - s[0],
+        n => (s[n - 2] - s[n - 3]).max(s[n - 1] - s[n - 2]),
+    }
+}
+
 /// Integrates the shape equations from `(s_start, y0)` to `s_end`.
 pub fn shoot(
     params: &Parameters,
@@ -175,6 +202,7 @@ pub fn shoot(
     Ok(Shot {
         end: *samples.get().1.last().expect("a finished shot has samples"),
         rhs_evaluations: evals,
+        last_step: last_full_step(samples.get().0),
     })
 }
 
@@ -190,6 +218,7 @@ pub fn shoot_variational(
     Ok(Shot {
         end: *samples.get().1.last().expect("a finished shot has samples"),
         rhs_evaluations: evals,
+        last_step: last_full_step(samples.get().0),
     })
 }
 

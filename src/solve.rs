@@ -34,7 +34,7 @@ impl Default for SolverSettings {
     fn default() -> Self {
         Self {
             tolerance: 1e-10,
-            segments: 4,
+            segments: 8,
             max_iterations: 60,
             series_order: 7,
             pole_offset: None,

@@ -55,7 +55,7 @@ fn json_has_every_required_field() {
     }
     assert_eq!(v["converged"], true);
     assert!((v["reduced_volume"].as_f64().unwrap() - 0.9).abs() < 1e-10);
-    assert_eq!(v["config"]["solver"]["segments"], 4);
+    assert_eq!(v["config"]["solver"]["segments"], 8);
 }
 
 #[test]

@@ -20,7 +20,7 @@
 //!
 //! [solver]
 //! tolerance = 1e-10             # Newton stops at max |residual| <= tolerance
-//! segments = 4                  # shooting segments per pole-to-matching-point chain
+//! segments = 8                  # shooting segments per pole-to-matching-point chain
 //! max_iterations = 60
 //! series_order = 7              # highest odd power of s kept in the pole series
 //! # pole_offset = 0.01          # fixes s0 instead of choosing it from the tolerance
@@ -103,7 +103,7 @@ symmetry = "mirror"
 
 [solver]
 tolerance = 1e-10
-segments = 4
+segments = 8
 "#;
 
 /// Checks config text; `origin` names it in messages, and `guess.from` is taken relative to
@@ -416,7 +416,7 @@ mod tests {
         assert_eq!(run.scene.get(Quantity::ReducedVolume), Some(0.9));
         assert_eq!(run.scene.get(Quantity::Force), Some(0.0));
         assert_eq!(run.solver.tolerance, 1e-10);
-        assert_eq!(run.solver.segments, 4);
+        assert_eq!(run.solver.segments, 8);
     }
 
     #[test]

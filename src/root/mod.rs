@@ -2,4 +2,4 @@
 
 pub mod newton;
 
-pub use newton::{DampedNewton, NewtonSettings, NewtonState, StopReason};
+pub use newton::{Accuracy, DampedNewton, NewtonSettings, NewtonState, StopReason};

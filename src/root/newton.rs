@@ -61,6 +61,10 @@ pub struct NewtonSettings {
     pub min_damping: f64,
     /// Armijo constant.
     pub armijo: f64,
+    /// Coarsest evaluation accuracy (see [`Accuracy`]).
+    pub coarsest: f64,
+    /// Trials from an iterate with residual `r` are evaluated to accuracy `schedule * r^4`.
+    pub schedule: f64,
 }
 
 impl NewtonSettings {
@@ -70,8 +74,26 @@ impl NewtonSettings {
             tolerance,
             min_damping: 1.0 / 1024.0,
             armijo: 1e-4,
+            coarsest: 1e-6,
+            schedule: 1e-2,
         }
     }
+}
+
+/// A problem whose residual is computed to an adjustable accuracy (for the shooting system,
+/// the integrator's tolerance).
+///
+/// Far from the root a residual need not be computed to the final accuracy (inexact Newton).
+/// From an iterate with residual `r` the next iterate has a residual of order `r^2`, and the
+/// step taken from it, of order `r^4`; the error of the next iterate's evaluation limits that
+/// second step, so the solver evaluates it to `schedule * r^4` (never coarser than
+/// `coarsest`, never finer than [`Accuracy::finest`]), which keeps the convergence quadratic,
+/// and it confirms convergence only with an evaluation at the finest.
+pub trait Accuracy {
+    /// The accuracy the converged answer needs; evaluations never go finer.
+    fn finest(&self) -> f64;
+    /// Evaluations from now on are computed to `tolerance` (at least [`Self::finest`]).
+    fn set_accuracy(&self, tolerance: f64);
 }
 
 /// The damped Newton solver.
@@ -122,46 +144,90 @@ enum Trial {
 }
 
 impl DampedNewton {
+    /// Sets the accuracy for evaluations from an iterate whose residual is `residual`;
+    /// returns whether that is the finest.
+    fn schedule<O: Accuracy>(&self, problem: &mut Problem<O>, residual: f64) -> bool {
+        let finest = problem
+            .problem("accuracy", |p| Ok(p.finest()))
+            .unwrap_or(0.0);
+        let wanted = (self.settings.schedule * residual.powi(4))
+            .min(self.settings.coarsest)
+            .max(finest);
+        let _ = problem.problem("accuracy", |p| {
+            p.set_accuracy(wanted);
+            Ok(())
+        });
+        wanted <= finest
+    }
+
+    fn record_failure(&mut self, e: argmin::core::Error) {
+        self.last_failure = Some(e.to_string());
+    }
+
     /// Evaluates a trial point; `together` evaluates residual and Jacobian in one pass (the
-    /// optimistic full step far from the root), otherwise the residual comes first.
+    /// optimistic full step far from the root), otherwise the residual comes first. A residual
+    /// below the tolerance computed at a coarse accuracy is confirmed at the finest.
     fn try_step<O>(
         &mut self,
         problem: &mut Problem<O>,
         trial: &DVector<f64>,
         bound: f64,
         together: bool,
+        finest: bool,
     ) -> Trial
     where
         O: Operator<Param = DVector<f64>, Output = DVector<f64>>
-            + Jacobian<Param = DVector<f64>, Jacobian = Linearization>,
+            + Jacobian<Param = DVector<f64>, Jacobian = Linearization>
+            + Accuracy,
     {
-        if together {
-            return match problem.jacobian(trial) {
-                Ok(lin) if lin.residual.norm() <= bound => {
-                    Trial::Accepted(lin.residual, Some(lin.jacobian))
-                }
-                Ok(_) => Trial::Rejected,
+        let tolerance = self.settings.tolerance;
+        let (residual, jacobian) = if together {
+            match problem.jacobian(trial) {
+                Ok(lin) if lin.residual.norm() <= bound => (lin.residual, Some(lin.jacobian)),
+                Ok(_) => return Trial::Rejected,
                 Err(e) => {
-                    self.last_failure = Some(e.to_string());
-                    Trial::Rejected
+                    self.record_failure(e);
+                    return Trial::Rejected;
                 }
-            };
-        }
-        let residual = match problem.apply(trial) {
-            Ok(r) if r.norm() <= bound => r,
-            Ok(_) => return Trial::Rejected,
-            Err(e) => {
-                self.last_failure = Some(e.to_string());
-                return Trial::Rejected;
+            }
+        } else {
+            match problem.apply(trial) {
+                Ok(r) if r.norm() <= bound => (r, None),
+                Ok(_) => return Trial::Rejected,
+                Err(e) => {
+                    self.record_failure(e);
+                    return Trial::Rejected;
+                }
             }
         };
-        if max_norm(&residual) <= self.settings.tolerance {
-            return Trial::Accepted(residual, None);
+        if max_norm(&residual) > tolerance {
+            return match jacobian {
+                Some(j) => Trial::Accepted(residual, Some(j)),
+                None => match problem.jacobian(trial) {
+                    Ok(lin) => Trial::Accepted(lin.residual, Some(lin.jacobian)),
+                    Err(e) => {
+                        self.record_failure(e);
+                        Trial::Rejected
+                    }
+                },
+            };
         }
-        match problem.jacobian(trial) {
-            Ok(lin) => Trial::Accepted(lin.residual, Some(lin.jacobian)),
+        if finest {
+            return Trial::Accepted(residual, jacobian);
+        }
+        // Below the tolerance at a coarse accuracy: confirm at the finest.
+        self.schedule(problem, 0.0);
+        match problem.apply(trial) {
+            Ok(r) if max_norm(&r) <= tolerance => Trial::Accepted(r, None),
+            Ok(_) => match problem.jacobian(trial) {
+                Ok(lin) => Trial::Accepted(lin.residual, Some(lin.jacobian)),
+                Err(e) => {
+                    self.record_failure(e);
+                    Trial::Rejected
+                }
+            },
             Err(e) => {
-                self.last_failure = Some(e.to_string());
+                self.record_failure(e);
                 Trial::Rejected
             }
         }
@@ -175,7 +241,8 @@ fn max_norm(v: &DVector<f64>) -> f64 {
 impl<O> Solver<O, NewtonState> for DampedNewton
 where
     O: Operator<Param = DVector<f64>, Output = DVector<f64>>
-        + Jacobian<Param = DVector<f64>, Jacobian = Linearization>,
+        + Jacobian<Param = DVector<f64>, Jacobian = Linearization>
+        + Accuracy,
 {
     fn name(&self) -> &str {
         "damped Newton (LU)"
@@ -190,6 +257,8 @@ where
             .get_param()
             .cloned()
             .ok_or_else(|| argmin::core::Error::msg("Newton needs a starting point"))?;
+        // The start is evaluated at the coarsest accuracy (its residual is unknown).
+        self.schedule(problem, f64::INFINITY);
         match problem.jacobian(&x) {
             Ok(lin) => {
                 let cost = max_norm(&lin.residual);
@@ -232,11 +301,12 @@ where
         // Close to the root (|F| below sqrt(tolerance)) the next iterate is likely the last:
         // its residual is then evaluated alone, and the Jacobian only if it is still needed.
         let near = max_norm(&residual) <= self.settings.tolerance.sqrt();
+        let finest = self.schedule(problem, max_norm(&residual));
         let mut damping = 1.0;
         loop {
             let trial = &x + &step * damping;
             let bound = (1.0 - self.settings.armijo * damping) * norm;
-            match self.try_step(problem, &trial, bound, damping == 1.0 && !near) {
+            match self.try_step(problem, &trial, bound, damping == 1.0 && !near, finest) {
                 Trial::Accepted(residual, jacobian) => {
                     self.dampings.push(damping);
                     let cost = max_norm(&residual);
@@ -269,7 +339,9 @@ where
     }
 
     fn terminate(&mut self, state: &NewtonState) -> TerminationStatus {
-        if state.get_cost() <= self.settings.tolerance {
+        // `next_iter` confirms small residuals at the finest accuracy; only the start may
+        // have been evaluated coarsely, and it is never declared converged here.
+        if state.get_iter() > 0 && state.get_cost() <= self.settings.tolerance {
             self.stop = Some(StopReason::Converged);
             return TerminationStatus::Terminated(TerminationReason::SolverConverged);
         }
@@ -295,6 +367,13 @@ mod tests {
         fn apply(&self, p: &Self::Param) -> Result<Self::Output, argmin::core::Error> {
             Ok(f(p))
         }
+    }
+
+    impl Accuracy for Circle {
+        fn finest(&self) -> f64 {
+            0.0
+        }
+        fn set_accuracy(&self, _: f64) {}
     }
 
     impl Jacobian for Circle {

@@ -83,7 +83,7 @@ pub struct PoleExpansion<T: Scalar> {
 /// multipliers `eta, sigma, pressure`, spontaneous curvature `c0`, keeping `psi` through
 /// `s^series_order` (odd, at most [`MAX_SERIES_ORDER`]).
 ///
-/// Computed order by order ([`super::recursion`]); [`expand_reference`] is the same series by
+/// Computed order by order (module `series::recursion`); [`expand_reference`] is the same series by
 /// the fixed-point passes of the module documentation.
 pub fn expand<T: Scalar>(
     a: T,

@@ -116,6 +116,7 @@ impl ChainSpec<'_> {
         let rule = self.offset_rule();
         let mut segments = Vec::with_capacity(m);
         let mut evaluations = 0;
+        let mut last_step;
         let (s0, truncation);
         // Segment 0, from the pole series.
         if with_derivatives {
@@ -132,6 +133,7 @@ impl ChainSpec<'_> {
             )
             .map_err(|e| self.fail(0, e))?;
             evaluations += shot.rhs_evaluations;
+            last_step = shot.last_step;
             let (end, sens) = unpack(&shot.end);
             // d end / d(a, eta, Sigma, P) through the start state, plus the direct dependence.
             let through_start = sens.fixed_columns::<{ idx::DYNAMIC }>(0)
@@ -166,6 +168,7 @@ impl ChainSpec<'_> {
             )
             .map_err(|e| self.fail(0, e))?;
             evaluations += shot.rhs_evaluations;
+            last_step = shot.last_step;
             segments.push(SegmentEnd {
                 end: shot.end,
                 derivative: None,
@@ -177,16 +180,18 @@ impl ChainSpec<'_> {
             let (from, to) = (self.breakpoints[segment], self.breakpoints[segment + 1]);
             let start = self.start_of(node);
             let (s_start, s_end) = (self.length * from, self.length * to);
+            let settings = self.integrator.starting_with(last_step, s_end - s_start);
             if with_derivatives {
                 let shot = shoot_variational(
                     self.params,
                     pack(&start, &initial_sensitivity()),
                     s_start,
                     s_end,
-                    self.integrator,
+                    &settings,
                 )
                 .map_err(|e| self.fail(segment, e))?;
                 evaluations += shot.rhs_evaluations;
+                last_step = shot.last_step;
                 let (end, sens) = unpack(&shot.end);
                 let mut params = SMatrix::<f64, { idx::LEN }, 3>::zeros();
                 add_direct(&mut params, &sens);
@@ -200,9 +205,10 @@ impl ChainSpec<'_> {
                     }),
                 });
             } else {
-                let shot = shoot(self.params, start, s_start, s_end, self.integrator)
+                let shot = shoot(self.params, start, s_start, s_end, &settings)
                     .map_err(|e| self.fail(segment, e))?;
                 evaluations += shot.rhs_evaluations;
+                last_step = shot.last_step;
                 segments.push(SegmentEnd {
                     end: shot.end,
                     derivative: None,

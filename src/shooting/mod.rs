@@ -80,10 +80,12 @@ pub struct ShootingProblem {
     pub layout: Layout,
     /// Pole offset rule.
     pub offset: OffsetRule,
-    /// Integrator tolerances.
+    /// Integrator tolerances of the converged answer (the finest used).
     pub integrator: IntegratorSettings,
     breakpoints: Vec<f64>,
     work: Cell<Work>,
+    /// Integrator tolerance of the evaluations in progress (at least `integrator.rtol`).
+    accuracy: Cell<f64>,
 }
 
 impl ShootingProblem {
@@ -95,9 +97,20 @@ impl ShootingProblem {
         Self {
             layout,
             offset,
+            accuracy: Cell::new(integrator.rtol),
             integrator,
             breakpoints,
             work: Cell::new(Work::default()),
+        }
+    }
+
+    /// The integrator settings of the evaluations in progress.
+    fn current_integrator(&self) -> IntegratorSettings {
+        let tol = self.accuracy.get().max(self.integrator.rtol);
+        IntegratorSettings {
+            rtol: tol,
+            atol: tol.max(self.integrator.atol),
+            ..self.integrator
         }
     }
 
@@ -106,7 +119,11 @@ impl ShootingProblem {
         self.work.get()
     }
 
-    fn specs<'a>(&'a self, point: &'a Point) -> Vec<ChainSpec<'a>> {
+    fn specs<'a>(
+        &'a self,
+        point: &'a Point,
+        integrator: &'a IntegratorSettings,
+    ) -> Vec<ChainSpec<'a>> {
         let mut specs = vec![ChainSpec {
             pole: "north",
             slope: point.slope,
@@ -114,7 +131,7 @@ impl ShootingProblem {
             length: point.length,
             breakpoints: &self.breakpoints,
             offset: &self.offset,
-            integrator: &self.integrator,
+            integrator,
         }];
         if self.layout.symmetry == Symmetry::None {
             specs.push(ChainSpec {
@@ -165,8 +182,9 @@ impl ShootingProblem {
         } else {
             work.residuals += 1;
         }
+        let integrator = self.current_integrator();
         let result = self
-            .specs(&point)
+            .specs(&point, &integrator)
             .iter()
             .zip(&point.nodes)
             .map(|(spec, nodes)| spec.evaluate(nodes, with_jacobian))
@@ -192,7 +210,7 @@ impl ShootingProblem {
     pub fn record(&self, x: &DVector<f64>) -> Result<Recorded, ShootingError> {
         let point = self.check(x)?;
         let chains = self
-            .specs(&point)
+            .specs(&point, &self.integrator)
             .iter()
             .zip(&point.nodes)
             .map(|(spec, nodes)| spec.record(nodes))
@@ -201,6 +219,16 @@ impl ShootingProblem {
         work.rhs_evaluations += chains.iter().map(|(_, p)| p.rhs_evaluations).sum::<u64>();
         self.work.set(work);
         Ok(Recorded { point, chains })
+    }
+}
+
+impl crate::root::Accuracy for ShootingProblem {
+    fn finest(&self) -> f64 {
+        self.integrator.rtol
+    }
+
+    fn set_accuracy(&self, tolerance: f64) {
+        self.accuracy.set(tolerance.max(self.integrator.rtol));
     }
 }
 
