@@ -1,81 +1,82 @@
-//! Natural-parameter sweep in the pressure along the paper's fixed-length branch, each solve
-//! started from the previous one's unknowns. Prints the scalars at every step.
-//! Usage: cargo run --release --example sweep -- P_START P_END STEPS [SEGMENTS] [TARGETS...]
-//! Targets are printed in full (they are passed through exactly).
+//! A natural-parameter sweep in the pressure along the paper's fixed-length branch (the
+//! meridional length of the free prolate at nu = 0.90), each solve started from the previous
+//! one's unknowns. It is how the deflated branch of Table 1 (rows e to j) was walked through
+//! its folds in nu, and where the four-digit guesses of configs/table1-*.toml come from.
+//!
+//! Usage: cargo run --release --example sweep -- P_START P_END STEPS [SEGMENTS [TARGET...]]
+//! Every step prints its observables; the TARGET pressures (also solved exactly) print with
+//! ten digits.
+
+use nalgebra::DVector;
 use spindle::guess::starting_point;
 use spindle::scene::{Quantity, Scene, Symmetry};
 use spindle::shooting::{Layout, ShootingProblem};
 use spindle::solve::{Run, solve_from};
+use std::process::ExitCode;
 use std::time::Instant;
 
 const LENGTH: f64 = 3.619846757804;
 
-fn main() {
-    let args: Vec<String> = std::env::args().skip(1).collect();
-    let p0: f64 = args[0].parse().unwrap();
-    let p1: f64 = args[1].parse().unwrap();
-    let steps: usize = args[2].parse().unwrap();
-    let segments: usize = args.get(3).map_or(4, |s| s.parse().unwrap());
-    let targets: Vec<f64> = args.iter().skip(4).map(|s| s.parse().unwrap()).collect();
-    let mut list: Vec<(f64, bool)> = (0..=steps)
-        .map(|k| (p0 + (p1 - p0) * k as f64 / steps as f64, false))
-        .collect();
-    list.extend(targets.iter().map(|t| (*t, true)));
-    list.sort_by(|a, b| {
-        if p1 > p0 {
-            a.0.partial_cmp(&b.0).unwrap()
-        } else {
-            b.0.partial_cmp(&a.0).unwrap()
+fn main() -> ExitCode {
+    let args: Vec<f64> = match std::env::args().skip(1).map(|a| a.parse()).collect() {
+        Ok(v) => v,
+        Err(e) => {
+            eprintln!("sweep: arguments must be numbers ({e})");
+            return ExitCode::from(2);
         }
-    });
-    let mut x: Option<nalgebra::DVector<f64>> = None;
-    for (p, is_target) in list {
+    };
+    if args.len() < 3 || args[2] < 1.0 {
+        eprintln!("usage: sweep P_START P_END STEPS [SEGMENTS [TARGET...]]");
+        return ExitCode::from(2);
+    }
+    let (p0, p1, steps) = (args[0], args[1], args[2] as usize);
+    let segments = args.get(3).map_or(8, |s| *s as usize);
+    let mut pressures: Vec<(f64, bool)> = (0..=steps)
+        .map(|k| (p0 + (p1 - p0) * k as f64 / steps as f64, false))
+        .chain(args.iter().skip(4).map(|t| (*t, true)))
+        .collect();
+    let direction = (p1 - p0).signum();
+    pressures.sort_by(|a, b| (direction * a.0).total_cmp(&(direction * b.0)));
+
+    let mut previous: Option<DVector<f64>> = None;
+    for (pressure, target) in pressures {
         let scene = Scene::new(
-            &[(Quantity::Length, LENGTH), (Quantity::Pressure, p)],
+            &[(Quantity::Length, LENGTH), (Quantity::Pressure, pressure)],
             0.0,
             Symmetry::Mirror,
         )
-        .unwrap();
+        .expect("a valid scene");
         let mut run = Run::new(scene.clone());
         run.solver.segments = segments;
         let layout = Layout::new(&scene, segments);
         let problem =
             ShootingProblem::new(layout.clone(), run.solver.offset(), run.solver.integrator());
-        let x0 = x.clone().unwrap_or_else(|| {
+        let x0 = previous.clone().unwrap_or_else(|| {
             layout.encode(&starting_point(&scene, &run.guess, &layout, &problem))
         });
-        let r = solve_from(&run, problem, x0, Instant::now());
-        if !r.converged {
-            println!(
-                "P = {p}: not converged ({:?}, residual {:e})",
-                r.stop, r.residual
+        let report = solve_from(&run, problem, x0, Instant::now());
+        let Some(shape) = report.converged_shape() else {
+            eprintln!(
+                "P = {pressure}: not converged: {}",
+                report.hint.unwrap_or_default()
             );
-            break;
-        }
-        let o = &r.shape.as_ref().unwrap().observables;
-        if is_target {
-            println!(
-                "TARGET P = {p} nu = {:.10} E = {:.10} Sigma = {:.10} h = {:.10} force = {:.10} pole_slope = {:.10} iters {}",
-                o.reduced_volume,
-                o.energy,
-                o.tension,
-                o.height,
-                o.force,
-                o.pole_slope,
-                r.iterations
-            );
-        }
+            return ExitCode::from(1);
+        };
+        let o = &shape.observables;
+        let digits = if target { 10 } else { 4 };
         println!(
-            "P = {p:.4} nu = {:.5} E = {:.4} Sigma = {:.4} h = {:.4} force = {:.4} a = {:.6} eta = {:.6} iters {}",
+            "{}P = {pressure:.4} nu = {:.d$} E = {:.d$} Sigma = {:.d$} h = {:.d$} force = {:.d$} pole_slope = {:.d$} ({} iterations)",
+            if target { "TARGET " } else { "" },
             o.reduced_volume,
             o.energy,
             o.tension,
             o.height,
             o.force,
             o.pole_slope,
-            o.eta,
-            r.iterations
+            report.iterations,
+            d = digits
         );
-        x = Some(r.unknowns.clone());
+        previous = Some(report.unknowns.clone());
     }
+    ExitCode::SUCCESS
 }

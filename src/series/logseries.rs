@@ -112,26 +112,35 @@ impl<T: Scalar> LogSeries<T> {
             .unwrap_or(MAX_ORDER + 1)
     }
 
-    /// `self += factor * other`, in place.
-    pub fn add_scaled(&mut self, other: &Self, factor: T) {
+    /// `self += f(other)` coefficient by coefficient, in place.
+    fn add_mapped(&mut self, other: &Self, f: impl Fn(T) -> T) {
         self.order = self.order.min(other.order);
         for k in 0..=self.order {
             for j in 0..=other.top[k].max(-1) {
                 let j = j as usize;
-                self.add_to(k, j, other.c[k][j] * factor);
+                self.add_to(k, j, f(other.c[k][j]));
             }
         }
     }
 
-    /// `self += factor * other` for a real factor, in place.
-    pub fn add_scaled_f64(&mut self, other: &Self, factor: f64) {
-        self.order = self.order.min(other.order);
+    /// `self = f(self)` coefficient by coefficient, in place.
+    fn map_in_place(&mut self, f: impl Fn(T) -> T) {
         for k in 0..=self.order {
-            for j in 0..=other.top[k].max(-1) {
+            for j in 0..=self.top[k].max(-1) {
                 let j = j as usize;
-                self.add_to(k, j, other.c[k][j] * factor);
+                self.c[k][j] = f(self.c[k][j]);
             }
         }
+    }
+
+    /// `self += factor * other`, in place.
+    pub fn add_scaled(&mut self, other: &Self, factor: T) {
+        self.add_mapped(other, |v| v * factor);
+    }
+
+    /// `self += factor * other` for a real factor, in place.
+    pub fn add_scaled_f64(&mut self, other: &Self, factor: f64) {
+        self.add_mapped(other, |v| v * factor);
     }
 
     /// `self + other`.
@@ -151,24 +160,14 @@ impl<T: Scalar> LogSeries<T> {
     /// `factor * self`.
     pub fn scale(&self, factor: T) -> Self {
         let mut out = *self;
-        for k in 0..=out.order {
-            for j in 0..=out.top[k].max(-1) {
-                let j = j as usize;
-                out.c[k][j] = out.c[k][j] * factor;
-            }
-        }
+        out.scale_in_place(factor);
         out
     }
 
     /// `factor * self` for a real factor.
     pub fn scale_f64(&self, factor: f64) -> Self {
         let mut out = *self;
-        for k in 0..=out.order {
-            for j in 0..=out.top[k].max(-1) {
-                let j = j as usize;
-                out.c[k][j] = out.c[k][j] * factor;
-            }
-        }
+        out.map_in_place(|v| v * factor);
         out
     }
 
@@ -186,12 +185,7 @@ impl<T: Scalar> LogSeries<T> {
 
     /// `self *= factor`, in place.
     pub fn scale_in_place(&mut self, factor: T) {
-        for k in 0..=self.order {
-            for j in 0..=self.top[k].max(-1) {
-                let j = j as usize;
-                self.c[k][j] = self.c[k][j] * factor;
-            }
-        }
+        self.map_in_place(|v| v * factor);
     }
 
     /// Accuracy of the product of `self` and `other` (the big-O rule).

@@ -93,11 +93,16 @@ pub fn expand<T: Scalar>(
     c0: f64,
     series_order: usize,
 ) -> PoleExpansion<T> {
+    check_series_order(series_order);
+    super::recursion::expand_recursive(a, eta, sigma, pressure, c0, series_order)
+}
+
+/// Panics unless `series_order` is odd and supported (configs are checked before this).
+fn check_series_order(series_order: usize) {
     assert!(
         series_order % 2 == 1 && series_order <= MAX_SERIES_ORDER,
         "series order must be odd and at most {MAX_SERIES_ORDER}"
     );
-    super::recursion::expand_recursive(a, eta, sigma, pressure, c0, series_order)
 }
 
 /// The pole expansion by the fixed-point passes of the module documentation, written with the
@@ -110,10 +115,7 @@ pub fn expand_reference<T: Scalar>(
     c0: f64,
     series_order: usize,
 ) -> PoleExpansion<T> {
-    assert!(
-        series_order % 2 == 1 && series_order <= MAX_SERIES_ORDER,
-        "series order must be odd and at most {MAX_SERIES_ORDER}"
-    );
+    check_series_order(series_order);
     let accuracy = series_order + 1;
     let log_coefficient = crate::conventions::pole_log_coefficient(eta);
     let mut psi = LogSeries::zero(2);

@@ -15,6 +15,14 @@ use crate::model::{Parameters, State, idx, rhs};
 use crate::series::{OffsetRule, pole_start, pole_start_value};
 use nalgebra::SMatrix;
 
+/// A shot's end, with its sensitivity when asked for.
+struct Leg {
+    end: State,
+    sensitivity: Option<Sensitivity>,
+    last_step: f64,
+    evaluations: u64,
+}
+
 /// Derivatives of a segment end.
 #[derive(Clone, Copy, Debug)]
 pub struct SegmentDerivative {
@@ -105,6 +113,43 @@ impl ChainSpec<'_> {
         }
     }
 
+    /// One shot from `start` over `[s_start, s_end]`, with its sensitivity if asked.
+    fn leg(
+        &self,
+        segment: usize,
+        start: &State,
+        (s_start, s_end): (f64, f64),
+        settings: &IntegratorSettings,
+        with_derivatives: bool,
+    ) -> Result<Leg, ChainError> {
+        let fail = |e| self.fail(segment, e);
+        if with_derivatives {
+            let shot = shoot_variational(
+                self.params,
+                pack(start, &initial_sensitivity()),
+                s_start,
+                s_end,
+                settings,
+            )
+            .map_err(fail)?;
+            let (end, sens) = unpack(&shot.end);
+            Ok(Leg {
+                end,
+                sensitivity: Some(sens),
+                last_step: shot.last_step,
+                evaluations: shot.rhs_evaluations,
+            })
+        } else {
+            let shot = shoot(self.params, *start, s_start, s_end, settings).map_err(fail)?;
+            Ok(Leg {
+                end: shot.end,
+                sensitivity: None,
+                last_step: shot.last_step,
+                evaluations: shot.rhs_evaluations,
+            })
+        }
+    }
+
     /// Integrates the chain through `nodes` (one per segment after the first).
     pub fn evaluate(
         &self,
@@ -114,106 +159,79 @@ impl ChainSpec<'_> {
         let m = self.breakpoints.len() - 1;
         debug_assert_eq!(nodes.len(), m - 1);
         let rule = self.offset_rule();
-        let mut segments = Vec::with_capacity(m);
-        let mut evaluations = 0;
-        let mut last_step;
-        let (s0, truncation);
-        // Segment 0, from the pole series.
-        if with_derivatives {
+        // Segment 0, from the pole series (with its derivatives in (a, eta, Sigma, P) if asked).
+        let (s0, state, start_jacobian, truncation) = if with_derivatives {
             let start = pole_start(self.slope, self.params, &rule);
-            s0 = start.s0;
-            truncation = start.truncation;
-            let y0 = pack(&start.state, &initial_sensitivity());
-            let shot = shoot_variational(
-                self.params,
-                y0,
-                s0,
-                self.length * self.breakpoints[1],
-                self.integrator,
+            (
+                start.s0,
+                start.state,
+                Some(start.jacobian),
+                start.truncation,
             )
-            .map_err(|e| self.fail(0, e))?;
-            evaluations += shot.rhs_evaluations;
-            last_step = shot.last_step;
-            let (end, sens) = unpack(&shot.end);
-            // d end / d(a, eta, Sigma, P) through the start state, plus the direct dependence.
-            let through_start = sens.fixed_columns::<{ idx::DYNAMIC }>(0)
-                * start.jacobian.fixed_rows::<{ idx::DYNAMIC }>(0);
-            let mut total = through_start;
-            for row in idx::DYNAMIC..idx::LEN {
-                for col in 0..4 {
-                    total[(row, col)] += start.jacobian[(row, col)];
+        } else {
+            let (s0, state) = pole_start_value(self.slope, self.params, &rule);
+            (s0, state, None, f64::NAN)
+        };
+        let first = self.leg(
+            0,
+            &state,
+            (s0, self.length * self.breakpoints[1]),
+            self.integrator,
+            with_derivatives,
+        )?;
+        let mut evaluations = first.evaluations;
+        let mut last_step = first.last_step;
+        let mut segments = Vec::with_capacity(m);
+        segments.push(SegmentEnd {
+            end: first.end,
+            derivative: first.sensitivity.zip(start_jacobian).map(|(sens, jac)| {
+                // d end / d(a, eta, Sigma, P) through the start state (whose quadratures pass
+                // straight through), plus the direct dependence on (eta, Sigma, P).
+                let mut total = sens.fixed_columns::<{ idx::DYNAMIC }>(0)
+                    * jac.fixed_rows::<{ idx::DYNAMIC }>(0);
+                for row in idx::DYNAMIC..idx::LEN {
+                    for col in 0..4 {
+                        total[(row, col)] += jac[(row, col)];
+                    }
                 }
-            }
-            let mut params = total.fixed_columns::<3>(1).into_owned();
-            add_direct(&mut params, &sens);
-            segments.push(SegmentEnd {
-                end,
-                derivative: Some(SegmentDerivative {
+                let mut params = total.fixed_columns::<3>(1).into_owned();
+                add_direct(&mut params, &sens);
+                SegmentDerivative {
                     start: SMatrix::zeros(),
                     slope: total.column(0).into_owned(),
                     params,
-                    length: rhs(&end, self.params) * self.breakpoints[1],
-                }),
-            });
-        } else {
-            let (offset, state) = pole_start_value(self.slope, self.params, &rule);
-            s0 = offset;
-            truncation = f64::NAN;
-            let shot = shoot(
-                self.params,
-                state,
-                s0,
-                self.length * self.breakpoints[1],
-                self.integrator,
-            )
-            .map_err(|e| self.fail(0, e))?;
-            evaluations += shot.rhs_evaluations;
-            last_step = shot.last_step;
-            segments.push(SegmentEnd {
-                end: shot.end,
-                derivative: None,
-            });
-        }
-        // Segments 1.., from the nodes.
+                    length: rhs(&first.end, self.params) * self.breakpoints[1],
+                }
+            }),
+        });
+        // Segments 1.., from the nodes, each starting with the step its predecessor ended on.
         for (i, node) in nodes.iter().enumerate() {
             let segment = i + 1;
             let (from, to) = (self.breakpoints[segment], self.breakpoints[segment + 1]);
-            let start = self.start_of(node);
-            let (s_start, s_end) = (self.length * from, self.length * to);
-            let settings = self.integrator.starting_with(last_step, s_end - s_start);
-            if with_derivatives {
-                let shot = shoot_variational(
-                    self.params,
-                    pack(&start, &initial_sensitivity()),
-                    s_start,
-                    s_end,
-                    &settings,
-                )
-                .map_err(|e| self.fail(segment, e))?;
-                evaluations += shot.rhs_evaluations;
-                last_step = shot.last_step;
-                let (end, sens) = unpack(&shot.end);
-                let mut params = SMatrix::<f64, { idx::LEN }, 3>::zeros();
-                add_direct(&mut params, &sens);
-                segments.push(SegmentEnd {
-                    end,
-                    derivative: Some(SegmentDerivative {
+            let span = (self.length * from, self.length * to);
+            let settings = self.integrator.starting_with(last_step, span.1 - span.0);
+            let leg = self.leg(
+                segment,
+                &self.start_of(node),
+                span,
+                &settings,
+                with_derivatives,
+            )?;
+            evaluations += leg.evaluations;
+            last_step = leg.last_step;
+            segments.push(SegmentEnd {
+                end: leg.end,
+                derivative: leg.sensitivity.map(|sens| {
+                    let mut params = SMatrix::<f64, { idx::LEN }, 3>::zeros();
+                    add_direct(&mut params, &sens);
+                    SegmentDerivative {
                         start: sens.fixed_columns::<{ idx::DYNAMIC }>(0).into_owned(),
                         slope: State::zeros(),
                         params,
-                        length: rhs(&end, self.params) * (to - from),
-                    }),
-                });
-            } else {
-                let shot = shoot(self.params, start, s_start, s_end, &settings)
-                    .map_err(|e| self.fail(segment, e))?;
-                evaluations += shot.rhs_evaluations;
-                last_step = shot.last_step;
-                segments.push(SegmentEnd {
-                    end: shot.end,
-                    derivative: None,
-                });
-            }
+                        length: rhs(&leg.end, self.params) * (to - from),
+                    }
+                }),
+            });
         }
         Ok(Chain {
             s0,
