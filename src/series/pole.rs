@@ -588,6 +588,17 @@ mod tests {
             let missing = C0 * (C0 - A - ETA / 2.0) + C0 * ETA / 2.0 * (ln_s + 1.0);
             assert_relative_eq!(exact - paper_gamma_s, missing, max_relative = 1e-3);
             assert!((exact - paper_gamma_s).abs() > 0.5);
+            // The Hamiltonian tells the same: with the paper's gamma it is O(s) at the pole
+            // (Ham = gamma cos psi + ... there), with ours it vanishes to the series' order.
+            let mut paper_state = y;
+            paper_state[idx::GAMMA] = paper_gamma0 * s + paper_gamma1 * s * ln_s;
+            let paper_ham = hamiltonian(&paper_state, &params());
+            let our_ham = hamiltonian(&y, &params());
+            assert!(
+                paper_ham.abs() > 0.1 * s,
+                "paper: Ham = {paper_ham:e} at s = {s}"
+            );
+            assert!(our_ham.abs() < 1e-12, "ours: Ham = {our_ham:e} at s = {s}");
         }
     }
 

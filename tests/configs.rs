@@ -1,0 +1,31 @@
+//! Every config shipped in `configs/` parses, converges, and keeps the Hamiltonian at zero
+//! along the whole solution (it is conserved by the equations and zero at the poles).
+
+mod common;
+
+#[test]
+fn every_config_converges_with_zero_hamiltonian() {
+    let dir = common::root().join("configs");
+    let mut names: Vec<_> = std::fs::read_dir(&dir)
+        .unwrap()
+        .map(|e| e.unwrap().path())
+        .filter(|p| p.extension().is_some_and(|e| e == "toml"))
+        .collect();
+    names.sort();
+    assert!(names.len() >= 16, "{names:?}");
+    for path in names {
+        let run = spindle::config::load(&path).unwrap_or_else(|e| panic!("{e}"));
+        let report = spindle::solve::solve(&run);
+        assert!(report.converged, "{}: {:?}", path.display(), report.hint);
+        let shape = report.converged_shape().unwrap();
+        let o = &shape.observables;
+        assert!(
+            o.hamiltonian_max < 1e-9 * (1.0 + o.tension.abs() + o.pressure.abs()),
+            "{}: max |Ham| = {:e}",
+            path.display(),
+            o.hamiltonian_max
+        );
+        assert!((o.area / (4.0 * std::f64::consts::PI) - 1.0).abs() < 1e-9);
+        assert!(report.residual <= run.solver.tolerance);
+    }
+}
