@@ -6,7 +6,7 @@ Run from the repository root:
 
     python3 validation/series_reference/pole_series.py
 
-(needs sympy + mpmath; about a minute).  It writes
+(needs sympy >= 1.12 + mpmath; about 9 minutes on one core).  It writes
 ``validation/series_reference/pole_series_reference.json`` next to itself and
 prints the symbolic coefficients, the log-power table and the residual checks.
 
@@ -36,6 +36,8 @@ claim rather than assume it):
     in s^2*(E1) must vanish identically in L -> linear system for c_j (checked
     to be linear, consistent and of full rank; at k = 1 the L^0 coefficient is
     the free constant a, which is the only kernel direction).
+(At k = 1, r = s + O(s^3) is used; r_1 = 1 is forced because d/ds[s p(L)] =
+p + p' = cos(0) = 1 has p = 1 as its only polynomial solution.)
 After psi through s^7 is known, gamma, r, z, A, V, E are obtained by the
 quadratures to the maximal order fixed by psi through s^7.
 
@@ -43,7 +45,9 @@ Checks: dHam/ds = 0 identically under E1-E3; the truncated series are
 substituted back into E1, E2, E3 and Ham (as exact finite sums) and the
 leading non-vanishing order of every residual is reported; finally, for each
 parameter set the ODE is integrated numerically (mpmath Taylor integrator)
-from s0 = 1e-3 and compared with the series at s = 0.01 and 0.05.
+from s0 = 1e-3 and compared with the series at s = 0.01 and 0.05 (and the
+symbolic coefficients evaluated at each parameter set are checked to equal,
+exactly, those of the same recursion run with numbers through s^13).
 """
 
 import json
@@ -60,7 +64,8 @@ PARAMS = (a, eta, Sigma, P, C0)
 
 K_PSI = 7          # psi is derived through s^7 (by definition of the task)
 JEXTRA = 3         # ansatz for psi_k allows L powers up to k + JEXTRA
-CHECK_PREC = 11    # orders carried when substituting truncated series back
+CHECK_PREC = 11    # truncated series are regarded as exact through s^CHECK_PREC
+                   # when substituted back (enough to expose every leading residual)
 
 
 # --------------------------------------------------------------------------
@@ -219,17 +224,35 @@ def _power_series(f, coeffs, target):
     return LS(res.t, target)
 
 
+_CACHE = {}
+
+
+def _cached(fun):
+    """memoise sin/cos/1/(1+x) per series object (the object is kept alive in
+    the cache, so its id cannot be reused)."""
+    def wrapper(f):
+        key = (fun.__name__, id(f), RING is None)
+        if key not in _CACHE:
+            _CACHE[key] = (f, fun(f))
+        return _CACHE[key][1]
+    wrapper.__name__ = fun.__name__
+    return wrapper
+
+
+@_cached
 def ls_sin(f, nmax=60):
     return _power_series(f, {n: sp.Integer(-1) ** ((n - 1) // 2) / sp.factorial(n)
                              for n in range(1, nmax, 2)}, f.prec)
 
 
+@_cached
 def ls_cos(f, nmax=60):
     # cos f = 1 - f^2/2 + ...: exact through f.prec + val(f)
     return _power_series(f, {n: sp.Integer(-1) ** (n // 2) / sp.factorial(n)
                              for n in range(0, nmax, 2)}, f.prec + f.val())
 
 
+@_cached
 def ls_inv1p(rho, nmax=60):
     """1/(1+rho), val(rho) >= 1."""
     return _power_series(rho, {n: sp.Integer(-1) ** n for n in range(0, nmax)}, rho.prec)
@@ -499,6 +522,12 @@ def main():
         assert all(k % 2 == par for k in S[n].orders()), ("parity", n)
     print("parity claims verified (psi, gamma, r odd; z, A, V, E even)")
 
+    leading_sym = {}
+    for n, k in [("psi", 1), ("psi", 3), ("gamma", 1), ("gamma", 3), ("r", 3), ("z", 2),
+                 ("area", 2), ("volume", 4), ("energy", 2)]:
+        poly = sp.Poly(S[n].coeff_poly(k, Lsym), Lsym)
+        leading_sym["%s_%d" % (n, k)] = {
+            "L^%d" % m[0]: str(sp.factor(c)) for m, c in zip(poly.monoms(), poly.coeffs())}
     print("\nsymbolic coefficients (polynomials in L = ln s):")
     sym_out = {}
     for n in NAMES:
@@ -519,7 +548,7 @@ def main():
     residuals = {}
     use_ring(True)
     for sch, tr in schemes.items():
-        T = {n: to_ring(S[n].truncated(tr[n], CHECK_PREC + 2)) for n in NAMES}
+        T = {n: to_ring(S[n].truncated(tr[n], CHECK_PREC)) for n in NAMES}
         R = {
             "E1 (psi_ss - rhs)": E1_residual(T["psi"], T["gamma"], T["r"]),
             "E2 (gamma_s - rhs)": E2_residual(T["psi"], T["gamma"], T["r"]),
@@ -571,6 +600,7 @@ def main():
         "exact_orders_available": precs,
         "max_log_power": {n: {str(k): j for k, j in table[n].items()} for n in NAMES},
         "residual_leading_orders": residuals,
+        "leading_symbolic": leading_sym,
         "symbolic_coefficients": {n: {str(k): v for k, v in sym_out[n].items()} for n in NAMES},
         "cases": [],
     }
@@ -623,6 +653,15 @@ def main():
         psi_hi = solve_psi(kx, params=sub, verbose=False)
         Shi = {n: ser.subs(sub) for n, ser in all_series(psi_hi).items()}
         hi = {n: Shi[n].t for n in NAMES}
+        # the symbolic coefficients, evaluated at this parameter set, must
+        # coincide exactly with the ones of the numeric recursion
+        for n in NAMES:
+            kmax = schemes["maximal"][n]
+            lo = {key: c for key, c in hi[n].items() if key[0] <= kmax}
+            assert set(lo) == set(case["_exact"][n]), (idx, n)
+            for key, c in lo.items():
+                assert sp.simplify(c - case["_exact"][n][key]) == 0, (idx, n, key)
+        print("  case %d: symbolic coefficients == numeric recursion (exact)" % idx)
         sols = ode_check(case, hi, 1e-3, [0.01, 0.05])
         mp.mp.dps = 30
         row = {"case": idx}
@@ -636,9 +675,14 @@ def main():
             for nm in NAMES:
                 hi_vals[nm] = sum(coef_num(c) * mp.mpf(s) ** k * L ** j
                                   for (k, j), c in hi[nm].items() if k <= Shi[nm].prec)
+            hi_vals["psi_s"] = sum(coef_num(c) * (k * mp.mpf(s) ** (k - 1) * L ** j +
+                                                  j * mp.mpf(s) ** (k - 1) * L ** (j - 1))
+                                   for (k, j), c in hi["psi"].items()
+                                   if k <= Shi["psi"].prec)
             diffs_hi = {nm: float(abs(y[i] - hi_vals[nm])) for i, nm in enumerate(names8)
                         if nm in hi_vals}
-            row["s=%g" % s] = {"|ode - series(maximal)|": diffs,
+            row["s=%g" % s] = {"ode_values": {nm: float(y[i]) for i, nm in enumerate(names8)},
+                               "|ode - series(maximal)|": diffs,
                                "|ode - series(order %d psi)|" % kx: diffs_hi}
             print("  case %d s=%g  max|ode-series7| = %.3e   max|ode-series13| = %.3e"
                   % (idx, s, max(diffs.values()), max(diffs_hi.values())), flush=True)
@@ -647,7 +691,9 @@ def main():
         "method": ("numeric series with psi through s^13 (same recursion, parameters "
                    "substituted) gives initial data at s0 = 1e-3; mpmath.odefun (Taylor, "
                    "tol 1e-25, 30 digits) integrates E1-E3 + quadratures to s = 0.01, 0.05; "
-                   "differences from the s^7 series (maximal scheme) and the s^13 series"),
+                   "'ode_values' is that numerical solution (accurate to ~1e-20, it is the TRUE "
+                   "solution, not a truncated series); differences from the s^7 series "
+                   "(maximal scheme) and from the s^13 series are listed"),
         "results": xcheck,
     }
     for case in CASES:
