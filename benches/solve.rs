@@ -43,7 +43,7 @@ fn kernels(c: &mut Criterion) {
         s_max: 0.1,
     };
     let settings = IntegratorSettings::with_tolerance(1e-10);
-    let (s0, y0) = pole_start_value(a, &p, &rule);
+    let (s0, y0, _truncation) = pole_start_value(a, &p, &rule);
     c.bench_function("one pole-to-equator shot (8 states, 1e-10)", |b| {
         b.iter(|| black_box(shoot(&p, y0, s0, length / 2.0, &settings).unwrap()))
     });

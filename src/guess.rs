@@ -327,6 +327,7 @@ fn scalars(scene: &Scene, guess: &Guess) -> (Point, Spheroid) {
             pressure,
             c0,
         },
+        tension_split: 0.0,
         length,
         nodes: Vec::new(),
     };

@@ -39,6 +39,12 @@ pub struct Observables {
     pub pole_offset: f64,
     /// The same at the south pole, for `symmetry = "none"`.
     pub pole_offset_south: Option<f64>,
+    /// The pole series' truncation estimate at the offset (the larger of the two poles);
+    /// a solve counts as converged only if it is within the tolerance.
+    pub pole_truncation: f64,
+    /// For `symmetry = "none"`: the south chain's tension offset, zero at a solution (a
+    /// diagnostic of the matching; see `shooting::Unknown::TensionSplit`).
+    pub tension_split: Option<f64>,
 }
 
 /// One point of the contour.
@@ -96,12 +102,9 @@ pub fn shape(recorded: &Recorded, symmetry: Symmetry) -> Shape {
     let ends: Vec<&State> = recorded
         .chains
         .iter()
-        .map(|(_, p)| p.states.last().expect("recorded chains have samples"))
+        .map(|c| c.path.states.last().expect("recorded chains have samples"))
         .collect();
-    let halves = match symmetry {
-        Symmetry::Mirror => 2.0,
-        Symmetry::None => 1.0,
-    };
+    let halves = symmetry.copies();
     let total = |c: usize| halves * ends.iter().map(|e| e[c]).sum::<f64>();
     let area = total(idx::AREA);
     let volume = total(idx::VOLUME);
@@ -109,13 +112,13 @@ pub fn shape(recorded: &Recorded, symmetry: Symmetry) -> Shape {
     let hamiltonian_max = recorded
         .chains
         .iter()
-        .flat_map(|(_, p)| p.states.iter())
+        .flat_map(|c| c.path.states.iter())
         .map(|y| hamiltonian(y, &point.params).abs())
         .fold(0.0f64, f64::max);
     let length = point.length;
 
     // North half: z measured from the south pole is height + z_rel.
-    let (_, north) = &recorded.chains[0];
+    let north = &recorded.chains[0].path;
     let mut contour: Vec<ContourPoint> = north
         .s
         .iter()
@@ -125,7 +128,7 @@ pub fn shape(recorded: &Recorded, symmetry: Symmetry) -> Shape {
     // South half: the mirror image of the north chain, or the south chain, in s = L - sigma.
     let south = match symmetry {
         Symmetry::Mirror => north,
-        Symmetry::None => &recorded.chains[1].1,
+        Symmetry::None => &recorded.chains[1].path,
     };
     let mut back: Vec<ContourPoint> = south
         .s
@@ -137,7 +140,12 @@ pub fn shape(recorded: &Recorded, symmetry: Symmetry) -> Shape {
         .collect();
     contour.append(&mut back);
 
-    let south_chain = (symmetry == Symmetry::None).then(|| recorded.chains[1].0);
+    let south_chain = (symmetry == Symmetry::None).then(|| recorded.chains[1].s0);
+    let truncation = recorded
+        .chains
+        .iter()
+        .map(|c| c.truncation)
+        .fold(0.0f64, f64::max);
     Shape {
         observables: Observables {
             reduced_volume: reduced_volume(area, volume),
@@ -152,8 +160,10 @@ pub fn shape(recorded: &Recorded, symmetry: Symmetry) -> Shape {
             energy: total(idx::ENERGY),
             area,
             hamiltonian_max,
-            pole_offset: recorded.chains[0].0,
+            pole_offset: recorded.chains[0].s0,
+            pole_truncation: truncation,
             pole_offset_south: south_chain,
+            tension_split: south_chain.map(|_| point.tension_split),
         },
         contour,
     }
@@ -174,6 +184,7 @@ pub fn all_finite(shape: &Shape) -> bool {
         o.area,
         o.hamiltonian_max,
         o.pole_offset,
+        o.pole_truncation,
     ]
     .iter()
     .all(|v| v.is_finite())

@@ -17,7 +17,7 @@ pub enum OutputError {
     #[error("the solve did not converge; no output written")]
     NotConverged,
     /// A file system error.
-    #[error("cannot write {path}: {source}")]
+    #[error("cannot write {path}")]
     Io {
         /// The path being written.
         path: PathBuf,
@@ -55,7 +55,7 @@ pub struct PreviousShape {
 #[derive(Debug, thiserror::Error)]
 pub enum ReadError {
     /// A file could not be read.
-    #[error("cannot read {path}: {source}")]
+    #[error("cannot read {path}")]
     Io {
         /// The file.
         path: PathBuf,

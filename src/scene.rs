@@ -76,6 +76,16 @@ pub enum Symmetry {
     None,
 }
 
+impl Symmetry {
+    /// How many times the integrated chains cover the contour: a mirror chain is half of it.
+    pub fn copies(self) -> f64 {
+        match self {
+            Symmetry::Mirror => 2.0,
+            Symmetry::None => 1.0,
+        }
+    }
+}
+
 /// A rejected scene, with the field to change.
 #[derive(Clone, Debug, PartialEq, thiserror::Error)]
 pub enum SceneError {
@@ -116,6 +126,14 @@ pub enum SceneError {
     /// A scene with no solution at all.
     #[error("{0}")]
     Impossible(String),
+    /// A length no closed shape of area `4 pi` can have.
+    #[error(
+        "length = {0} is too short: a closed shape of area 4 pi has a meridian of at least 2 sqrt 2 = 2.828427 (the flat double disc); raise length"
+    )]
+    TooShort(f64),
+    /// The same quantity given twice.
+    #[error("{0} is given twice")]
+    Duplicate(Quantity),
 }
 
 /// The fixed quantities and material of a run, checked.
@@ -133,7 +151,9 @@ impl Scene {
     pub fn new(fixed: &[(Quantity, f64)], c0: f64, symmetry: Symmetry) -> Result<Self, SceneError> {
         let mut fixed = fixed.to_vec();
         fixed.sort_by_key(|(q, _)| *q);
-        fixed.dedup_by_key(|(q, _)| *q);
+        if let Some(w) = fixed.windows(2).find(|w| w[0].0 == w[1].0) {
+            return Err(SceneError::Duplicate(w[0].0));
+        }
         if fixed.len() != 2 {
             let given: Vec<&str> = fixed.iter().map(|(q, _)| q.key()).collect();
             return Err(SceneError::WrongCount {
@@ -177,6 +197,13 @@ impl Scene {
                         value: v,
                     });
                 }
+            }
+        }
+        // r <= min(s, L - s) bounds the area by pi L^2 / 2, so area 4 pi needs L >= 2 sqrt 2.
+        if let Some(length) = scene.get(Quantity::Length) {
+            let shortest = 2.0 * std::f64::consts::SQRT_2;
+            if length < shortest {
+                return Err(SceneError::TooShort(length));
             }
         }
         scene.check_sphere()?;

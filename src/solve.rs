@@ -173,7 +173,7 @@ pub fn solve_from(
             };
         }
     };
-    let stop = match (solver.stop_reason(), state.get_termination_status()) {
+    let mut stop = match (solver.stop_reason(), state.get_termination_status()) {
         (Some(reason), _) => reason.clone(),
         (None, TerminationStatus::Terminated(TerminationReason::MaxItersReached)) => {
             StopReason::MaxIterations
@@ -188,8 +188,25 @@ pub fn solve_from(
         .ok()
         .map(|r| shape(&r, run.scene.symmetry))
         .filter(all_finite);
+    // A converged residual means nothing if the series the shots start from is off.
+    if let Some(s) = &shape {
+        if stop == StopReason::Converged && s.observables.pole_truncation > run.solver.tolerance {
+            stop = StopReason::PoleSeriesInaccurate;
+        }
+    }
     let converged = stop == StopReason::Converged && shape.is_some();
-    let hint = (!converged).then(|| hint(&stop, residual, solver.last_failure.as_deref(), run));
+    let truncation = shape
+        .as_ref()
+        .map(|s| (s.observables.pole_offset, s.observables.pole_truncation));
+    let hint = (!converged).then(|| {
+        hint(
+            &stop,
+            residual,
+            solver.last_failure.as_deref(),
+            truncation,
+            run,
+        )
+    });
     SolveReport {
         converged,
         stop,
@@ -207,20 +224,34 @@ pub fn solve_from(
     }
 }
 
-fn hint(stop: &StopReason, residual: f64, failure: Option<&str>, run: &Run) -> String {
+fn hint(
+    stop: &StopReason,
+    residual: f64,
+    failure: Option<&str>,
+    truncation: Option<(f64, f64)>,
+    run: &Run,
+) -> String {
     let cause = failure
         .map(|f| format!(" (last failure: {f})"))
         .unwrap_or_default();
     let what = match stop {
         StopReason::Converged => "the converged shape could not be integrated for output".into(),
         StopReason::StartFailed => format!(
-            "the starting guess could not be integrated{cause}; give [guess] values closer to a solution (pole_slope, tension, pressure, length), or profile = \"spheroid\""
+            "{}; give [guess] values closer to a solution (pole_slope, tension, pressure, length), or another profile",
+            failure.unwrap_or("no details")
         ),
-        StopReason::SingularJacobian => "the Jacobian is singular: the fixed quantities may not determine the shape (for example nu = 1 admits the sphere with any tension)".into(),
+        StopReason::SingularJacobian => "the Jacobian is singular: the fixed quantities may not determine the shape here (a bifurcation point, or nu = 1, which admits the sphere with any tension)".into(),
         StopReason::LineSearchFailed | StopReason::MaxIterations => format!(
-            "Newton stalled at residual {residual:.3e}{cause}; start closer (set [guess] from a nearby converged run, with profile = \"shooting\"), or raise solver.segments (now {})",
+            "Newton stalled at residual {residual:.3e}{cause}; start closer (guess.from = the --out directory of a nearby converged run), or raise solver.segments (now {})",
             run.solver.segments
         ),
+        StopReason::PoleSeriesInaccurate => {
+            let (s0, error) = truncation.unwrap_or((f64::NAN, f64::NAN));
+            format!(
+                "its truncation error at s0 = {s0:.3e} is about {error:.2e}, above the tolerance {:.0e}; lower solver.pole_offset, raise solver.series_order, or remove pole_offset to let spindle choose s0",
+                run.solver.tolerance
+            )
+        }
     };
     format!("{}: {what}", stop.describe())
 }

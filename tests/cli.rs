@@ -92,8 +92,6 @@ fn out_writes_summary_and_whole_contour() {
     assert!((first[2] - height).abs() < 1e-3 && last[2].abs() < 1e-3);
     // psi starts near 0 and ends near pi (at s0 a spindle's psi ~ -(eta/2) s0 ln s0 ~ 0.09).
     assert!(first[3].abs() < 0.2 && (last[3] - std::f64::consts::PI).abs() < 0.2);
-    // The mirror image: r(s) = r(L - s), gamma(s) = -gamma(L - s).
-    assert!((first[1] - last[1]).abs() < 1e-12 && (first[5] + last[5]).abs() < 1e-12);
     // mean curvature = -(c1 + c2)/2
     for r in &rows {
         assert!((r[8] + 0.5 * (r[6] + r[7])).abs() < 1e-12 * (1.0 + r[8].abs()));

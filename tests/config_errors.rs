@@ -199,3 +199,39 @@ fn a_valid_config_with_every_section_parses() {
     assert_eq!(run.guess.pole_slope_south, Some(2.0));
     assert_eq!(run.scene.c0, 0.5);
 }
+
+#[test]
+fn offsets_and_lengths_that_cannot_work() {
+    for (text, field, needle) in [
+        (
+            "[fixed]\nreduced_volume = 0.9\nforce = 0\n[solver]\nsegments = 8\npole_offset = 0.1\n",
+            "solver.pole_offset",
+            "fewer segments",
+        ),
+        (
+            "[fixed]\nlength = 2.5\npressure = 1\n",
+            "fixed.length",
+            "2 sqrt 2",
+        ),
+    ] {
+        let (message, located) = error(text);
+        assert_eq!(
+            located.map(|(_, f)| f),
+            Some(field.to_string()),
+            "{message}"
+        );
+        assert!(message.contains(needle), "{message}");
+    }
+}
+
+#[test]
+fn a_quantity_given_twice_is_refused_by_the_library() {
+    use spindle::scene::{Quantity, Scene, SceneError, Symmetry};
+    let e = Scene::new(
+        &[(Quantity::Force, 0.0), (Quantity::Force, 1.0)],
+        0.0,
+        Symmetry::Mirror,
+    )
+    .unwrap_err();
+    assert_eq!(e, SceneError::Duplicate(Quantity::Force));
+}

@@ -19,12 +19,15 @@ fn every_config_converges_with_zero_hamiltonian() {
         assert!(report.converged, "{}: {:?}", path.display(), report.hint);
         let shape = report.converged_shape().unwrap();
         let o = &shape.observables;
+        // Ham is conserved to the integrator's accuracy along each segment, and its jumps at
+        // the nodes are bounded by the converged residual.
         assert!(
-            o.hamiltonian_max < 1e-9 * (1.0 + o.tension.abs() + o.pressure.abs()),
+            o.hamiltonian_max < 10.0 * run.solver.tolerance,
             "{}: max |Ham| = {:e}",
             path.display(),
             o.hamiltonian_max
         );
+        assert!(o.pole_truncation <= run.solver.tolerance);
         assert!((o.area / (4.0 * std::f64::consts::PI) - 1.0).abs() < 1e-9);
         assert!(report.residual <= run.solver.tolerance);
     }

@@ -38,7 +38,7 @@ fn refined(run: &Run, tolerance: f64, segments: usize, order: usize) -> Run {
 
 #[test]
 fn table_rows_are_converged() {
-    for row in ["b", "c", "e"] {
+    for row in ["a", "b", "c", "e"] {
         let run = config(&format!("table1-{row}"));
         let base = observables(&run);
         let fine = observables(&refined(&run, 1e-12, 2 * run.solver.segments, 5));
@@ -66,15 +66,20 @@ fn pole_offset_does_not_move_the_answer() {
         r.solver.pole_offset = Some(s0 * factor);
         close(&auto.1, &observables(&r), 5e-10, &format!("s0 x {factor}"));
     }
-    // A one-term series (psi = a s - (eta/2) s ln s) at a small enough offset agrees too, at
-    // its own accuracy.
+    // A one-term series (psi = a s - (eta/2) s ln s) close enough to the pole agrees too; a
+    // fixed offset too far out for the series is refused as not converged.
     let mut r = run.clone();
     r.solver.series_order = 1;
-    r.solver.pole_offset = Some(1e-4);
+    r.solver.pole_offset = Some(3e-7);
     close(
         &auto.1,
         &observables(&r),
-        1e-6,
-        "one-term series at s0 = 1e-4",
+        1e-10,
+        "one-term series at s0 = 3e-7",
     );
+    r.solver.pole_offset = Some(1e-5);
+    let report = spindle::solve::solve(&r);
+    assert!(!report.converged);
+    assert_eq!(report.stop, spindle::root::StopReason::PoleSeriesInaccurate);
+    assert!(report.hint.unwrap().contains("pole_offset"));
 }

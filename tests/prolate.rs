@@ -80,3 +80,25 @@ fn newton_converges_quadratically() {
         report.dampings
     );
 }
+
+#[test]
+fn a_start_at_the_root_is_accepted_at_once() {
+    // A converged shape fed back as the start (as a continuation corrector would) converges
+    // without a Newton step, instead of failing its line search at round-off.
+    let run = default_run();
+    let (first, _) = solved(&run);
+    let layout = spindle::shooting::Layout::new(&run.scene, run.solver.segments);
+    let problem = spindle::shooting::ShootingProblem::new(
+        layout,
+        run.solver.offset(),
+        run.solver.integrator(),
+    );
+    let again = spindle::solve::solve_from(
+        &run,
+        problem,
+        first.unknowns.clone(),
+        std::time::Instant::now(),
+    );
+    assert!(again.converged, "{:?}", again.hint);
+    assert_eq!(again.iterations, 0);
+}

@@ -64,3 +64,44 @@ fn an_up_down_asymmetric_shape() {
     .1;
     assert!(o.energy > symmetric.energy);
 }
+
+/// Re-integrates the written contour between consecutive rows: every row must follow from the
+/// one before by the shape equations, also across the matching point at L/2 (where a
+/// mismatched pair of chains would show a jump).
+fn assert_contour_is_one_solution(name: &str) {
+    let run = config(name);
+    let (report, o) = solved(&run);
+    let contour = &report.shape.as_ref().unwrap().contour;
+    let params = spindle::model::Parameters {
+        eta: o.eta,
+        sigma: o.tension,
+        pressure: o.pressure,
+        c0: run.scene.c0,
+    };
+    let settings = spindle::integrate::IntegratorSettings::with_tolerance(1e-13);
+    let mut worst: f64 = 0.0;
+    for w in contour.windows(2) {
+        let mut y = spindle::model::State::zeros();
+        y[0] = w[0].psi;
+        y[1] = w[0].psi_s;
+        y[2] = w[0].gamma;
+        y[3] = w[0].r;
+        let end = spindle::integrate::shoot(&params, y, w[0].s, w[1].s, &settings)
+            .unwrap()
+            .end;
+        for (c, value) in [w[1].psi, w[1].psi_s, w[1].gamma, w[1].r]
+            .into_iter()
+            .enumerate()
+        {
+            worst = worst.max((end[c] - value).abs() / (1.0 + value.abs()));
+        }
+    }
+    assert!(worst < 1e-8, "{name}: largest jump between rows {worst:e}");
+}
+
+#[test]
+fn written_contours_are_continuous_solutions() {
+    for name in ["asymmetric", "table1-c", "prolate-0.90"] {
+        assert_contour_is_one_solution(name);
+    }
+}

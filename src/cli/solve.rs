@@ -51,7 +51,7 @@ fn describe(run: &Run) -> String {
         .scene
         .fixed()
         .iter()
-        .map(|(q, v)| format!("{q} = {v}"))
+        .map(|(q, v)| format!("{q} = {}", compact(*v)))
         .collect();
     let kind = match (
         run.scene.get(Quantity::ReducedVolume),
@@ -67,18 +67,31 @@ fn describe(run: &Run) -> String {
     format!(
         "{kind}{} (C0 = {}, symmetry {symmetry}, {} segments, tolerance {:e})",
         fixed.join(", "),
-        run.scene.c0,
+        compact(run.scene.c0),
         run.solver.segments,
         run.solver.tolerance
     )
 }
 
+/// A number as written in a config: plain when moderate, in exponent form otherwise.
+fn compact(x: f64) -> String {
+    if x == 0.0 || (1e-4..1e7).contains(&x.abs()) {
+        format!("{x}")
+    } else {
+        format!("{x:e}")
+    }
+}
+
 fn print_summary(report: &SolveReport, run: &Run, default: bool) {
     let source = if default { " [built-in default]" } else { "" };
     println!("spindle solve{source}: {}", describe(run));
+    let verdict = if report.converged {
+        "converged".to_string()
+    } else {
+        format!("NOT converged ({})", report.stop.describe())
+    };
     println!(
-        "{} after {} Newton iterations: residual {:.2e}, {} rhs evaluations, {:.3} ms",
-        report.stop.describe(),
+        "{verdict}: {} Newton iterations, residual {:.2e}, {} rhs evaluations, {:.3} ms",
         report.iterations,
         report.residual,
         report.rhs_evaluations,

@@ -40,7 +40,7 @@ use toml::Spanned;
 #[derive(Debug, thiserror::Error)]
 pub enum ConfigError {
     /// The file could not be read.
-    #[error("cannot read {path}: {source}")]
+    #[error("cannot read {path}")]
     Read {
         /// The path given.
         path: String,
@@ -266,6 +266,11 @@ impl Checker<'_> {
                     line_of_fixed(Quantity::ReducedVolume).unwrap_or(fixed_line),
                     "fixed".into(),
                 ),
+                SceneError::Duplicate(_) => (fixed_line, "fixed".into()),
+                SceneError::TooShort(_) => (
+                    line_of_fixed(Quantity::Length).unwrap_or(fixed_line),
+                    "fixed.length".into(),
+                ),
             };
             self.invalid(line, &field, e.to_string())
         })?;
@@ -379,11 +384,27 @@ impl Checker<'_> {
                 (!(x > 0.0 && x <= 0.25)).then(|| format!("{x} must lie in (0, 0.25]"))
             })?,
         };
+        // Every closed shape of area 4 pi has L >= 2 sqrt 2, so the first shooting node lies at
+        // s >= sqrt(2) / segments; a fixed offset must stay well inside that first segment.
+        if let Some(s0) = solver.pole_offset {
+            let bound = 0.25 * std::f64::consts::SQRT_2 / solver.segments as f64;
+            if s0 > bound {
+                let v = s.pole_offset.as_ref().expect("set");
+                return Err(self.invalid(
+                    self.line_of(v.span().start),
+                    "solver.pole_offset",
+                    format!(
+                        "{s0} reaches too far into the first of {} segments: it must be at most {bound:.4} (a quarter of the shortest possible first segment); lower it or use fewer segments",
+                        solver.segments
+                    ),
+                ));
+            }
+        }
         if solver.series_order == 1 && solver.pole_offset.is_none() {
             return Err(self.invalid(
                 self.line_of_table("solver"),
                 "solver.series_order",
-                "a one-term series cannot estimate its own truncation error: set solver.pole_offset as well, or use series_order >= 3",
+                "a one-term series (psi = a s - (eta/2) s ln s) is accurate only very close to the pole: set solver.pole_offset explicitly (a few 1e-7 for a tolerance of 1e-10), or use series_order >= 3",
             ));
         }
         Ok(Run {

@@ -37,6 +37,9 @@ pub enum StopReason {
     SingularJacobian,
     /// The starting point could not be evaluated.
     StartFailed,
+    /// Newton converged, but the pole series is not accurate to the tolerance at the offset
+    /// used (a fixed `pole_offset` too large for the series order); set by the solve.
+    PoleSeriesInaccurate,
 }
 
 impl StopReason {
@@ -48,6 +51,9 @@ impl StopReason {
             StopReason::LineSearchFailed => "no damped Newton step reduced the residual",
             StopReason::SingularJacobian => "the Jacobian is singular",
             StopReason::StartFailed => "the starting guess could not be integrated",
+            StopReason::PoleSeriesInaccurate => {
+                "the pole series is not accurate to the tolerance at the pole offset"
+            }
         }
     }
 }
@@ -107,6 +113,8 @@ pub struct DampedNewton {
     pub residuals: Vec<f64>,
     /// The message of the last failed evaluation, if any.
     pub last_failure: Option<String>,
+    /// Whether the start was (re-)evaluated at the finest accuracy.
+    start_is_finest: bool,
 }
 
 impl DampedNewton {
@@ -118,6 +126,7 @@ impl DampedNewton {
             dampings: Vec::new(),
             residuals: Vec::new(),
             last_failure: None,
+            start_is_finest: false,
         }
     }
 
@@ -257,9 +266,19 @@ where
             .get_param()
             .cloned()
             .ok_or_else(|| argmin::core::Error::msg("Newton needs a starting point"))?;
-        // The start is evaluated at the coarsest accuracy (its residual is unknown).
+        // The start is evaluated at the coarsest accuracy (its residual is unknown); a start
+        // that looks close to the root is evaluated again at the finest, so that a good start
+        // (a continuation step, a converged shape) is used to the full and may be accepted.
         self.schedule(problem, f64::INFINITY);
-        match problem.jacobian(&x) {
+        let mut first = problem.jacobian(&x);
+        if let Ok(lin) = &first {
+            if max_norm(&lin.residual) <= self.settings.tolerance.sqrt() {
+                self.schedule(problem, 0.0);
+                first = problem.jacobian(&x);
+                self.start_is_finest = true;
+            }
+        }
+        match first {
             Ok(lin) => {
                 let cost = max_norm(&lin.residual);
                 self.residuals.push(cost);
@@ -288,7 +307,12 @@ where
         let residual = state.take_residuals().expect("initialised");
         let jacobian_at_x = state.take_jacobian().expect("initialised");
         let norm = residual.norm();
-        let step = jacobian_at_x.clone().lu().solve(&(-&residual));
+        let lu = jacobian_at_x.clone().lu();
+        // Partial pivoting leaves |U_ii| ordered only loosely; a pivot ratio at round-off level
+        // means the Jacobian is numerically singular (a bifurcation, or a degenerate scene).
+        let pivots = lu.u().diagonal().map(f64::abs);
+        let regular = pivots.min() > 1e-13 * pivots.max();
+        let step = lu.solve(&(-&residual)).filter(|_| regular);
         let Some(step) = step.filter(|d| d.iter().all(|v| v.is_finite())) else {
             let cost = max_norm(&residual);
             let state = state
@@ -339,9 +363,10 @@ where
     }
 
     fn terminate(&mut self, state: &NewtonState) -> TerminationStatus {
-        // `next_iter` confirms small residuals at the finest accuracy; only the start may
-        // have been evaluated coarsely, and it is never declared converged here.
-        if state.get_iter() > 0 && state.get_cost() <= self.settings.tolerance {
+        // `next_iter` confirms small residuals at the finest accuracy; the start counts only
+        // if it was evaluated there.
+        let confirmed = state.get_iter() > 0 || self.start_is_finest;
+        if confirmed && state.get_cost() <= self.settings.tolerance {
             self.stop = Some(StopReason::Converged);
             return TerminationStatus::Terminated(TerminationReason::SolverConverged);
         }

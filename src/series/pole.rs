@@ -314,38 +314,95 @@ impl<T: Scalar> PoleExpansion<T> {
     }
 
     /// The largest offset in `[s_min, s_max]` at which [`Self::truncation_estimate`] is at most
-    /// `tolerance` (the estimate grows like `s^(K-1) |ln s|^K`).
+    /// `tolerance`.
     pub fn choose_offset(&self, tolerance: f64, s_min: f64, s_max: f64) -> f64 {
-        let exponent = (self.series_order + 1) as f64;
-        let mut s = s_max;
-        for _ in 0..8 {
-            let estimate = self.truncation_estimate(s);
-            if !estimate.is_finite() {
-                return s_min;
-            }
-            if estimate <= tolerance && s >= s_max {
-                return s_max;
-            }
-            let ratio = if estimate > 0.0 {
-                (tolerance / estimate).powf(1.0 / exponent).min(2.0)
-            } else {
-                2.0
-            };
-            let next = (s * ratio).clamp(s_min, s_max);
-            let settled = (next / s - 1.0).abs() < 1e-3;
-            s = next;
-            if settled {
-                break;
-            }
+        choose_offset(
+            |s| self.truncation_estimate(s),
+            self.series_order,
+            tolerance,
+            s_min,
+            s_max,
+        )
+    }
+}
+
+/// The largest offset in `[s_min, s_max]` at which `estimate` (growing like `s^(K+1)` up to
+/// logarithms, `K` the series order) is at most `tolerance`; `s_min` if none is.
+fn choose_offset(
+    estimate: impl Fn(f64) -> f64,
+    series_order: usize,
+    tolerance: f64,
+    s_min: f64,
+    s_max: f64,
+) -> f64 {
+    let exponent = (series_order + 1) as f64;
+    let mut s = s_max;
+    for _ in 0..8 {
+        let e = estimate(s);
+        if !e.is_finite() {
+            return s_min;
         }
-        // The fixed point may sit just above the bound: step down until it holds.
-        while s > s_min {
-            if self.truncation_estimate(s) <= tolerance {
-                break;
-            }
-            s = (s * 0.9).max(s_min);
+        if e <= tolerance && s >= s_max {
+            return s_max;
         }
-        s
+        let ratio = if e > 0.0 {
+            (tolerance / e).powf(1.0 / exponent).min(2.0)
+        } else {
+            2.0
+        };
+        let next = (s * ratio).clamp(s_min, s_max);
+        let settled = (next / s - 1.0).abs() < 1e-3;
+        s = next;
+        if settled {
+            break;
+        }
+    }
+    // The fixed point may sit just above the bound: step down until it holds.
+    while s > s_min {
+        if estimate(s) <= tolerance {
+            break;
+        }
+        s = (s * 0.9).max(s_min);
+    }
+    s
+}
+
+/// The truncation error of the series of order `K` at `s`: when the storage allows, the
+/// first dropped terms themselves (from the expansion of order `K + 2`), otherwise
+/// [`PoleExpansion::truncation_estimate`].
+struct Truncation {
+    next: Option<PoleExpansion<f64>>,
+}
+
+impl Truncation {
+    fn new(a: f64, params: &Parameters, series_order: usize) -> Self {
+        let next = (series_order + 2 <= MAX_SERIES_ORDER).then(|| {
+            expand(
+                a,
+                params.eta,
+                params.sigma,
+                params.pressure,
+                params.c0,
+                series_order + 2,
+            )
+        });
+        Self { next }
+    }
+
+    fn at<T: Scalar>(&self, expansion: &PoleExpansion<T>, s: f64) -> f64 {
+        match &self.next {
+            Some(next) => {
+                let k = expansion.series_order + 2;
+                [
+                    next.psi.eval_term(k, s).abs() / s,
+                    next.psi_s.eval_term(k - 1, s).abs(),
+                    next.gamma.eval_term(k, s).abs(),
+                ]
+                .into_iter()
+                .fold(0.0, f64::max)
+            }
+            None => expansion.truncation_estimate(s),
+        }
     }
 }
 
@@ -389,9 +446,17 @@ pub fn pole_start(a: f64, params: &Parameters, rule: &OffsetRule) -> PoleStart {
         params.c0,
         rule.series_order,
     );
-    let s0 = rule
-        .fixed
-        .unwrap_or_else(|| expansion.choose_offset(rule.tolerance, rule.s_min, rule.s_max));
+    let truncation = Truncation::new(a, params, rule.series_order);
+    let estimate = |s| truncation.at(&expansion, s);
+    let s0 = rule.fixed.unwrap_or_else(|| {
+        choose_offset(
+            estimate,
+            rule.series_order,
+            rule.tolerance,
+            rule.s_min,
+            rule.s_max,
+        )
+    });
     let y = expansion.state_at(s0);
     let mut state = State::zeros();
     let mut jacobian = SMatrix::<f64, { idx::LEN }, 4>::zeros();
@@ -405,12 +470,13 @@ pub fn pole_start(a: f64, params: &Parameters, rule: &OffsetRule) -> PoleStart {
         s0,
         state,
         jacobian,
-        truncation: expansion.truncation_estimate(s0),
+        truncation: estimate(s0),
     }
 }
 
-/// The pole start without derivatives (cheaper; for residual-only evaluations).
-pub fn pole_start_value(a: f64, params: &Parameters, rule: &OffsetRule) -> (f64, State) {
+/// The pole start without derivatives (cheaper; for residual-only evaluations): the offset,
+/// the state there and the truncation estimate.
+pub fn pole_start_value(a: f64, params: &Parameters, rule: &OffsetRule) -> (f64, State, f64) {
     let expansion = expand(
         a,
         params.eta,
@@ -419,10 +485,18 @@ pub fn pole_start_value(a: f64, params: &Parameters, rule: &OffsetRule) -> (f64,
         params.c0,
         rule.series_order,
     );
-    let s0 = rule
-        .fixed
-        .unwrap_or_else(|| expansion.choose_offset(rule.tolerance, rule.s_min, rule.s_max));
-    (s0, State::from(expansion.state_at(s0)))
+    let truncation = Truncation::new(a, params, rule.series_order);
+    let estimate = |s| truncation.at(&expansion, s);
+    let s0 = rule.fixed.unwrap_or_else(|| {
+        choose_offset(
+            estimate,
+            rule.series_order,
+            rule.tolerance,
+            rule.s_min,
+            rule.s_max,
+        )
+    });
+    (s0, State::from(expansion.state_at(s0)), estimate(s0))
 }
 
 #[cfg(test)]

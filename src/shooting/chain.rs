@@ -58,6 +58,17 @@ pub struct Chain {
     pub rhs_evaluations: u64,
 }
 
+/// A recorded chain: every accepted step, quadratures accumulated along it.
+#[derive(Clone, Debug)]
+pub struct Recording {
+    /// The pole offset.
+    pub s0: f64,
+    /// The pole series' truncation estimate at `s0`.
+    pub truncation: f64,
+    /// The samples.
+    pub path: Path,
+}
+
 /// Where a chain failed.
 #[derive(Clone, Debug, PartialEq, thiserror::Error)]
 #[error("segment {segment} of the {pole} chain: {source}")]
@@ -169,8 +180,8 @@ impl ChainSpec<'_> {
                 start.truncation,
             )
         } else {
-            let (s0, state) = pole_start_value(self.slope, self.params, &rule);
-            (s0, state, None, f64::NAN)
+            let (s0, state, truncation) = pole_start_value(self.slope, self.params, &rule);
+            (s0, state, None, truncation)
         };
         let first = self.leg(
             0,
@@ -243,9 +254,9 @@ impl ChainSpec<'_> {
 
     /// Integrates the chain once more, keeping every accepted step (for output), with the
     /// quadratures and `z` accumulated along the whole chain.
-    pub fn record(&self, nodes: &[[f64; idx::DYNAMIC]]) -> Result<(f64, Path), ChainError> {
+    pub fn record(&self, nodes: &[[f64; idx::DYNAMIC]]) -> Result<Recording, ChainError> {
         let rule = self.offset_rule();
-        let (s0, state) = pole_start_value(self.slope, self.params, &rule);
+        let (s0, state, truncation) = pole_start_value(self.slope, self.params, &rule);
         let mut path = record(
             self.params,
             state,
@@ -274,7 +285,11 @@ impl ChainSpec<'_> {
             path.states.extend_from_slice(&piece.states[1..]);
             path.rhs_evaluations += piece.rhs_evaluations;
         }
-        Ok((s0, path))
+        Ok(Recording {
+            s0,
+            truncation,
+            path,
+        })
     }
 }
 
@@ -294,7 +309,7 @@ impl ChainSpec<'_> {
     pub fn march(&self) -> (Vec<[f64; idx::DYNAMIC]>, Option<ChainError>) {
         let m = self.breakpoints.len() - 1;
         let rule = self.offset_rule();
-        let (s0, mut state) = pole_start_value(self.slope, self.params, &rule);
+        let (s0, mut state, _) = pole_start_value(self.slope, self.params, &rule);
         let mut nodes = Vec::with_capacity(m.saturating_sub(1));
         let mut from = s0;
         for segment in 0..m - 1 {

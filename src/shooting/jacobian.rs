@@ -97,6 +97,12 @@ impl<'a> Assembler<'a> {
                 j[(row, col)] += coefficient * d.params[(component, k)];
             }
         }
+        // The south chain's tension is Sigma + lambda.
+        if chain == 1 {
+            if let Some(col) = layout.column(Unknown::TensionSplit) {
+                j[(row, col)] += coefficient * d.params[(component, 1)];
+            }
+        }
         if let Some(col) = layout.column(Unknown::Length) {
             j[(row, col)] += coefficient * d.length[component];
         }

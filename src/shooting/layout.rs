@@ -21,6 +21,12 @@ pub enum Unknown {
     PoleSlope,
     /// Pole slope at the south pole (`symmetry = "none"` only).
     PoleSlopeSouth,
+    /// `symmetry = "none"` only: the south chain runs with tension `Sigma + lambda`. Both
+    /// chains start with `Ham = 0`, so the four matching conditions are one too many unless
+    /// something can break that; at the matching point the two Hamiltonians differ by
+    /// `lambda r`, so closing all four components forces `lambda = 0`. This unfolding
+    /// parameter keeps the system square and regular without dividing by `cos psi` anywhere.
+    TensionSplit,
     /// Pole-force multiplier `eta` (unless the force is fixed).
     Eta,
     /// Tension `Sigma` (unless fixed).
@@ -74,9 +80,8 @@ pub struct Layout {
 pub fn end_rows(symmetry: Symmetry) -> usize {
     match symmetry {
         Symmetry::Mirror => 2,
-        // psi, r and one combination of psi_s and gamma: the fourth is implied by Ham = 0 on
-        // both sides (see `residual`).
-        Symmetry::None => 3,
+        // all four dynamic components (see `Unknown::TensionSplit`)
+        Symmetry::None => 4,
     }
 }
 
@@ -87,6 +92,7 @@ impl Layout {
         let mut unknowns = vec![Unknown::PoleSlope];
         if scene.symmetry == Symmetry::None {
             unknowns.push(Unknown::PoleSlopeSouth);
+            unknowns.push(Unknown::TensionSplit);
         }
         let fixed = FixedValues {
             eta: scene
@@ -232,6 +238,7 @@ mod tests {
                     let mut expected = unknowns.clone();
                     if symmetry == Symmetry::None {
                         expected.insert(1, Unknown::PoleSlopeSouth);
+                        expected.insert(2, Unknown::TensionSplit);
                     }
                     assert_eq!(layout.unknowns, expected);
                     assert_eq!(layout.constraints.len(), constraints);

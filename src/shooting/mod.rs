@@ -12,11 +12,11 @@ pub mod layout;
 pub mod point;
 pub mod residual;
 
-pub use chain::{Chain, ChainError, ChainSpec};
+pub use chain::{Chain, ChainError, ChainSpec, Recording};
 pub use layout::{Constraint, Layout, Unknown};
 pub use point::Point;
 
-use crate::integrate::{IntegratorSettings, Path};
+use crate::integrate::IntegratorSettings;
 use crate::scene::Symmetry;
 use crate::series::OffsetRule;
 use nalgebra::{DMatrix, DVector};
@@ -58,8 +58,8 @@ pub struct Evaluation {
 pub struct Recorded {
     /// The decoded point.
     pub point: Point,
-    /// Per chain: the pole offset and the samples (quadratures accumulated along the chain).
-    pub chains: Vec<(f64, Path)>,
+    /// Per chain: the pole offset, the series' truncation there, and the samples.
+    pub chains: Vec<Recording>,
 }
 
 /// Counters of the work done.
@@ -86,6 +86,8 @@ pub struct ShootingProblem {
     work: Cell<Work>,
     /// Integrator tolerance of the evaluations in progress (at least `integrator.rtol`).
     accuracy: Cell<f64>,
+    /// Row scales of the dynamic components, fixed by the first evaluation.
+    scales: Cell<Option<[f64; crate::model::idx::DYNAMIC]>>,
 }
 
 impl ShootingProblem {
@@ -101,7 +103,19 @@ impl ShootingProblem {
             integrator,
             breakpoints,
             work: Cell::new(Work::default()),
+            scales: Cell::new(None),
         }
+    }
+
+    /// The row scales in use (`None` before the first evaluation); see
+    /// [`residual::component_scales`].
+    pub fn scales(&self) -> Option<[f64; crate::model::idx::DYNAMIC]> {
+        self.scales.get()
+    }
+
+    /// Fixes the row scales (a continuation corrector keeps one set along a branch step).
+    pub fn set_scales(&self, scales: [f64; crate::model::idx::DYNAMIC]) {
+        self.scales.set(Some(scales));
     }
 
     /// The integrator settings of the evaluations in progress.
@@ -122,6 +136,7 @@ impl ShootingProblem {
     fn specs<'a>(
         &'a self,
         point: &'a Point,
+        south: &'a crate::model::Parameters,
         integrator: &'a IntegratorSettings,
     ) -> Vec<ChainSpec<'a>> {
         let mut specs = vec![ChainSpec {
@@ -137,6 +152,7 @@ impl ShootingProblem {
             specs.push(ChainSpec {
                 pole: "south",
                 slope: point.slope_south,
+                params: south,
                 ..specs[0]
             });
         }
@@ -183,8 +199,9 @@ impl ShootingProblem {
             work.residuals += 1;
         }
         let integrator = self.current_integrator();
+        let south = point.south_params();
         let result = self
-            .specs(&point, &integrator)
+            .specs(&point, &south, &integrator)
             .iter()
             .zip(&point.nodes)
             .map(|(spec, nodes)| spec.evaluate(nodes, with_jacobian))
@@ -198,7 +215,13 @@ impl ShootingProblem {
         };
         work.rhs_evaluations += chains.iter().map(|c| c.rhs_evaluations).sum::<u64>();
         self.work.set(work);
-        let (residual, jacobian) = residual::assemble(&self.layout, &point, &chains, with_jacobian);
+        let scales = self.scales.get().unwrap_or_else(|| {
+            let s = residual::component_scales(&point, &chains);
+            self.scales.set(Some(s));
+            s
+        });
+        let (residual, jacobian) =
+            residual::assemble(&self.layout, &point, &chains, &scales, with_jacobian);
         Ok(Evaluation {
             residual,
             jacobian,
@@ -209,14 +232,15 @@ impl ShootingProblem {
     /// Integrates the shape at `x` once more, keeping every accepted step.
     pub fn record(&self, x: &DVector<f64>) -> Result<Recorded, ShootingError> {
         let point = self.check(x)?;
+        let south = point.south_params();
         let chains = self
-            .specs(&point, &self.integrator)
+            .specs(&point, &south, &self.integrator)
             .iter()
             .zip(&point.nodes)
             .map(|(spec, nodes)| spec.record(nodes))
             .collect::<Result<Vec<_>, _>>()?;
         let mut work = self.work.get();
-        work.rhs_evaluations += chains.iter().map(|(_, p)| p.rhs_evaluations).sum::<u64>();
+        work.rhs_evaluations += chains.iter().map(|c| c.path.rhs_evaluations).sum::<u64>();
         self.work.set(work);
         Ok(Recorded { point, chains })
     }

@@ -13,10 +13,23 @@ pub struct Point {
     pub slope_south: f64,
     /// Multipliers and spontaneous curvature.
     pub params: Parameters,
+    /// The south chain's tension offset `lambda` (see [`Unknown::TensionSplit`]); zero at a
+    /// solution, and always zero under `mirror`.
+    pub tension_split: f64,
     /// Meridional length `L`.
     pub length: f64,
     /// Shooting nodes per chain (`segments - 1` each), `(psi, psi_s, gamma, r)`.
     pub nodes: Vec<Vec<[f64; idx::DYNAMIC]>>,
+}
+
+impl Point {
+    /// The parameters of the south chain: the tension offset by `tension_split`.
+    pub fn south_params(&self) -> Parameters {
+        Parameters {
+            sigma: self.params.sigma + self.tension_split,
+            ..self.params
+        }
+    }
 }
 
 impl Layout {
@@ -35,6 +48,7 @@ impl Layout {
                     .unwrap_or(0.0),
                 c0: self.c0,
             },
+            tension_split: get(Unknown::TensionSplit).unwrap_or(0.0),
             length: get(Unknown::Length)
                 .or(self.fixed.length)
                 .unwrap_or(f64::NAN),
@@ -55,6 +69,7 @@ impl Layout {
             x[col] = match unknown {
                 Unknown::PoleSlope => point.slope,
                 Unknown::PoleSlopeSouth => point.slope_south,
+                Unknown::TensionSplit => point.tension_split,
                 Unknown::Eta => point.params.eta,
                 Unknown::Tension => point.params.sigma,
                 Unknown::Pressure => point.params.pressure,
