@@ -52,9 +52,14 @@ fn kernels(c: &mut Criterion) {
         "one pole-to-equator shot with variational equations (1e-10)",
         |b| b.iter(|| black_box(shoot_variational(&p, ext, s0, length / 2.0, &settings).unwrap())),
     );
-    c.bench_function("pole series start with derivatives (order 7)", |b| {
-        b.iter(|| black_box(pole_start(black_box(a), &p, &rule)))
-    });
+    c.bench_function(
+        "pole series start with derivatives (order 7, force fixed at 0)",
+        |b| b.iter(|| black_box(pole_start(black_box(a), &p, &rule, false))),
+    );
+    c.bench_function(
+        "pole series start with derivatives (order 7, eta unknown: log terms)",
+        |b| b.iter(|| black_box(pole_start(black_box(a), &p, &rule, true))),
+    );
 }
 
 criterion_group!(benches, solves, kernels);

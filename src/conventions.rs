@@ -45,7 +45,7 @@
 //! |---|---|
 //! | `psi` equation | `psi_ss = ... + gamma sin psi / r - eta cos psi / r` |
 //! | Hamiltonian | `Ham = ... + gamma cos psi + eta sin psi` (zero on every solution) |
-//! | pole series | `psi = a s - (eta/2) s ln s + O(s^3 ln^3 s)` |
+//! | pole series | `psi = a s - (eta/2) s ln s + O(s^3 ln^2 s)` |
 //! | mean curvature at the pole | `2H = 2a - eta ln s - eta/2 + ...`, so `H_s r -> -eta/2` |
 //! | tensile force | `F = -4 pi kappa (H_s r)_pole = 2 pi kappa eta` |
 //! | reported `force` | `F l_c / (2 pi kappa) = eta` |

@@ -3,10 +3,10 @@
 //!
 //! * **Spheroid profile** (default): the spheroid of area `4 pi` that matches the run's fixed
 //!   length, else its guessed length, else its fixed reduced volume, else its fixed height, else
-//!   the unit sphere. The nodes carry its exact `psi`, `psi_s` and `r`, and the `gamma` that the
-//!   `gamma` equation gives along it for the guessed `Sigma`, `P` (starting from
-//!   `gamma(0) = 0`). The pole slope defaults to its pole curvature `c/b^2`, the length to its
-//!   meridian.
+//!   the unit sphere. The nodes carry its exact `psi`, `psi_s` and `r`, and the `gamma` that
+//!   makes the `psi` equation hold on the spheroid for the guessed `P` and `eta` (solved for
+//!   pointwise, see [`Spheroid::state_at`]). The pole slope defaults to its pole curvature
+//!   `c/b^2`, the length to its meridian.
 //! * **Shooting profile** (`profile = "shooting"`): integrate from the pole series with the
 //!   guessed scalars, segment after segment; the segment ends are the nodes. This is the right
 //!   start when the guess comes from a nearby solution (a continuation step, or another
@@ -378,6 +378,7 @@ pub fn starting_point(
                     breakpoints: &breakpoints,
                     offset: &shooting.offset,
                     integrator: &shooting.integrator,
+                    eta_free: false, // no derivatives are taken
                 };
                 let (mut nodes, _failure) = spec.march();
                 let fallback = spheroid_nodes();

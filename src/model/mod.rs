@@ -77,7 +77,19 @@ pub struct Parameters {
     pub c0: f64,
 }
 
-/// The right-hand side `dy/ds` of the shape equations (module documentation).
+/// The right-hand side `dy/ds` of the shape equations, paper Eqs. `eq JulicherSeifert 1`,
+/// `eq JulicherSeifert 2 C0` and `eq JulicherSeifert 3` with this crate's sign of `eta`:
+///
+/// ```text
+///   psi_ss  = sin psi cos psi / r^2 - psi_s cos psi / r + (P/2) r cos psi
+///             + gamma sin psi / r - eta cos psi / r,
+///   gamma_s = (psi_s - C0)^2 / 2 - sin^2 psi / (2 r^2) + Sigma + P r sin psi,
+///   r_s = cos psi,   z_s = -sin psi,
+///   area_s = 2 pi r,   volume_s = pi r^2 sin psi,
+///   energy_s = (r / 8)(psi_s + sin psi / r - C0)^2   (E_b / 8 pi with kappa = 1).
+/// ```
+///
+/// Singular at `r = 0`; near the poles the series in [`crate::series`] take over.
 #[inline]
 pub fn rhs(y: &State, p: &Parameters) -> State {
     rhs_with(y, p, y[idx::PSI].sin_cos())

@@ -4,7 +4,10 @@
 //! For `y' = f(y; p)` the sensitivity `S = dy/d(y0_dyn, eta, Sigma, P)` (an 8 x 7 matrix) obeys
 //! `S' = (df/dy) S + [0 | df/dp]`, with `S(s_start) = [I_4 0; 0 0]` on the dynamic rows. Only the
 //! four dynamic components feed back, so `df/dy` is 8 x 4. The extended state packs `y` and the
-//! columns of `S` into one vector of length [`EXT_LEN`] for the integrator.
+//! columns of `S` into one vector of length [`EXT_LEN`] for the integrator. No residual row
+//! contains the bending energy, so its row of `S` is not integrated (it is zero in
+//! [`unpack`]): every column carries the first [`SENS_ROWS`] components only, which saves a
+//! ninth of the work of a linearised shot.
 
 use super::{Parameters, State, idx};
 use nalgebra::{SMatrix, SVector};
@@ -12,8 +15,14 @@ use std::f64::consts::PI;
 
 /// Number of sensitivity columns: four start components, then `eta`, `Sigma`, `P`.
 pub const SENS_COLS: usize = idx::DYNAMIC + 3;
+/// Components with sensitivities: all but the energy (the last component).
+pub const SENS_ROWS: usize = idx::ENERGY;
+const _: () = assert!(
+    idx::ENERGY == idx::LEN - 1,
+    "the energy must be the last component"
+);
 /// Length of the extended state `(y, vec S)`.
-pub const EXT_LEN: usize = idx::LEN * (1 + SENS_COLS);
+pub const EXT_LEN: usize = idx::LEN + SENS_ROWS * SENS_COLS;
 
 /// Column of `eta` in the sensitivity matrix.
 pub const COL_ETA: usize = idx::DYNAMIC;
@@ -26,13 +35,13 @@ pub const COL_PRESSURE: usize = idx::DYNAMIC + 2;
 /// `atol + rtol |y_i|` over every component; carrying `w S` instead of `S` holds the
 /// sensitivities to an absolute `atol / w` (about `1e3 atol`) instead of `atol`, so the steps
 /// are set by the shape, not by its derivatives. A Jacobian a few digits less accurate than the
-/// residual leaves Newton's convergence quadratic down to the tolerance (the tests in
-/// `tests/solve.rs` check the iteration counts).
+/// residual leaves Newton's convergence quadratic down to the tolerance
+/// (`newton_converges_quadratically` in `tests/prolate.rs` checks the residual sequence).
 pub const SENSITIVITY_WEIGHT: f64 = 1e-3;
 
 /// The extended state.
 pub type Extended = SVector<f64, EXT_LEN>;
-/// The sensitivity matrix `dy / d(y0_dyn, eta, Sigma, P)`.
+/// The sensitivity matrix `dy / d(y0_dyn, eta, Sigma, P)` (its energy row is zero).
 pub type Sensitivity = SMatrix<f64, { idx::LEN }, SENS_COLS>;
 
 /// `df/dy` restricted to the dynamic columns `(psi, psi_s, gamma, r)`.
@@ -99,8 +108,8 @@ pub fn pack(y: &State, sens: &Sensitivity) -> Extended {
     let mut ext = Extended::zeros();
     ext.fixed_rows_mut::<{ idx::LEN }>(0).copy_from(y);
     for c in 0..SENS_COLS {
-        ext.fixed_rows_mut::<{ idx::LEN }>(idx::LEN * (1 + c))
-            .copy_from(&(sens.column(c) * SENSITIVITY_WEIGHT));
+        ext.fixed_rows_mut::<SENS_ROWS>(column_base(c))
+            .copy_from(&(sens.fixed_view::<SENS_ROWS, 1>(0, c) * SENSITIVITY_WEIGHT));
     }
     ext
 }
@@ -110,10 +119,16 @@ pub fn unpack(ext: &Extended) -> (State, Sensitivity) {
     let y = State::from(ext.fixed_rows::<{ idx::LEN }>(0));
     let mut sens = Sensitivity::zeros();
     for c in 0..SENS_COLS {
-        sens.column_mut(c)
-            .copy_from(&(ext.fixed_rows::<{ idx::LEN }>(idx::LEN * (1 + c)) / SENSITIVITY_WEIGHT));
+        sens.fixed_view_mut::<SENS_ROWS, 1>(0, c)
+            .copy_from(&(ext.fixed_rows::<SENS_ROWS>(column_base(c)) / SENSITIVITY_WEIGHT));
     }
     (y, sens)
+}
+
+/// Where column `c` of the sensitivity starts in the extended state.
+#[inline]
+fn column_base(c: usize) -> usize {
+    idx::LEN + SENS_ROWS * c
 }
 
 /// The sensitivity at the start of a segment: identity on the dynamic start components.
@@ -135,14 +150,15 @@ pub fn extended_rhs(ext: &Extended, p: &Parameters) -> Extended {
     let jp = parameter_jacobian_with(&y, trig);
     let mut out = Extended::zeros();
     out.fixed_rows_mut::<{ idx::LEN }>(0).copy_from(&f);
+    let jy = jy.fixed_rows::<SENS_ROWS>(0);
     for c in 0..SENS_COLS {
-        let base = idx::LEN * (1 + c);
+        let base = column_base(c);
         let dyn_part = ext.fixed_rows::<{ idx::DYNAMIC }>(base);
         let mut col = jy * dyn_part;
         if c >= idx::DYNAMIC {
-            col += jp.column(c - idx::DYNAMIC) * SENSITIVITY_WEIGHT;
+            col += jp.fixed_view::<SENS_ROWS, 1>(0, c - idx::DYNAMIC) * SENSITIVITY_WEIGHT;
         }
-        out.fixed_rows_mut::<{ idx::LEN }>(base).copy_from(&col);
+        out.fixed_rows_mut::<SENS_ROWS>(base).copy_from(&col);
     }
     out
 }

@@ -8,7 +8,7 @@
 //!
 //! where `K` is the series' *accuracy* ([`LogSeries::order`]): every coefficient of `s^k` with
 //! `k <= K` is exact, everything above is unknown and dropped. Near the pole of a vesicle with a
-//! point force the tilt angle is `psi = a s - (eta/2) s ln s + O(s^3 ln^3 s)`, so the logarithms
+//! point force the tilt angle is `psi = a s - (eta/2) s ln s + O(s^3 ln^2 s)`, so the logarithms
 //! multiply every power of `s`; since `s^k |ln s|^j = o(s^(k-1))` for every `j`, truncating by the
 //! power of `s` alone is consistent.
 //!

@@ -30,7 +30,7 @@
 //! The first terms, checked in the tests against the ODE residual and the Hamiltonian:
 //!
 //! ```text
-//!   psi   = a s - (eta/2) s ln s + O(s^3 ln^3 s)
+//!   psi   = a s - (eta/2) s ln s + O(s^3 ln^2 s)
 //!   gamma = s [Sigma + C0^2/2 - C0 a - (eta/2)(a + eta/4)] + s ln s [eta^2/4 + C0 eta/2] + ...
 //!   r     = s - (eta^2/24) s^3 ln^2 s + eta (a/6 + eta/36) s^3 ln s
 //!             - (a^2/6 + a eta/18 + eta^2/108) s^3 + ...
@@ -94,7 +94,7 @@ pub fn expand<T: Scalar>(
     series_order: usize,
 ) -> PoleExpansion<T> {
     check_series_order(series_order);
-    super::recursion::expand_recursive(a, eta, sigma, pressure, c0, series_order)
+    super::recursion::expand_log_capacity(a, eta, sigma, pressure, c0, series_order)
 }
 
 /// Panics unless `series_order` is odd and supported (configs are checked before this).
@@ -407,14 +407,16 @@ impl Truncation {
 }
 
 /// The start of an integration at a pole: the offset, the state there, and the state's
-/// derivatives with respect to `(a, eta, sigma, pressure)`.
+/// derivatives with respect to `(a, eta, sigma, pressure)` (the `eta` column only when asked
+/// for, else zero).
 #[derive(Clone, Copy, Debug)]
 pub struct PoleStart {
     /// Arclength offset from the pole at which the series hands over to the integrator.
     pub s0: f64,
     /// The state at `s0` (`z` relative to the pole, quadratures swept from the pole).
     pub state: State,
-    /// `d state / d (a, eta, sigma, pressure)`.
+    /// `d state / d (a, eta, sigma, pressure)`; the `eta` column is zero unless `eta` was
+    /// seeded (see [`pole_start`]).
     pub jacobian: SMatrix<f64, { idx::LEN }, 4>,
     /// The truncation estimate at `s0` (see [`PoleExpansion::truncation_estimate`]).
     pub truncation: f64,
@@ -435,12 +437,20 @@ pub struct OffsetRule {
     pub s_max: f64,
 }
 
-/// The pole start for slope `a` and parameters `params`, with derivatives.
-pub fn pole_start(a: f64, params: &Parameters, rule: &OffsetRule) -> PoleStart {
+/// The pole start for slope `a` and parameters `params`, with derivatives with respect to
+/// `a`, `sigma`, `pressure` and, if `with_eta`, `eta`. Leaving `eta` out when it is fixed
+/// matters for a force-free pole: with `eta = 0` and no `eta` derivative the series has no
+/// logarithms and costs a fraction of the general one.
+pub fn pole_start(a: f64, params: &Parameters, rule: &OffsetRule, with_eta: bool) -> PoleStart {
     let seed = |value, i| Dual::<4>::variable(value, i);
+    let eta = if with_eta {
+        seed(params.eta, 1)
+    } else {
+        Dual::constant(params.eta)
+    };
     let expansion = expand(
         seed(a, 0),
-        seed(params.eta, 1),
+        eta,
         seed(params.sigma, 2),
         seed(params.pressure, 3),
         params.c0,
@@ -745,7 +755,7 @@ mod tests {
             s_max: 0.1,
         };
         let p = params();
-        let start = pole_start(A, &p, &rule);
+        let start = pole_start(A, &p, &rule, true);
         let h = 1e-6;
         for col in 0..4 {
             let bumped = |d: f64| {
@@ -768,6 +778,40 @@ mod tests {
                 );
             }
         }
+    }
+
+    /// Without a pole force and without the `eta` derivative the series takes the log-free
+    /// path; its state and derivatives are those of the general path with `eta` seeded.
+    #[test]
+    fn force_free_start_without_eta_matches_the_general_path() {
+        let rule = OffsetRule {
+            series_order: 7,
+            tolerance: 1e-12,
+            fixed: None,
+            s_min: 1e-6,
+            s_max: 0.1,
+        };
+        let p = Parameters {
+            eta: 0.0,
+            ..params()
+        };
+        let general = pole_start(A, &p, &rule, true);
+        let plain = pole_start(A, &p, &rule, false);
+        assert_eq!(general.s0, plain.s0);
+        for row in 0..idx::LEN {
+            assert_relative_eq!(general.state[row], plain.state[row], max_relative = 1e-14);
+            for col in [0, 2, 3] {
+                assert_relative_eq!(
+                    general.jacobian[(row, col)],
+                    plain.jacobian[(row, col)],
+                    epsilon = 1e-15,
+                    max_relative = 1e-13
+                );
+            }
+            assert_eq!(plain.jacobian[(row, 1)], 0.0);
+        }
+        // The eta column of the general path is not zero: the force's s ln s terms.
+        assert!(general.jacobian[(idx::PSI, 1)].abs() > 1e-3);
     }
 
     #[test]

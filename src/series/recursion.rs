@@ -25,27 +25,30 @@ use super::scalar::Scalar;
 use std::f64::consts::PI;
 
 const NK: usize = MAX_ORDER + 1;
-const NJ: usize = MAX_LOG + 1;
 
-/// A polynomial in `L = ln s` (coefficients of `L^0 .. L^(len-1)`).
+/// A polynomial in `L = ln s` (coefficients of `L^0 .. L^(len-1)`, at most `J` of them).
 #[derive(Clone, Copy)]
-struct Poly<T: Scalar> {
-    c: [T; NJ],
+struct Poly<T: Scalar, const J: usize> {
+    c: [T; J],
     len: usize,
 }
 
-impl<T: Scalar> Poly<T> {
+impl<T: Scalar, const J: usize> Poly<T, J> {
     fn zero() -> Self {
         Self {
-            c: [T::constant(0.0); NJ],
+            c: [T::constant(0.0); J],
             len: 0,
         }
     }
 
+    /// The constant `value`; an exact zero is the empty polynomial (so a vanishing `eta`
+    /// brings no logarithms, see [`expand_log_capacity`]).
     fn constant(value: T) -> Self {
         let mut p = Self::zero();
-        p.c[0] = value;
-        p.len = 1;
+        if !value.is_zero() {
+            p.c[0] = value;
+            p.len = 1;
+        }
         p
     }
 
@@ -55,7 +58,7 @@ impl<T: Scalar> Poly<T> {
             return;
         }
         let len = a.len + b.len - 1;
-        assert!(len <= NJ, "log power exceeds MAX_LOG");
+        assert!(len <= J, "log power exceeds the capacity J");
         for (i, x) in a.c[..a.len].iter().enumerate() {
             let xf = *x * factor;
             for (j, y) in b.c[..b.len].iter().enumerate() {
@@ -109,7 +112,7 @@ impl<T: Scalar> Poly<T> {
     fn solve_pole_operator(&self, k: usize, a: T) -> Self {
         let mut out = Self::zero();
         if k == 1 {
-            assert!(self.len < NJ, "log power exceeds MAX_LOG");
+            assert!(self.len < J, "log power exceeds the capacity J");
             // 2 (j+1) X_(j+1) + (j+1)(j+2) X_(j+2) = Y_j
             for j in (0..self.len).rev() {
                 let next = if j + 2 <= self.len {
@@ -142,11 +145,11 @@ impl<T: Scalar> Poly<T> {
 
 /// A series stored order by order.
 #[derive(Clone, Copy)]
-struct Rows<T: Scalar> {
-    k: [Poly<T>; NK],
+struct Rows<T: Scalar, const J: usize> {
+    k: [Poly<T, J>; NK],
 }
 
-impl<T: Scalar> Rows<T> {
+impl<T: Scalar, const J: usize> Rows<T, J> {
     fn zero() -> Self {
         Self {
             k: [Poly::zero(); NK],
@@ -154,13 +157,22 @@ impl<T: Scalar> Rows<T> {
     }
 
     /// `out += factor * sum_{i in lo..=hi} a_i b_(k-i)`.
-    fn cauchy_into(out: &mut Poly<T>, a: &Self, b: &Self, k: usize, lo: usize, hi: usize, f: f64) {
+    fn cauchy_into(
+        out: &mut Poly<T, J>,
+        a: &Self,
+        b: &Self,
+        k: usize,
+        lo: usize,
+        hi: usize,
+        f: f64,
+    ) {
         for i in lo..=hi.min(k) {
             out.add_product(&a.k[i], &b.k[k - i], f);
         }
     }
 
     fn into_series(self, order: usize) -> LogSeries<T> {
+        const { assert!(J <= MAX_LOG + 1) };
         let mut series = LogSeries::zero(order);
         for (k, poly) in self.k.iter().enumerate().take(order + 1) {
             for j in 0..poly.len {
@@ -173,8 +185,36 @@ impl<T: Scalar> Rows<T> {
     }
 }
 
+/// The capacity in powers of `ln s` that [`expand_recursive`] needs: one (no logarithms) when
+/// `eta` and all its derivatives vanish, since every log term carries a factor `eta`; else
+/// `series_order + 3`. The series themselves have degree at most `k` at `s^k` with
+/// `k <= series_order + 1` (`gamma_k`, the energy); the working sums are one degree higher
+/// before their top terms cancel (`psi_3` has `ln^2 s`, its right side a nominal `ln^3 s`),
+/// and their lengths count the nominal degree. The capacity is asserted on every product;
+/// the tests run every order with `eta != 0`. The small capacities keep the working set in
+/// cache: the recursion is the cost of a pole start.
+pub(crate) fn expand_log_capacity<T: Scalar>(
+    a: T,
+    eta: T,
+    sigma: T,
+    pressure: T,
+    c0: f64,
+    series_order: usize,
+) -> PoleExpansion<T> {
+    if eta.is_zero() {
+        return expand_recursive::<T, 1>(a, eta, sigma, pressure, c0, series_order);
+    }
+    match series_order {
+        1 => expand_recursive::<T, 4>(a, eta, sigma, pressure, c0, series_order),
+        3 => expand_recursive::<T, 6>(a, eta, sigma, pressure, c0, series_order),
+        5 => expand_recursive::<T, 8>(a, eta, sigma, pressure, c0, series_order),
+        7 => expand_recursive::<T, 10>(a, eta, sigma, pressure, c0, series_order),
+        _ => expand_recursive::<T, { MAX_LOG + 1 }>(a, eta, sigma, pressure, c0, series_order),
+    }
+}
+
 /// The pole expansion with `psi` exact through `s^(series_order + 1)`; see the module docs.
-pub(crate) fn expand_recursive<T: Scalar>(
+fn expand_recursive<T: Scalar, const J: usize>(
     a: T,
     eta: T,
     sigma: T,
@@ -215,14 +255,14 @@ pub(crate) fn expand_recursive<T: Scalar>(
 
     // Fills sin^, cos, r, v, v^2, q at order k from lower orders of psi.
     let geometry = |k: usize,
-                    th: &Rows<T>,
-                    s_hat: &mut Rows<T>,
-                    sin: &Rows<T>,
-                    cos: &mut Rows<T>,
-                    r: &mut Rows<T>,
-                    v: &mut Rows<T>,
-                    v2: &mut Rows<T>,
-                    q: &mut Rows<T>| {
+                    th: &Rows<T, J>,
+                    s_hat: &mut Rows<T, J>,
+                    sin: &Rows<T, J>,
+                    cos: &mut Rows<T, J>,
+                    r: &mut Rows<T, J>,
+                    v: &mut Rows<T, J>,
+                    v2: &mut Rows<T, J>,
+                    q: &mut Rows<T, J>| {
         let kf = k as f64;
         let mut acc = Poly::zero();
         Rows::cauchy_into(&mut acc, th, cos, k, 1, k - 1, 1.0);

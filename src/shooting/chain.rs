@@ -98,6 +98,9 @@ pub struct ChainSpec<'a> {
     pub offset: &'a OffsetRule,
     /// Integrator tolerances.
     pub integrator: &'a IntegratorSettings,
+    /// Whether `eta` is an unknown: only then are derivatives with respect to it needed, and
+    /// only then does the pole series of a force-free shape carry logarithms in them.
+    pub eta_free: bool,
 }
 
 impl ChainSpec<'_> {
@@ -172,7 +175,7 @@ impl ChainSpec<'_> {
         let rule = self.offset_rule();
         // Segment 0, from the pole series (with its derivatives in (a, eta, Sigma, P) if asked).
         let (s0, state, start_jacobian, truncation) = if with_derivatives {
-            let start = pole_start(self.slope, self.params, &rule);
+            let start = pole_start(self.slope, self.params, &rule, self.eta_free);
             (
                 start.s0,
                 start.state,

@@ -147,6 +147,7 @@ impl ShootingProblem {
             breakpoints: &self.breakpoints,
             offset: &self.offset,
             integrator,
+            eta_free: self.layout.solves_for(Unknown::Eta),
         }];
         if self.layout.symmetry == Symmetry::None {
             specs.push(ChainSpec {
