@@ -93,3 +93,157 @@ pub const SPHERE_VOLUME: f64 = 4.0 * std::f64::consts::PI / 3.0;
 pub fn reduced_volume(area: f64, volume: f64) -> f64 {
     volume / SPHERE_VOLUME / (area / AREA).powf(1.5)
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::model::{idx, mean_curvature};
+    use crate::series::{Dual, expand};
+    use std::f64::consts::PI;
+
+    #[test]
+    fn reported_force_is_eta_in_both_directions() {
+        // `force = F l_c / (2 pi kappa) = eta`: the identity, with the sign kept (tensile
+        // positive both ways) and exact round trips.
+        for x in [-51.06, -1.0, -1e-300, 0.0, 1e-12, 0.5, 2.0, 1328.6387] {
+            assert_eq!(force_from_eta(x), x);
+            assert_eq!(eta_from_force(x), x);
+            assert_eq!(eta_from_force(force_from_eta(x)), x);
+            assert_eq!(force_from_eta(eta_from_force(x)), x);
+            assert_eq!(force_from_eta(x).signum(), x.signum(), "the sign is kept");
+        }
+        // Not even the sign of zero is lost.
+        assert!(force_from_eta(-0.0).is_sign_negative());
+        assert!(eta_from_force(-0.0).is_sign_negative());
+    }
+
+    #[test]
+    fn pole_log_coefficient_is_minus_half_eta_also_for_duals() {
+        for eta in [-3.0, 0.0, 0.25, 5.2576] {
+            assert_eq!(pole_log_coefficient(eta), -0.5 * eta);
+        }
+        // Generic in the scalar: a dual carries the derivative d/d eta = -1/2.
+        let eta = Dual::<2>::variable(1.5, 1);
+        let c = pole_log_coefficient(eta);
+        assert_eq!(c.re, -0.75);
+        assert_eq!(c.eps, [0.0, -0.5]);
+    }
+
+    #[test]
+    fn the_pole_series_uses_the_documented_coefficients() {
+        // psi = a s - (eta/2) s ln s + O(s^3 ln^2 s): the production expansion carries exactly
+        // `a` at s^1 and `pole_log_coefficient(eta)` at s^1 ln s.
+        let (a, eta) = (1.3, 0.8);
+        let series = expand(a, eta, -5.1, 11.3, 0.0, 7);
+        assert_eq!(series.psi.coeff(1, 0), a);
+        assert_eq!(series.psi.coeff(1, 1), pole_log_coefficient(eta));
+        assert_eq!(series.psi.coeff(1, 1), -0.4);
+    }
+
+    #[test]
+    fn mean_curvature_at_the_pole_gives_the_tensile_force() {
+        // 2H = 2a - eta ln s - eta/2 + O(s^2 ln^2 s), so H_s r -> -eta/2 and the tensile force
+        // F / (2 pi kappa) = -2 (H_s r)_pole equals eta = force_from_eta(eta). Checked on the
+        // pole series itself, for both signs of eta (spindle tip and dimple).
+        let (a, sigma, pressure) = (1.2, -4.0, 9.0);
+        for eta in [1.5, -0.7] {
+            let series = expand(a, eta, sigma, pressure, 0.0, 7);
+            let h = |s: f64| {
+                let y = crate::model::State::from(series.state_at(s));
+                mean_curvature(&y)
+            };
+            // The leading terms: the corrections are O(s^2 ln^2 s) ~ 1e-6 at s = 1e-4, so a
+            // bound of 1e-4 is generous yet far below any sign or factor slip (O(1)).
+            let s: f64 = 1e-4;
+            let leading = 2.0 * a - eta * s.ln() - 0.5 * eta;
+            assert!((2.0 * h(s) - leading).abs() < 1e-4, "eta = {eta}");
+            // H_s by a central difference (step 1e-3 s, error ~ 1e-6 relative) times r.
+            let d = 1e-3 * s;
+            let h_s = (h(s + d) - h(s - d)) / (2.0 * d);
+            let r = series.state_at(s)[idx::R];
+            let force = -2.0 * h_s * r;
+            assert!(
+                (force - force_from_eta(eta)).abs() < 1e-3 * eta.abs(),
+                "eta = {eta}: -2 H_s r = {force}"
+            );
+            // eta > 0: the curvature grows towards the pole (a pointed tip); eta < 0: it falls.
+            assert_eq!((h(1e-6) > h(1e-3)), eta > 0.0, "eta = {eta}");
+        }
+    }
+
+    #[test]
+    fn area_and_sphere_volume_are_those_of_the_unit_sphere() {
+        assert_eq!(AREA, 4.0 * PI);
+        assert_eq!(SPHERE_VOLUME, 4.0 * PI / 3.0);
+        // The sphere of area AREA has radius 1, hence volume 4 pi / 3.
+        let radius = (AREA / (4.0 * PI)).sqrt();
+        assert_eq!(radius, 1.0);
+        assert!((SPHERE_VOLUME - 4.0 / 3.0 * PI * radius.powi(3)).abs() < 1e-15);
+    }
+
+    #[test]
+    fn reduced_volume_is_one_for_every_sphere_and_scale_free() {
+        for radius in [0.1, 1.0, 2.5, 40.0] {
+            let area = 4.0 * PI * radius * radius;
+            let volume = 4.0 / 3.0 * PI * radius.powi(3);
+            assert!(
+                (reduced_volume(area, volume) - 1.0).abs() < 1e-14,
+                "R = {radius}"
+            );
+        }
+        // At the unit scale nu = 3 V / (4 pi); any shape keeps its nu under scaling.
+        let (area, volume) = (AREA, 3.0);
+        assert!((reduced_volume(area, volume) - 3.0 * volume / (4.0 * PI)).abs() < 1e-15);
+        for scale in [0.3, 7.0] {
+            let scaled = reduced_volume(scale * scale * area, scale.powi(3) * volume);
+            assert!((scaled - reduced_volume(area, volume)).abs() < 1e-14);
+        }
+    }
+
+    #[test]
+    fn reduced_volume_of_a_prolate_spheroid() {
+        // Semi-axes 1, 1, 2: V = 8 pi / 3, A = 2 pi (1 + (c / e) asin e), e = sqrt(3)/2.
+        // nu = 6 sqrt(pi) V / A^(3/2), below 1 (isoperimetric inequality).
+        let e = 3.0f64.sqrt() / 2.0;
+        let area = 2.0 * PI * (1.0 + 2.0 / e * e.asin());
+        let volume = 8.0 * PI / 3.0;
+        let nu = reduced_volume(area, volume);
+        let expected = 6.0 * PI.sqrt() * volume / area.powf(1.5);
+        assert!((nu - expected).abs() < 1e-14, "{nu} vs {expected}");
+        // The same as (R_V / R_A)^3, the radii of the spheres of equal volume and equal area.
+        let r_v = 2.0f64.cbrt();
+        let r_a = (area / (4.0 * PI)).sqrt();
+        assert!((nu - (r_v / r_a).powi(3)).abs() < 1e-14);
+        assert!(nu < 1.0, "{nu}");
+    }
+
+    /// Solves a mirror-symmetric scene at `nu = 0.9` fixed together with `extra`.
+    fn prolate_with(extra: &str) -> crate::observables::Observables {
+        let text = format!("[fixed]\nreduced_volume = 0.9\n{extra}\n");
+        let run = crate::config::parse(&text, "test").expect("valid");
+        let report = crate::solve::solve(&run);
+        assert!(report.converged, "{extra}: {:?}", report.hint);
+        report.converged_shape().unwrap().observables.clone()
+    }
+
+    #[test]
+    fn a_tensile_force_is_positive_and_pulls_the_poles_apart() {
+        // The free prolate at nu = 0.9 is stable; holding it longer than its free height needs
+        // a pull (positive force), and pulling with a positive force lengthens it.
+        let free = prolate_with("force = 0.0");
+        assert!(free.force.abs() < 1e-8, "{}", free.force);
+        let held = prolate_with(&format!("height = {}", free.height + 0.3));
+        assert!(held.force > 0.0, "stretched: force {}", held.force);
+        assert_eq!(held.force, force_from_eta(held.eta));
+        let pulled = prolate_with("force = 2.0");
+        assert!(
+            pulled.height > free.height,
+            "{} vs {}",
+            pulled.height,
+            free.height
+        );
+        assert_eq!(pulled.eta, eta_from_force(2.0));
+        // F = dE/dh > 0 beyond the free height: stretching costs energy.
+        assert!(held.energy > free.energy);
+    }
+}

@@ -185,8 +185,14 @@ pub fn all_finite(shape: &Shape) -> bool {
         o.hamiltonian_max,
         o.pole_offset,
         o.pole_truncation,
+        o.eta,
     ]
     .iter()
+    .chain(
+        [o.pole_slope_south, o.pole_offset_south, o.tension_split]
+            .iter()
+            .flatten(),
+    )
     .all(|v| v.is_finite())
         && shape.contour.iter().all(|p| {
             [
@@ -203,4 +209,260 @@ pub fn all_finite(shape: &Shape) -> bool {
             .iter()
             .all(|v| v.is_finite())
         })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::solve::{SolveReport, solve};
+    use std::f64::consts::PI;
+
+    /// configs/sphere.toml: tension and pressure fixed at Sigma and -2 Sigma, Newton started
+    /// away from the answer; the only closed stationary shape is the unit sphere.
+    const SPHERE: &str = "[fixed]\ntension = 3.0\npressure = -6.0\n\
+        [guess]\npole_slope = 0.8\nlength = 3.4\n[solver]\ntolerance = 1e-12\n";
+    const SIGMA: f64 = 3.0;
+
+    fn solved(text: &str) -> SolveReport {
+        let run = crate::config::parse(text, "test").expect("a valid config");
+        let report = solve(&run);
+        assert!(report.converged, "{:?}: {:?}", report.stop, report.hint);
+        report
+    }
+
+    fn sphere() -> Shape {
+        solved(SPHERE).converged_shape().unwrap().clone()
+    }
+
+    /// Checks what every contour must satisfy: strictly increasing `s` from the north pole's
+    /// offset to `L` minus the south pole's, `z` from `height` to 0 and `r` from 0 to 0 up to
+    /// those offsets (`|r_s|, |z_s| <= 1`), and curvatures consistent with the state.
+    fn assert_whole_contour(shape: &Shape) {
+        let o = &shape.observables;
+        let c = &shape.contour;
+        let s0 = o.pole_offset;
+        let s0_south = o.pole_offset_south.unwrap_or(s0);
+        assert!(c.len() >= 4);
+        assert!(
+            c.windows(2).all(|w| w[1].s > w[0].s),
+            "sorted in s, no repeats"
+        );
+        let (first, last) = (c[0], c[c.len() - 1]);
+        assert_eq!(first.s, s0);
+        assert!((last.s - (o.length - s0_south)).abs() <= 1e-15 * o.length);
+        assert!(
+            (first.z - o.height).abs() <= s0,
+            "z = {} at s0, height {}",
+            first.z,
+            o.height
+        );
+        assert!(last.z.abs() <= s0_south, "z = {} at L - s0", last.z);
+        assert!(first.r > 0.0 && first.r <= s0);
+        assert!(last.r > 0.0 && last.r <= s0_south);
+        for p in c {
+            assert_eq!(p.c1, -p.psi_s);
+            assert!((p.c2 + p.psi.sin() / p.r).abs() <= 1e-15 * p.c2.abs().max(1.0));
+            assert!(
+                (p.mean_curvature + 0.5 * (p.c1 + p.c2)).abs()
+                    <= 1e-15 * p.mean_curvature.abs().max(1.0)
+            );
+        }
+    }
+
+    #[test]
+    fn unit_sphere_scalars_are_exact() {
+        let shape = sphere();
+        let o = &shape.observables;
+        // Newton stops at 1e-12 and the integrator runs at 1e-13; 1e-10 leaves room for the
+        // accumulation over the contour and is still far below any slip in a convention (a
+        // missing factor 2 for the mirror half, a sign of the height: O(1)).
+        let tol = 1e-10;
+        for (name, value, exact) in [
+            ("energy", o.energy, 1.0),
+            ("reduced volume", o.reduced_volume, 1.0),
+            ("height", o.height, 2.0),
+            ("length", o.length, PI),
+            ("area", o.area, 4.0 * PI),
+            ("pole slope", o.pole_slope, 1.0),
+            ("force", o.force, 0.0),
+        ] {
+            assert!((value - exact).abs() < tol, "{name}: {value} vs {exact}");
+        }
+        // Fixed quantities are reported as given.
+        assert_eq!(o.tension, SIGMA);
+        assert_eq!(o.pressure, -2.0 * SIGMA);
+        assert_eq!(o.force, o.eta);
+        assert!(o.hamiltonian_max < tol, "{}", o.hamiltonian_max);
+        assert!(o.pole_truncation <= 1e-12);
+        // Mirror symmetry: no south pole quantities, no tension split.
+        assert_eq!(o.pole_slope_south, None);
+        assert_eq!(o.pole_offset_south, None);
+        assert_eq!(o.tension_split, None);
+        assert!(all_finite(&shape));
+    }
+
+    #[test]
+    fn unit_sphere_contour_is_the_exact_profile() {
+        // psi = s, r = sin s, z = 1 + cos s (south pole at z = 0), gamma = (Sigma/2) sin 2s,
+        // c1 = c2 = -1 and H = 1 everywhere, on both the integrated (north) half and the
+        // mirrored (south) half.
+        let shape = sphere();
+        assert_whole_contour(&shape);
+        let c = &shape.contour;
+        let length = shape.observables.length;
+        let tol = 1e-10;
+        let mut south_half = 0;
+        for p in c {
+            let s = p.s;
+            south_half += usize::from(s > length / 2.0);
+            for (name, value, exact) in [
+                ("psi", p.psi, s),
+                ("psi_s", p.psi_s, 1.0),
+                ("r", p.r, s.sin()),
+                ("z", p.z, 1.0 + s.cos()),
+                ("gamma", p.gamma, 0.5 * SIGMA * (2.0 * s).sin()),
+                ("c1", p.c1, -1.0),
+                ("c2", p.c2, -1.0),
+                ("H", p.mean_curvature, 1.0),
+            ] {
+                assert!(
+                    (value - exact).abs() < tol,
+                    "s = {s}: {name} = {value} vs {exact}"
+                );
+            }
+        }
+        // The mirrored half is as long as the integrated one, without the equator twice.
+        assert_eq!(2 * south_half + 1, c.len(), "{} of {}", south_half, c.len());
+    }
+
+    #[test]
+    fn mirror_contour_is_symmetric_about_the_equator() {
+        // The free prolate at nu = 0.9: the south half is the reflected north half, point by
+        // point: s -> L - s, z -> height - z, psi -> pi - psi, gamma -> -gamma.
+        let report = solved("[fixed]\nreduced_volume = 0.9\nforce = 0.0\n");
+        let shape = report.converged_shape().unwrap();
+        assert_whole_contour(shape);
+        let o = &shape.observables;
+        let c = &shape.contour;
+        let n = c.len();
+        assert_eq!(n % 2, 1, "the equator once, the rest in pairs");
+        // Pairs (i, n - 1 - i) away from the equator, which is its own mirror image.
+        for (p, q) in c.iter().zip(c.iter().rev()).take(n / 2) {
+            let eps = 1e-13;
+            assert!((p.s + q.s - o.length).abs() < eps);
+            assert!((p.z + q.z - o.height).abs() < eps);
+            assert!((p.psi + q.psi - PI).abs() < eps);
+            assert_eq!(p.r, q.r);
+            assert_eq!(p.psi_s, q.psi_s);
+            assert_eq!(p.gamma, -q.gamma);
+            assert_eq!(p.c1, q.c1);
+            assert!(
+                (p.mean_curvature - q.mean_curvature).abs() < eps * p.mean_curvature.abs().max(1.0)
+            );
+        }
+        // The equator: psi = pi/2 (to the tolerance) at s = L/2, the widest point.
+        let equator = c[n / 2];
+        assert!((equator.s - o.length / 2.0).abs() < 1e-13);
+        assert!((equator.psi - PI / 2.0).abs() < 1e-8);
+        assert!(equator.gamma.abs() < 1e-8);
+        assert_eq!(equator.z, o.height / 2.0);
+        assert!(c.iter().all(|p| p.r <= equator.r + 1e-12));
+        assert_eq!(o.tension_split, None);
+        assert!(all_finite(shape));
+    }
+
+    #[test]
+    fn asymmetric_shape_reports_a_small_tension_split() {
+        let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("configs/asymmetric.toml");
+        let run = crate::config::load(&path).expect("configs/asymmetric.toml");
+        assert_eq!(run.scene.symmetry, Symmetry::None);
+        let report = solve(&run);
+        assert!(report.converged, "{:?}", report.hint);
+        let shape = report.converged_shape().unwrap();
+        let o = &shape.observables;
+        // lambda is forced to zero by a residual row held to the tolerance 1e-10; 1e-8 allows
+        // for that row's scaling and is still far below any physical tension (O(1)).
+        let split = o.tension_split.expect("symmetry = none reports the split");
+        assert!(split.abs() < 1e-8, "tension_split = {split}");
+        assert!(o.pole_slope_south.is_some());
+        assert!(o.pole_offset_south.is_some());
+        assert!(
+            o.pole_slope_south != Some(o.pole_slope),
+            "an asymmetric shape"
+        );
+        assert_whole_contour(shape);
+        assert!(all_finite(shape));
+        // Both chains together cover the area 4 pi once (not twice, as a mirror half would).
+        assert!((o.area - 4.0 * PI).abs() < 1e-8, "{}", o.area);
+        assert!(o.reduced_volume > 0.0 && (o.reduced_volume - 0.9).abs() < 1e-8);
+    }
+
+    #[test]
+    fn all_finite_rejects_any_non_finite_reported_number() {
+        let shape = sphere();
+        assert!(all_finite(&shape));
+        type Scalar = fn(&mut Observables) -> &mut f64;
+        let scalars: [(&str, Scalar); 12] = [
+            ("reduced_volume", |o| &mut o.reduced_volume),
+            ("length", |o| &mut o.length),
+            ("height", |o| &mut o.height),
+            ("pressure", |o| &mut o.pressure),
+            ("tension", |o| &mut o.tension),
+            ("force", |o| &mut o.force),
+            ("pole_slope", |o| &mut o.pole_slope),
+            ("energy", |o| &mut o.energy),
+            ("area", |o| &mut o.area),
+            ("hamiltonian_max", |o| &mut o.hamiltonian_max),
+            ("pole_offset", |o| &mut o.pole_offset),
+            ("pole_truncation", |o| &mut o.pole_truncation),
+        ];
+        for (name, field) in scalars {
+            for bad in [f64::NAN, f64::INFINITY, f64::NEG_INFINITY] {
+                let mut s = shape.clone();
+                *field(&mut s.observables) = bad;
+                assert!(!all_finite(&s), "{name} = {bad}");
+            }
+        }
+        type Column = fn(&mut ContourPoint) -> &mut f64;
+        let columns: [(&str, Column); 9] = [
+            ("s", |p| &mut p.s),
+            ("r", |p| &mut p.r),
+            ("z", |p| &mut p.z),
+            ("psi", |p| &mut p.psi),
+            ("psi_s", |p| &mut p.psi_s),
+            ("gamma", |p| &mut p.gamma),
+            ("c1", |p| &mut p.c1),
+            ("c2", |p| &mut p.c2),
+            ("mean_curvature", |p| &mut p.mean_curvature),
+        ];
+        let middle = shape.contour.len() / 2;
+        for (name, field) in columns {
+            for at in [0, middle, shape.contour.len() - 1] {
+                let mut s = shape.clone();
+                *field(&mut s.contour[at]) = f64::NAN;
+                assert!(!all_finite(&s), "contour[{at}].{name} = NaN");
+            }
+        }
+    }
+
+    #[test]
+    fn all_finite_checks_every_reported_number() {
+        // The documentation says "every reported number"; eta, pole_slope_south,
+        // pole_offset_south and tension_split are reported too.
+        let shape = sphere();
+        type Field = fn(&mut Observables);
+        let fields: [(&str, Field); 4] = [
+            ("eta", |o| o.eta = f64::NAN),
+            ("pole_slope_south", |o| o.pole_slope_south = Some(f64::NAN)),
+            ("pole_offset_south", |o| {
+                o.pole_offset_south = Some(f64::NAN)
+            }),
+            ("tension_split", |o| o.tension_split = Some(f64::NAN)),
+        ];
+        for (name, set) in fields {
+            let mut s = shape.clone();
+            set(&mut s.observables);
+            assert!(!all_finite(&s), "{name} = NaN passes all_finite");
+        }
+    }
 }

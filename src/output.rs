@@ -213,6 +213,11 @@ pub fn contour_csv(shape: &Shape) -> String {
 }
 
 /// Writes `summary.json` and `contour.csv` into `dir` (created if missing), or nothing.
+///
+/// Both files are staged under temporary names first. Existing targets are then moved aside,
+/// the staged files renamed into place, and the old ones removed; if any step fails, what was
+/// done is undone (old files restored, staged ones removed), so `dir` holds either the old
+/// pair or the new pair, never a mix, short of a crash in between.
 pub fn write(dir: &Path, report: &SolveReport, run: &Run) -> Result<(), OutputError> {
     let shape = report.converged_shape().ok_or(OutputError::NotConverged)?;
     let io = |path: &Path| {
@@ -220,26 +225,467 @@ pub fn write(dir: &Path, report: &SolveReport, run: &Run) -> Result<(), OutputEr
         move |source| OutputError::Io { path, source }
     };
     std::fs::create_dir_all(dir).map_err(io(dir))?;
+    for name in ["contour.csv", "summary.json"] {
+        let target = dir.join(name);
+        if target.is_dir() {
+            let e = std::io::Error::other("a directory of that name is in the way; remove it");
+            return Err(io(&target)(e));
+        }
+    }
     let summary = serde_json::to_string_pretty(&summary(report, run)).expect("serialisable") + "\n";
     let files = [
-        ("summary.json", summary),
         ("contour.csv", contour_csv(shape)),
+        ("summary.json", summary),
     ];
-    let suffix = format!(".partial-{}", std::process::id());
-    let mut staged = Vec::new();
+    let mut tx = Transaction::new(dir);
     for (name, text) in &files {
-        let tmp = dir.join(format!("{name}{suffix}"));
+        let tmp = tx.temporary(name, "partial");
         if let Err(e) = std::fs::write(&tmp, text) {
-            for (t, _) in &staged {
-                let _ = std::fs::remove_file(t);
-            }
             let _ = std::fs::remove_file(&tmp);
+            tx.roll_back();
             return Err(io(&tmp)(e));
         }
-        staged.push((tmp, dir.join(name)));
+        tx.staged.push((tmp, dir.join(name)));
     }
-    for (tmp, target) in &staged {
-        std::fs::rename(tmp, target).map_err(io(target))?;
+    tx.commit().map_err(|(path, e)| io(&path)(e))
+}
+
+/// The file moves of one [`write`], undone on failure.
+struct Transaction {
+    dir: PathBuf,
+    tag: String,
+    /// `(temporary, target)` of every staged file.
+    staged: Vec<(PathBuf, PathBuf)>,
+    /// `(target, backup)` of every existing target moved aside.
+    backups: Vec<(PathBuf, PathBuf)>,
+    /// Targets already replaced by their staged file.
+    placed: Vec<PathBuf>,
+}
+
+impl Transaction {
+    fn new(dir: &Path) -> Self {
+        // Process id and a per-process counter: concurrent writes never share a name.
+        static COUNTER: std::sync::atomic::AtomicUsize = std::sync::atomic::AtomicUsize::new(0);
+        let n = COUNTER.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
+        Self {
+            dir: dir.to_path_buf(),
+            tag: format!("{}-{n}", std::process::id()),
+            staged: Vec::new(),
+            backups: Vec::new(),
+            placed: Vec::new(),
+        }
     }
-    Ok(())
+
+    fn temporary(&self, name: &str, kind: &str) -> PathBuf {
+        self.dir.join(format!("{name}.{kind}-{}", self.tag))
+    }
+
+    fn commit(mut self) -> Result<(), (PathBuf, std::io::Error)> {
+        let staged = self.staged.clone();
+        for (_, target) in &staged {
+            if target.symlink_metadata().is_ok() {
+                let name = target.file_name().expect("a file name").to_string_lossy();
+                let backup = self.temporary(&name, "old");
+                if let Err(e) = std::fs::rename(target, &backup) {
+                    self.roll_back();
+                    return Err((target.clone(), e));
+                }
+                self.backups.push((target.clone(), backup));
+            }
+        }
+        for (tmp, target) in &staged {
+            if let Err(e) = std::fs::rename(tmp, target) {
+                self.roll_back();
+                return Err((target.clone(), e));
+            }
+            self.placed.push(target.clone());
+        }
+        for (_, backup) in &self.backups {
+            let _ = std::fs::remove_file(backup);
+        }
+        Ok(())
+    }
+
+    /// Removes what was placed and staged, and puts the old targets back.
+    fn roll_back(&mut self) {
+        for target in self.placed.drain(..) {
+            let _ = std::fs::remove_file(target);
+        }
+        for (tmp, _) in self.staged.drain(..) {
+            let _ = std::fs::remove_file(tmp);
+        }
+        for (target, backup) in self.backups.drain(..) {
+            let _ = std::fs::rename(backup, target);
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::observables::all_finite;
+    use crate::solve::solve;
+    use std::sync::atomic::{AtomicUsize, Ordering};
+
+    /// A fresh, empty directory under the system's temporary directory, removed on drop.
+    struct TempDir(PathBuf);
+
+    impl TempDir {
+        fn new(name: &str) -> Self {
+            static COUNTER: AtomicUsize = AtomicUsize::new(0);
+            let n = COUNTER.fetch_add(1, Ordering::Relaxed);
+            let path = std::env::temp_dir().join(format!(
+                "spindle-output-test-{}-{n}-{name}",
+                std::process::id()
+            ));
+            let _ = std::fs::remove_dir_all(&path);
+            std::fs::create_dir_all(&path).expect("a temporary directory");
+            Self(path)
+        }
+    }
+
+    impl Drop for TempDir {
+        fn drop(&mut self) {
+            let _ = std::fs::remove_dir_all(&self.0);
+        }
+    }
+
+    /// The names in `dir`, sorted.
+    fn entries(dir: &Path) -> Vec<String> {
+        let mut names: Vec<String> = std::fs::read_dir(dir)
+            .expect("readable")
+            .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+            .collect();
+        names.sort();
+        names
+    }
+
+    /// The unit sphere with spontaneous curvature 0.5 (stationary at P = -2 Sigma + 2 C0 -
+    /// C0^2), so that `c0` has something to be read back.
+    const SPHERE_C0: &str = "[membrane]\nspontaneous_curvature = 0.5\n\
+        [fixed]\ntension = 2.0\npressure = -3.25\n\
+        [guess]\npole_slope = 1.2\nlength = 3.0\n[solver]\ntolerance = 1e-12\n";
+
+    fn solved(text: &str) -> (SolveReport, Run) {
+        let run = crate::config::parse(text, "test").expect("a valid config");
+        let report = solve(&run);
+        assert!(report.converged, "{:?}", report.hint);
+        (report, run)
+    }
+
+    fn not_converged() -> (SolveReport, Run) {
+        let run = crate::config::parse(
+            "[fixed]\nreduced_volume = 0.9\nforce = 0\n[solver]\nmax_iterations = 1\n",
+            "test",
+        )
+        .expect("a valid config");
+        let report = solve(&run);
+        assert!(!report.converged);
+        (report, run)
+    }
+
+    #[test]
+    fn finite_or_null_keeps_numbers_and_drops_the_rest() {
+        assert_eq!(finite_or_null(1.5), json!(1.5));
+        assert_eq!(finite_or_null(-0.0), json!(-0.0));
+        assert_eq!(finite_or_null(f64::MAX), json!(f64::MAX));
+        for bad in [f64::NAN, f64::INFINITY, f64::NEG_INFINITY] {
+            assert_eq!(finite_or_null(bad), Value::Null, "{bad}");
+        }
+    }
+
+    #[test]
+    fn summary_of_a_failed_start_has_a_null_residual_and_no_nan() {
+        // A start that cannot be integrated leaves the residual infinite; the summary says null.
+        let (_, run) = not_converged();
+        let layout = crate::shooting::Layout::new(&run.scene, run.solver.segments);
+        let problem = crate::shooting::ShootingProblem::new(
+            layout.clone(),
+            run.solver.offset(),
+            run.solver.integrator(),
+        );
+        let x0 = nalgebra::DVector::from_element(layout.dimension(), f64::NAN);
+        let mut report = crate::solve::solve_from(&run, problem, x0, std::time::Instant::now());
+        assert_eq!(report.stop, crate::root::StopReason::StartFailed);
+        assert!(!report.residual.is_finite());
+        // Non-finite numbers elsewhere come out as null too.
+        report.residual_history.push(f64::NAN);
+        report.wall_seconds = f64::INFINITY;
+        let value = summary(&report, &run);
+        assert_eq!(value["residual"], Value::Null);
+        assert_eq!(value["stop"], "start_failed");
+        assert_eq!(value["residual_history"], json!([Value::Null]));
+        assert_eq!(value["wall_seconds"], Value::Null);
+        let text = serde_json::to_string_pretty(&value).unwrap();
+        for word in ["NaN", "nan", "inf"] {
+            assert!(!text.contains(word), "{word} in {text}");
+        }
+        // And it is valid JSON.
+        let back: Value = serde_json::from_str(&text).unwrap();
+        assert_eq!(back["converged"], false);
+    }
+
+    #[test]
+    fn summary_of_a_failed_solve_has_no_observables() {
+        let (report, run) = not_converged();
+        let value = summary(&report, &run);
+        assert_eq!(value["converged"], false);
+        assert_eq!(value["stop"], "max_iterations");
+        assert_eq!(value["residual"], json!(report.residual));
+        assert!(
+            value["hint"]
+                .as_str()
+                .unwrap()
+                .contains("solver.max_iterations")
+        );
+        for absent in [
+            "energy",
+            "reduced_volume",
+            "height",
+            "force",
+            "contour_points",
+        ] {
+            assert!(
+                value.get(absent).is_none(),
+                "{absent} reported without a shape"
+            );
+        }
+        assert!(value["config"].is_object());
+        assert_eq!(value["spindle_version"], env!("CARGO_PKG_VERSION"));
+    }
+
+    #[test]
+    fn summary_of_a_converged_solve_has_the_schema() {
+        let (report, run) = solved(SPHERE_C0);
+        let shape = report.converged_shape().unwrap();
+        let value = summary(&report, &run);
+        assert_eq!(value["converged"], true);
+        assert_eq!(value["stop"], "converged");
+        assert!(value.get("hint").is_none());
+        for key in [
+            "residual",
+            "residual_history",
+            "iterations",
+            "newton_dampings",
+            "rhs_evaluations",
+            "residual_evaluations",
+            "jacobian_evaluations",
+            "wall_seconds",
+            "reduced_volume",
+            "area",
+            "length",
+            "height",
+            "pressure",
+            "tension",
+            "force",
+            "eta",
+            "pole_slope",
+            "pole_slope_south",
+            "energy",
+            "hamiltonian_max",
+            "pole_offset",
+            "pole_offset_south",
+            "pole_truncation",
+            "tension_split",
+            "contour_points",
+            "config",
+            "spindle_version",
+        ] {
+            assert!(value.get(key).is_some(), "{key} missing");
+        }
+        // Mirror symmetry: the south-pole fields are null, not absent.
+        assert_eq!(value["pole_slope_south"], Value::Null);
+        assert_eq!(value["tension_split"], Value::Null);
+        assert_eq!(value["contour_points"], json!(shape.contour.len()));
+        assert_eq!(value["energy"], json!(shape.observables.energy));
+        assert_eq!(value["config"]["scene"]["c0"], json!(0.5));
+        // A converged shape reports every observable as a number: none became null.
+        for key in [
+            "residual",
+            "wall_seconds",
+            "reduced_volume",
+            "area",
+            "length",
+            "height",
+            "pressure",
+            "tension",
+            "force",
+            "eta",
+            "pole_slope",
+            "energy",
+            "hamiltonian_max",
+            "pole_offset",
+            "pole_truncation",
+        ] {
+            assert!(value[key].is_number(), "{key} = {}", value[key]);
+        }
+    }
+
+    #[test]
+    fn write_creates_both_files_and_nothing_else() {
+        let (report, run) = solved(SPHERE_C0);
+        let shape = report.converged_shape().unwrap();
+        let tmp = TempDir::new("write");
+        let dir = tmp.0.join("nested/out"); // created on demand
+        write(&dir, &report, &run).expect("written");
+        assert_eq!(entries(&dir), ["contour.csv", "summary.json"]);
+
+        let csv = std::fs::read_to_string(dir.join("contour.csv")).unwrap();
+        let mut lines = csv.lines();
+        assert_eq!(
+            lines.next(),
+            Some("s,r,z,psi,psi_s,gamma,c1,c2,mean_curvature")
+        );
+        let rows: Vec<&str> = lines.collect();
+        assert_eq!(rows.len(), shape.contour.len());
+        assert!(rows.iter().all(|r| r.split(',').count() == 9));
+
+        let text = std::fs::read_to_string(dir.join("summary.json")).unwrap();
+        assert!(text.ends_with('\n'));
+        let written: Value = serde_json::from_str(&text).unwrap();
+        assert_eq!(written["converged"], true);
+        assert_eq!(written["contour_points"], json!(shape.contour.len()));
+        assert_eq!(written["stop"], "converged");
+        // The same object as `summary` (floats to within serde_json's parsing, <= 1 ulp).
+        let expected = summary(&report, &run);
+        for key in ["energy", "height", "length", "pressure", "tension", "eta"] {
+            let (a, b) = (
+                written[key].as_f64().unwrap(),
+                expected[key].as_f64().unwrap(),
+            );
+            assert!(
+                (a - b).abs() <= 2.0 * f64::EPSILON * b.abs(),
+                "{key}: {a} vs {b}"
+            );
+        }
+        assert_eq!(written["config"], expected["config"]);
+
+        // Writing again replaces the files in place, still without leftovers.
+        write(&dir, &report, &run).expect("rewritten");
+        assert_eq!(entries(&dir), ["contour.csv", "summary.json"]);
+    }
+
+    #[test]
+    fn an_unconverged_solve_writes_nothing() {
+        let (report, run) = not_converged();
+        let tmp = TempDir::new("unconverged");
+        let dir = tmp.0.join("out");
+        assert!(matches!(
+            write(&dir, &report, &run),
+            Err(OutputError::NotConverged)
+        ));
+        assert!(!dir.exists(), "not even the directory");
+    }
+
+    #[test]
+    fn a_target_that_is_a_file_is_an_error_and_leaves_nothing() {
+        let (report, run) = solved(SPHERE_C0);
+        let tmp = TempDir::new("file-target");
+        let target = tmp.0.join("out");
+        std::fs::write(&target, "not a directory").unwrap();
+        match write(&target, &report, &run) {
+            Err(OutputError::Io { path, .. }) => assert_eq!(path, target),
+            other => panic!("expected an I/O error, got {other:?}"),
+        }
+        assert_eq!(entries(&tmp.0), ["out"]);
+        assert_eq!(std::fs::read_to_string(&target).unwrap(), "not a directory");
+    }
+
+    #[test]
+    fn a_failed_commit_restores_the_old_files() {
+        // An earlier pair is in place; the second staged file vanishes before its rename, so
+        // the commit fails half-way: the first new file must be taken out again and both
+        // old files restored, with no temporary or backup file left.
+        let tmp = TempDir::new("commit");
+        std::fs::write(tmp.0.join("contour.csv"), "old contour").unwrap();
+        std::fs::write(tmp.0.join("summary.json"), "old summary").unwrap();
+        let mut tx = Transaction::new(&tmp.0);
+        let first = tx.temporary("contour.csv", "partial");
+        std::fs::write(&first, "new contour").unwrap();
+        tx.staged.push((first, tmp.0.join("contour.csv")));
+        let missing = tx.temporary("summary.json", "partial");
+        tx.staged.push((missing, tmp.0.join("summary.json")));
+        let (path, _) = tx.commit().expect_err("the second rename fails");
+        assert_eq!(path, tmp.0.join("summary.json"));
+        assert_eq!(entries(&tmp.0), ["contour.csv", "summary.json"]);
+        let read = |name: &str| std::fs::read_to_string(tmp.0.join(name)).unwrap();
+        assert_eq!(read("contour.csv"), "old contour");
+        assert_eq!(read("summary.json"), "old summary");
+    }
+
+    #[test]
+    fn a_rewrite_replaces_both_files() {
+        let (report, run) = solved(SPHERE_C0);
+        let tmp = TempDir::new("rewrite");
+        std::fs::write(tmp.0.join("contour.csv"), "old contour").unwrap();
+        std::fs::write(tmp.0.join("summary.json"), "old summary").unwrap();
+        write(&tmp.0, &report, &run).unwrap();
+        assert_eq!(entries(&tmp.0), ["contour.csv", "summary.json"]);
+        let csv = std::fs::read_to_string(tmp.0.join("contour.csv")).unwrap();
+        assert!(csv.starts_with(CONTOUR_COLUMNS));
+    }
+
+    #[test]
+    fn read_previous_reads_back_what_write_wrote() {
+        let (report, run) = solved(SPHERE_C0);
+        let shape = report.converged_shape().unwrap();
+        assert!(all_finite(shape));
+        let o = &shape.observables;
+        let tmp = TempDir::new("roundtrip");
+        write(&tmp.0, &report, &run).unwrap();
+        let back = read_previous(&tmp.0).expect("readable");
+        assert_eq!(back.source, tmp.0);
+        // JSON floats parse back to within an ulp (serde_json without float_roundtrip).
+        let close = |a: f64, b: f64| (a - b).abs() <= 2.0 * f64::EPSILON * b.abs();
+        for (name, a, b) in [
+            ("pole_slope", back.pole_slope, o.pole_slope),
+            ("eta", back.eta, o.eta),
+            ("tension", back.tension, o.tension),
+            ("pressure", back.pressure, o.pressure),
+            ("length", back.length, o.length),
+        ] {
+            assert!(close(a, b), "{name}: {a} vs {b}");
+        }
+        assert_eq!(back.c0, 0.5);
+        assert_eq!(back.pole_slope_south, None);
+        // The CSV is written at full precision: the contour comes back bit for bit.
+        assert_eq!(back.contour, shape.contour);
+    }
+
+    #[test]
+    fn read_previous_refuses_what_spindle_does_not_write() {
+        let tmp = TempDir::new("refuse");
+        assert!(matches!(read_previous(&tmp.0), Err(ReadError::Io { .. })));
+        // A summary without observables (a failed run) is not a start.
+        let (report, run) = not_converged();
+        let text = serde_json::to_string(&summary(&report, &run)).unwrap();
+        std::fs::write(tmp.0.join("summary.json"), text).unwrap();
+        let header = format!("{CONTOUR_COLUMNS}\n");
+        let rows = "0.1,0.1,2,0.1,1,0,-1,-1,1\n0.2,0.2,2,0.2,1,0,-1,-1,1\n\
+                    0.3,0.3,2,0.3,1,0,-1,-1,1\n0.4,0.4,2,0.4,1,0,-1,-1,1\n";
+        std::fs::write(tmp.0.join("contour.csv"), format!("{header}{rows}")).unwrap();
+        match read_previous(&tmp.0) {
+            Err(ReadError::Format { path, message }) => {
+                assert_eq!(path, tmp.0.join("summary.json"));
+                assert!(message.contains("converged run"), "{message}");
+            }
+            other => panic!("expected a format error, got {other:?}"),
+        }
+        // A contour with another header, or out of order, is refused.
+        let (report, run) = solved(SPHERE_C0);
+        write(&tmp.0, &report, &run).unwrap();
+        std::fs::write(tmp.0.join("contour.csv"), format!("s,r,z\n{rows}")).unwrap();
+        assert!(matches!(
+            read_previous(&tmp.0),
+            Err(ReadError::Format { .. })
+        ));
+        let reversed: String = rows.lines().rev().map(|l| format!("{l}\n")).collect();
+        std::fs::write(tmp.0.join("contour.csv"), format!("{header}{reversed}")).unwrap();
+        assert!(matches!(
+            read_previous(&tmp.0),
+            Err(ReadError::Format { .. })
+        ));
+        std::fs::write(tmp.0.join("contour.csv"), format!("{header}{rows}")).unwrap();
+        assert!(read_previous(&tmp.0).is_ok());
+    }
 }

@@ -241,9 +241,13 @@ fn hint(
             failure.unwrap_or("no details")
         ),
         StopReason::SingularJacobian => "the Jacobian is singular: the fixed quantities may not determine the shape here (a bifurcation point, or nu = 1, which admits the sphere with any tension)".into(),
-        StopReason::LineSearchFailed | StopReason::MaxIterations => format!(
+        StopReason::LineSearchFailed => format!(
             "Newton stalled at residual {residual:.3e}{cause}; start closer (guess.from = the --out directory of a nearby converged run), or raise solver.segments (now {})",
             run.solver.segments
+        ),
+        StopReason::MaxIterations => format!(
+            "solver.max_iterations = {} reached at residual {residual:.3e}{cause}; raise solver.max_iterations, start closer (guess.from = the --out directory of a nearby converged run), or raise solver.segments (now {})",
+            run.solver.max_iterations, run.solver.segments
         ),
         StopReason::PoleSeriesInaccurate => {
             let (s0, error) = truncation.unwrap_or((f64::NAN, f64::NAN));
@@ -254,4 +258,184 @@ fn hint(
         }
     };
     format!("{}: {what}", stop.describe())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::config::parse;
+
+    fn run(text: &str) -> Run {
+        parse(text, "test").expect("a valid config")
+    }
+
+    const PROLATE: &str = "[fixed]\nreduced_volume = 0.9\nforce = 0.0\n";
+
+    #[test]
+    fn defaults_are_the_documented_ones() {
+        // README "Config reference": tolerance 1e-10, 8 segments, 60 iterations, order 7,
+        // s0 chosen automatically; a config without [solver] gets exactly these.
+        let d = SolverSettings::default();
+        assert_eq!(d.tolerance, 1e-10);
+        assert_eq!(d.segments, 8);
+        assert_eq!(d.max_iterations, 60);
+        assert_eq!(d.series_order, 7);
+        assert_eq!(d.pole_offset, None);
+        assert_eq!(run(PROLATE).solver, d);
+        let scene = run(PROLATE).scene;
+        assert_eq!(Run::new(scene.clone()).solver, d);
+        assert_eq!(Run::new(scene).guess, Guess::default());
+    }
+
+    #[test]
+    fn integrator_runs_at_a_tenth_of_the_tolerance() {
+        for tolerance in [1e-3, 1e-6, 1e-10, 1e-12] {
+            let settings = SolverSettings {
+                tolerance,
+                ..SolverSettings::default()
+            };
+            let i = settings.integrator();
+            let expected = IntegratorSettings::with_tolerance(0.1 * tolerance);
+            assert_eq!(i, expected, "tolerance {tolerance}");
+            assert_eq!(i.rtol, 0.1 * tolerance);
+            assert_eq!(i.atol, 0.1 * tolerance);
+        }
+        // Kept above round-off: never tighter than 1e-14, however small the tolerance.
+        for tolerance in [1e-14, 1e-16, 0.0] {
+            let settings = SolverSettings {
+                tolerance,
+                ..SolverSettings::default()
+            };
+            assert_eq!(settings.integrator().rtol, 1e-14, "tolerance {tolerance}");
+            assert_eq!(settings.integrator().atol, 1e-14, "tolerance {tolerance}");
+        }
+    }
+
+    #[test]
+    fn offset_rule_holds_the_series_to_a_tenth_of_the_tolerance() {
+        let settings = SolverSettings {
+            tolerance: 1e-8,
+            series_order: 5,
+            pole_offset: None,
+            ..SolverSettings::default()
+        };
+        let rule = settings.offset();
+        assert_eq!(rule.tolerance, 0.1 * 1e-8);
+        assert_eq!(rule.series_order, 5);
+        assert_eq!(rule.fixed, None);
+        assert!(0.0 < rule.s_min && rule.s_min < rule.s_max);
+        // A fixed offset is passed through untouched.
+        let fixed = SolverSettings {
+            pole_offset: Some(0.003),
+            ..settings
+        };
+        assert_eq!(fixed.offset().fixed, Some(0.003));
+        assert_eq!(fixed.offset().tolerance, rule.tolerance);
+        // And the target never drops below 1e-15.
+        let tiny = SolverSettings {
+            tolerance: 1e-17,
+            ..settings
+        };
+        assert_eq!(tiny.offset().tolerance, 1e-15);
+    }
+
+    #[test]
+    fn a_converged_solve_reports_consistently() {
+        let run = run(PROLATE);
+        let report = solve(&run);
+        assert!(report.converged);
+        assert_eq!(report.stop, StopReason::Converged);
+        assert_eq!(report.hint, None);
+        assert!(report.residual <= run.solver.tolerance);
+        // One damping per accepted step, one residual at the start and after each step.
+        assert_eq!(report.residual_history.len(), report.dampings.len() + 1);
+        assert_eq!(report.iterations as usize, report.dampings.len());
+        assert_eq!(report.residual_history.last(), Some(&report.residual));
+        assert!(report.dampings.iter().all(|d| *d > 0.0 && *d <= 1.0));
+        assert!(report.jacobian_evaluations >= 1 && report.rhs_evaluations > 0);
+        let shape = report.converged_shape().expect("a converged shape");
+        // README: the series is held at a tenth of the tolerance where s0 is chosen freely.
+        assert!(shape.observables.pole_truncation <= run.solver.offset().tolerance);
+        assert!(all_finite(shape));
+        // The unknown vector is the iterate the shape was recorded from.
+        assert_eq!(report.unknowns.len(), run_layout(&run).dimension());
+    }
+
+    fn run_layout(run: &Run) -> Layout {
+        Layout::new(&run.scene, run.solver.segments)
+    }
+
+    #[test]
+    fn the_iteration_limit_gives_a_report_not_a_shape() {
+        // The default start needs several Newton steps; one is not enough.
+        let run = run(&format!("{PROLATE}[solver]\nmax_iterations = 1\n"));
+        assert_eq!(run.solver.max_iterations, 1);
+        let report = solve(&run);
+        assert!(!report.converged);
+        assert_eq!(report.stop, StopReason::MaxIterations);
+        assert_eq!(report.iterations, 1);
+        assert!(report.converged_shape().is_none());
+        assert!(report.residual.is_finite() && report.residual > run.solver.tolerance);
+        assert_eq!(report.residual_history.len(), report.dampings.len() + 1);
+        assert_eq!(report.residual_history.last(), Some(&report.residual));
+        let hint = report.hint.as_deref().expect("a failed solve has a hint");
+        assert!(
+            hint.starts_with(StopReason::MaxIterations.describe()),
+            "{hint}"
+        );
+        assert!(hint.contains("solver.max_iterations = 1"), "{hint}");
+        assert!(hint.contains("raise solver.max_iterations"), "{hint}");
+        // The report serialises with its stop reason in snake case.
+        let json = serde_json::to_value(&report).unwrap();
+        assert_eq!(json["stop"], "max_iterations");
+        assert_eq!(json["converged"], false);
+    }
+
+    #[test]
+    fn an_inaccurate_pole_series_is_not_converged() {
+        // A fixed s0 = 0.04 with a three-term series: its truncation error (~ s0^4 up to
+        // coefficients) is far above the tolerance 1e-10, whatever Newton does.
+        let run = run(&format!(
+            "{PROLATE}[solver]\ntolerance = 1e-10\nseries_order = 3\npole_offset = 0.04\n"
+        ));
+        let report = solve(&run);
+        assert!(!report.converged);
+        assert_eq!(report.stop, StopReason::PoleSeriesInaccurate);
+        assert!(report.converged_shape().is_none());
+        let shape = report
+            .shape
+            .as_ref()
+            .expect("the last iterate was recorded");
+        assert_eq!(shape.observables.pole_offset, 0.04);
+        assert!(shape.observables.pole_truncation > run.solver.tolerance);
+        let hint = report.hint.as_deref().unwrap();
+        assert!(hint.contains("s0 = 4.000e-2"), "{hint}");
+        assert!(hint.contains("solver.pole_offset"), "{hint}");
+    }
+
+    #[test]
+    fn an_unusable_start_fails_softly() {
+        // solve_from with a start that is no shape: StartFailed, no residual, no shape.
+        let run = run(PROLATE);
+        let layout = run_layout(&run);
+        let problem =
+            ShootingProblem::new(layout.clone(), run.solver.offset(), run.solver.integrator());
+        let x0 = DVector::from_element(layout.dimension(), f64::NAN);
+        let report = solve_from(&run, problem, x0, Instant::now());
+        assert!(!report.converged);
+        assert_eq!(report.stop, StopReason::StartFailed);
+        assert_eq!(report.iterations, 0);
+        assert!(
+            !report.residual.is_finite(),
+            "no residual at an unusable start"
+        );
+        assert!(report.residual_history.is_empty() && report.dampings.is_empty());
+        assert!(report.shape.is_none() && report.converged_shape().is_none());
+        let hint = report.hint.as_deref().unwrap();
+        assert!(
+            hint.starts_with(StopReason::StartFailed.describe()),
+            "{hint}"
+        );
+        assert!(hint.contains("[guess]"), "{hint}");
+    }
 }

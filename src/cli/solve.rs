@@ -26,9 +26,10 @@ pub fn run(args: &SolveArgs) -> anyhow::Result<ExitCode> {
     }
     if !report.converged {
         eprintln!(
-            "spindle: not converged (residual {:.3e} after {} iterations): {}",
+            "spindle: not converged (residual {:.3e} after {} iteration{}): {}",
             report.residual,
             report.iterations,
+            if report.iterations == 1 { "" } else { "s" },
             report.hint.as_deref().unwrap_or("no hint")
         );
         return Ok(ExitCode::from(NOT_CONVERGED));
@@ -90,8 +91,9 @@ fn print_summary(report: &SolveReport, run: &Run, default: bool) {
     } else {
         format!("NOT converged ({})", report.stop.describe())
     };
+    let plural = if report.iterations == 1 { "" } else { "s" };
     println!(
-        "{verdict}: {} Newton iterations, residual {:.2e}, {} rhs evaluations, {:.3} ms",
+        "{verdict}: {} Newton iteration{plural}, residual {:.2e}, {} rhs evaluations, {:.3} ms",
         report.iterations,
         report.residual,
         report.rhs_evaluations,
