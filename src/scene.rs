@@ -202,8 +202,16 @@ impl Scene {
         // r <= min(s, L - s) bounds the area by pi L^2 / 2, so area 4 pi needs L >= 2 sqrt 2.
         if let Some(length) = scene.get(Quantity::Length) {
             let shortest = 2.0 * std::f64::consts::SQRT_2;
-            if length < shortest {
+            if length <= shortest {
                 return Err(SceneError::TooShort(length));
+            }
+            // |z_s| = |sin psi| <= 1 along the meridian, and = 1 throughout only on a segment.
+            if let Some(height) = scene.get(Quantity::Height) {
+                if height >= length {
+                    return Err(SceneError::Impossible(format!(
+                        "height = {height} is not below length = {length}: the pole-to-pole distance of a closed shape is shorter than its meridian; lower height or raise length"
+                    )));
+                }
             }
         }
         scene.check_sphere()?;
@@ -212,7 +220,10 @@ impl Scene {
 
     /// `nu = 1` admits only the sphere: its length is `pi`, its height 2, its force 0, and it
     /// is stationary for every tension (with `P = -2 Sigma + 2 C0 - C0^2`). So `nu = 1` with
-    /// force, length or height fixed is either degenerate or impossible.
+    /// force, length or height fixed is either degenerate or impossible; with tension or
+    /// pressure fixed it is the sphere, which spindle computes with both multipliers fixed:
+    /// the volume row is quadratic in the deformation at the sphere, so solving for `nu = 1`
+    /// would hold the shape only to the square root of the tolerance.
     fn check_sphere(&self) -> Result<(), SceneError> {
         let Some(nu) = self.get(Quantity::ReducedVolume) else {
             return Ok(());
@@ -230,7 +241,18 @@ impl Scene {
             Quantity::Force => 0.0,
             Quantity::Length => std::f64::consts::PI,
             Quantity::Height => 2.0,
-            Quantity::Pressure | Quantity::Tension => return Ok(()),
+            Quantity::Tension => {
+                let pressure = -2.0 * value + 2.0 * self.c0 - self.c0 * self.c0;
+                return Err(SceneError::Degenerate(format!(
+                    "reduced_volume = 1 admits only the unit sphere: fix tension = {value} with pressure = {pressure} (P = -2 Sigma + 2 C0 - C0^2) instead of reduced_volume, which computes it exactly"
+                )));
+            }
+            Quantity::Pressure => {
+                let tension = (2.0 * self.c0 - self.c0 * self.c0 - value) / 2.0;
+                return Err(SceneError::Degenerate(format!(
+                    "reduced_volume = 1 admits only the unit sphere: fix pressure = {value} with tension = {tension} (P = -2 Sigma + 2 C0 - C0^2) instead of reduced_volume, which computes it exactly"
+                )));
+            }
             Quantity::ReducedVolume => unreachable!("deduplicated"),
         };
         if (value - sphere_value).abs() <= 1e-12 * sphere_value.abs().max(1.0) {
@@ -300,6 +322,40 @@ mod tests {
         assert!(matches!(degenerate, Err(SceneError::Degenerate(_))));
         let impossible = scene(&[(Quantity::ReducedVolume, 1.0), (Quantity::Force, 2.0)]);
         assert!(matches!(impossible, Err(SceneError::Impossible(_))));
-        assert!(scene(&[(Quantity::ReducedVolume, 1.0), (Quantity::Tension, 2.0)]).is_ok());
+        // With a multiplier fixed, the message gives the other one of the sphere.
+        match scene(&[(Quantity::ReducedVolume, 1.0), (Quantity::Tension, 2.0)]) {
+            Err(SceneError::Degenerate(m)) => assert!(m.contains("pressure = -4"), "{m}"),
+            other => panic!("{other:?}"),
+        }
+        match Scene::new(
+            &[(Quantity::ReducedVolume, 1.0), (Quantity::Pressure, 1.0)],
+            0.5,
+            Symmetry::Mirror,
+        ) {
+            // 2 C0 - C0^2 = 0.75, so Sigma = (0.75 - 1) / 2.
+            Err(SceneError::Degenerate(m)) => assert!(m.contains("tension = -0.125"), "{m}"),
+            other => panic!("{other:?}"),
+        }
+    }
+
+    #[test]
+    fn lengths_and_heights_a_closed_shape_cannot_have() {
+        let shortest = 2.0 * std::f64::consts::SQRT_2;
+        assert!(matches!(
+            scene(&[(Quantity::Length, shortest), (Quantity::Pressure, 1.0)]),
+            Err(SceneError::TooShort(_))
+        ));
+        assert!(
+            scene(&[
+                (Quantity::Length, shortest * 1.01),
+                (Quantity::Pressure, 1.0)
+            ])
+            .is_ok()
+        );
+        assert!(matches!(
+            scene(&[(Quantity::Length, 3.6), (Quantity::Height, 3.6)]),
+            Err(SceneError::Impossible(_))
+        ));
+        assert!(scene(&[(Quantity::Length, 3.6), (Quantity::Height, 3.0)]).is_ok());
     }
 }

@@ -5,7 +5,12 @@
 //! node `i` with zero quadratures. All shots run forward in the chain's own arclength (`s` for
 //! the north chain, `sigma = L - s` for the south one). The equations are autonomous, so the
 //! derivative of a segment end with respect to `L` is `f(end)` times the scaled length of the
-//! segment (`t_1` for segment 0, whose start `s0` does not move with `L`).
+//! segment (`t_1` for segment 0, whose start `s0` is treated as fixed: the automatic offset
+//! may move with `L` and the multipliers, but moving `s0` along the series changes the end
+//! only at the series' truncation level, below the tolerance).
+//!
+//! The energy rows of the derivatives are zero (no residual row contains the energy; see
+//! [`crate::model::variational`]), except in `length`.
 
 use crate::integrate::{IntegratorSettings, Path, ShotError, record, shoot, shoot_variational};
 use crate::model::variational::{
@@ -30,7 +35,9 @@ pub struct SegmentDerivative {
     pub start: SMatrix<f64, { idx::LEN }, { idx::DYNAMIC }>,
     /// With respect to the chain's pole slope (segment 0).
     pub slope: State,
-    /// With respect to `(eta, Sigma, P)`.
+    /// With respect to `(eta, Sigma, P)`. For segment 0 with [`ChainSpec::eta_free`] false
+    /// the `eta` column lacks the pole series' share (only the direct dependence of the
+    /// shot is in it); the Jacobian reads that column only when `eta` is an unknown.
     pub params: SMatrix<f64, { idx::LEN }, 3>,
     /// With respect to the length `L`.
     pub length: State,
@@ -329,5 +336,342 @@ impl ChainSpec<'_> {
             }
         }
         (nodes, None)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::shooting::{Layout, ShootingProblem};
+    use std::f64::consts::PI;
+
+    /// Everything a [`ChainSpec`] borrows, owned, for one north chain.
+    #[derive(Clone)]
+    struct Setup {
+        slope: f64,
+        params: Parameters,
+        length: f64,
+        nodes: Vec<[f64; idx::DYNAMIC]>,
+        breakpoints: Vec<f64>,
+        offset: OffsetRule,
+        integrator: IntegratorSettings,
+        eta_free: bool,
+    }
+
+    impl Setup {
+        /// The Newton start of a config (scalars and nodes), with its offset rule and
+        /// integrator and `segments` segments.
+        fn from_config(toml: &str, segments: usize) -> Self {
+            let run = crate::config::parse(toml, "test").unwrap_or_else(|e| panic!("{e}"));
+            let layout = Layout::new(&run.scene, segments);
+            let problem =
+                ShootingProblem::new(layout.clone(), run.solver.offset(), run.solver.integrator());
+            let point = crate::guess::starting_point(&run.scene, &run.guess, &layout, &problem);
+            Setup {
+                slope: point.slope,
+                params: point.params,
+                length: point.length,
+                nodes: point.nodes[0].clone(),
+                breakpoints: (0..=segments).map(|i| layout.breakpoint(i)).collect(),
+                offset: problem.offset,
+                integrator: problem.integrator,
+                eta_free: layout.solves_for(crate::shooting::Unknown::Eta),
+            }
+        }
+
+        fn spec(&self) -> ChainSpec<'_> {
+            ChainSpec {
+                pole: "north",
+                slope: self.slope,
+                params: &self.params,
+                length: self.length,
+                breakpoints: &self.breakpoints,
+                offset: &self.offset,
+                integrator: &self.integrator,
+                eta_free: self.eta_free,
+            }
+        }
+
+        fn evaluate(&self, with_derivatives: bool) -> Chain {
+            self.spec()
+                .evaluate(&self.nodes, with_derivatives)
+                .unwrap_or_else(|e| panic!("{e}"))
+        }
+
+        /// The same chain with the pole offset fixed where the automatic rule puts it, and
+        /// a tight integrator: its segment ends are smooth functions of every input.
+        fn for_differences(mut self) -> Self {
+            self.offset.fixed = Some(self.evaluate(false).s0);
+            self.integrator = IntegratorSettings::with_tolerance(1e-13);
+            self
+        }
+    }
+
+    const PROLATE: &str = "[fixed]\nreduced_volume = 0.9\nforce = 0.0\n";
+    /// Table 1 row (c): a spindle, `eta` unknown and large (logarithms in the pole series).
+    const SPINDLE: &str = "[fixed]\nlength = 3.619846757804\npressure = -42.11\n\
+        [guess]\npole_slope = -0.919\neta = 5.258\ntension = 23.58\nprofile = \"shooting\"\n";
+
+    /// Largest mismatch `end of segment i - node i+1` over the dynamic components, each
+    /// relative to `1 + |node|` (the integrator's mixed error control).
+    fn worst_mismatch(chain: &Chain, nodes: &[[f64; idx::DYNAMIC]]) -> f64 {
+        let mut worst: f64 = 0.0;
+        for (segment, node) in chain.segments.iter().zip(nodes) {
+            for (c, value) in node.iter().enumerate() {
+                worst = worst.max((segment.end[c] - value).abs() / (1.0 + value.abs()));
+            }
+        }
+        worst
+    }
+
+    #[test]
+    fn marched_nodes_close_the_chain_to_integrator_accuracy() {
+        for toml in [PROLATE, SPINDLE] {
+            for segments in [2, 5, 8] {
+                let mut setup = Setup::from_config(toml, segments);
+                let (nodes, failure) = setup.spec().march();
+                assert!(failure.is_none(), "{failure:?}");
+                assert_eq!(nodes.len(), segments - 1);
+                setup.nodes = nodes;
+                let plain = setup.evaluate(false);
+                let linearized = setup.evaluate(true);
+                assert_eq!(plain.segments.len(), segments);
+                // Segment 0 is the very shot march took: the same start and settings.
+                for c in 0..idx::DYNAMIC {
+                    assert_eq!(plain.segments[0].end[c], setup.nodes[0][c]);
+                }
+                // Later segments start with their predecessor's last step (march lets Dop853
+                // pick its own), and the linearised shots control the error of the extended
+                // state: both are the same trajectory to the integrator tolerance (1e-11 at
+                // the default solver tolerance), amplified by a few over a segment (about one
+                // tolerance is seen); 20 tolerances bound it, far below any modelling error.
+                let tol = setup.integrator.rtol;
+                for chain in [&plain, &linearized] {
+                    let worst = worst_mismatch(chain, &setup.nodes);
+                    assert!(
+                        worst < 20.0 * tol,
+                        "{segments} segments: mismatch {worst:e}"
+                    );
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn marching_the_sphere_lands_on_the_sphere() {
+        // The unit sphere with tension 3 (pressure -6): psi = s, psi_s = 1,
+        // gamma = (3/2) sin 2s (see `crate::model`), r = sin s, at the breakpoints s = L t_i.
+        let mut setup = Setup::from_config(
+            "[fixed]\ntension = 3.0\npressure = -6.0\n[solver]\ntolerance = 1e-12\n",
+            6,
+        );
+        setup.slope = 1.0;
+        setup.length = PI;
+        let (nodes, failure) = setup.spec().march();
+        assert!(failure.is_none());
+        for (i, node) in nodes.iter().enumerate() {
+            let s = PI * setup.breakpoints[i + 1];
+            let exact = [s, 1.0, 1.5 * (2.0 * s).sin(), s.sin()];
+            for c in 0..idx::DYNAMIC {
+                // The integrator runs at 1e-13; the global error stays below 1e-12.
+                assert!(
+                    (node[c] - exact[c]).abs() < 1e-12,
+                    "node {}: {node:?}",
+                    i + 1
+                );
+            }
+        }
+    }
+
+    /// Compares every [`SegmentDerivative`] of the chain with central differences of
+    /// [`ChainSpec::evaluate`], and returns the worst discrepancy relative to each column.
+    fn check_derivatives(setup: &Setup) -> f64 {
+        let chain = setup.evaluate(true);
+        let derivatives: Vec<SegmentDerivative> = chain
+            .segments
+            .iter()
+            .map(|s| s.derivative.expect("asked for"))
+            .collect();
+        let mut worst: f64 = 0.0;
+        // The bending energy has no sensitivity row (`model::variational`: no residual uses
+        // it), so only its length derivative is exact; every other row is compared.
+        let mut compare = |analytic: &[State], fd: &[State], rows: usize| {
+            let scale = 1.0 + fd.iter().map(|c| c.amax()).fold(0.0, f64::max);
+            for (a, f) in analytic.iter().zip(fd) {
+                for row in 0..rows {
+                    worst = worst.max((a[row] - f[row]).abs() / scale);
+                }
+            }
+        };
+        let ends = |s: &Setup| -> Vec<State> {
+            s.evaluate(false).segments.iter().map(|e| e.end).collect()
+        };
+        let difference = |perturb: &dyn Fn(&mut Setup, f64), h: f64| -> Vec<State> {
+            let (mut plus, mut minus) = (setup.clone(), setup.clone());
+            perturb(&mut plus, h);
+            perturb(&mut minus, -h);
+            ends(&plus)
+                .iter()
+                .zip(ends(&minus))
+                .map(|(p, m)| (p - m) / (2.0 * h))
+                .collect()
+        };
+        let h = 1e-5;
+        // Pole slope.
+        let fd = difference(&|s, d| s.slope += d, h);
+        let analytic: Vec<State> = derivatives.iter().map(|d| d.slope).collect();
+        compare(&analytic, &fd, idx::ENERGY);
+        // (eta, Sigma, P).
+        for k in 0..3 {
+            let fd = difference(
+                &|s, d| match k {
+                    0 => s.params.eta += d,
+                    1 => s.params.sigma += d,
+                    _ => s.params.pressure += d,
+                },
+                h * (1.0 + [setup.params.eta, setup.params.sigma, setup.params.pressure][k].abs()),
+            );
+            let analytic: Vec<State> = derivatives
+                .iter()
+                .map(|d| d.params.column(k).into_owned())
+                .collect();
+            compare(&analytic, &fd, idx::ENERGY);
+        }
+        // Length (the energy included: its derivative is f(end) times the scaled span).
+        let fd = difference(&|s, d| s.length += d, h * setup.length);
+        let analytic: Vec<State> = derivatives.iter().map(|d| d.length).collect();
+        compare(&analytic, &fd, idx::LEN);
+        // Start nodes: node i starts segment i, and nothing else.
+        for node in 0..setup.nodes.len() {
+            for c in 0..idx::DYNAMIC {
+                let fd = difference(
+                    &|s, d| s.nodes[node][c] += d,
+                    h * (1.0 + setup.nodes[node][c].abs()),
+                );
+                let analytic: Vec<State> = derivatives
+                    .iter()
+                    .enumerate()
+                    .map(|(segment, d)| {
+                        if segment == node + 1 {
+                            d.start.column(c).into_owned()
+                        } else {
+                            State::zeros()
+                        }
+                    })
+                    .collect();
+                compare(&analytic, &fd, idx::ENERGY);
+            }
+        }
+        worst
+    }
+
+    // Central differences with steps of 1e-5 (relative to the input) have a truncation
+    // error of order h^2 = 1e-10 times third derivatives of order one to a hundred. The
+    // integrator's error (1e-13) would add up to 1e-13 / h = 1e-8 if the step sequence
+    // jumped between the two shots, but with the pole offset fixed the steps move smoothly
+    // with the inputs and that error largely cancels; the variational equations carry the
+    // sensitivities to
+    // about 1e3 times the integrator tolerance (`SENSITIVITY_WEIGHT`), 1e-10. A discrepancy
+    // of 2e-8 relative to the column therefore means a wrong derivative, not noise (the
+    // worst seen is about a tenth of it, on the spindle).
+    const DERIVATIVE_TOLERANCE: f64 = 2e-8;
+
+    #[test]
+    fn segment_derivatives_match_central_differences_force_free() {
+        // The scene fixes the force (eta = 0); seeding eta anyway makes every column of the
+        // derivatives complete, so all of them can be compared with differences.
+        let mut setup = Setup::from_config(PROLATE, 4).for_differences();
+        assert!(!setup.eta_free);
+        setup.eta_free = true;
+        let worst = check_derivatives(&setup);
+        assert!(worst < DERIVATIVE_TOLERANCE, "worst {worst:e}");
+    }
+
+    #[test]
+    fn segment_derivatives_match_central_differences_with_a_pole_force() {
+        let setup = Setup::from_config(SPINDLE, 4).for_differences();
+        assert!(setup.eta_free && setup.params.eta > 5.0);
+        let worst = check_derivatives(&setup);
+        assert!(worst < DERIVATIVE_TOLERANCE, "worst {worst:e}");
+    }
+
+    #[test]
+    fn eta_column_without_eta_free_is_the_direct_part_only() {
+        // `pole_start` leaves the eta column of the series' Jacobian zero unless eta is
+        // seeded, so with `eta_free = false` the eta column of a segment-0 derivative holds
+        // only the dependence through the integration from a fixed start state; every
+        // other column, and every column of later segments (which start at nodes), is the
+        // same as with eta seeded.
+        for toml in [PROLATE, SPINDLE] {
+            let mut fixed = Setup::from_config(toml, 4).for_differences();
+            fixed.eta_free = false;
+            let seeded = Setup {
+                eta_free: true,
+                ..fixed.clone()
+            };
+            let (a, b) = (fixed.evaluate(true), seeded.evaluate(true));
+            // The force-free series takes its log-free path without the seed: the same
+            // state to round-off (bitwise here), hence the same derivatives; 1e-9 relative
+            // allows for round-off moving a step, and is far below any column's size.
+            let same = |x: &State, y: &State| (x - y).amax() <= 1e-9 * (1.0 + y.amax());
+            for (segment, (sa, sb)) in a.segments.iter().zip(&b.segments).enumerate() {
+                let (da, db) = (sa.derivative.unwrap(), sb.derivative.unwrap());
+                assert!(same(&da.slope, &db.slope) && same(&da.length, &db.length));
+                for k in 0..3 {
+                    if k == 0 && segment == 0 {
+                        continue;
+                    }
+                    let (ca, cb) = (da.params.column(k).into_owned(), db.params.column(k));
+                    assert!(same(&ca, &cb.into_owned()), "segment {segment}, column {k}");
+                }
+                for c in 0..idx::DYNAMIC {
+                    let (ca, cb) = (da.start.column(c).into_owned(), db.start.column(c));
+                    assert!(same(&ca, &cb.into_owned()), "segment {segment}, node {c}");
+                }
+            }
+            // Segment 0: the eta column is d end / d eta at the fixed series start ...
+            let spec = fixed.spec();
+            let rule = spec.offset_rule();
+            let (s0, start, _) = pole_start_value(fixed.slope, &fixed.params, &rule);
+            let to = fixed.length * fixed.breakpoints[1];
+            let h = 1e-5 * (1.0 + fixed.params.eta.abs());
+            let shot = |d: f64| {
+                let params = Parameters {
+                    eta: fixed.params.eta + d,
+                    ..fixed.params
+                };
+                shoot(&params, start, s0, to, &fixed.integrator)
+                    .unwrap()
+                    .end
+            };
+            let direct = (shot(h) - shot(-h)) / (2.0 * h);
+            let column = a.segments[0]
+                .derivative
+                .unwrap()
+                .params
+                .column(0)
+                .into_owned();
+            let scale = 1.0 + direct.amax();
+            for row in 0..idx::ENERGY {
+                assert!(
+                    (column[row] - direct[row]).abs() < DERIVATIVE_TOLERANCE * scale,
+                    "row {row}: {} vs {}",
+                    column[row],
+                    direct[row]
+                );
+            }
+            // ... which misses the series' own dependence on eta (the s ln s terms):
+            // seeding eta adds it, and it is far from negligible.
+            // (At s0 it moves psi by -(s0/2) ln s0 per unit eta, a few hundredths; at the
+            // segment end 0.3 to 0.8 of the column's scale is seen.)
+            let full = b.segments[0]
+                .derivative
+                .unwrap()
+                .params
+                .column(0)
+                .into_owned();
+            let series = (full - column).rows(0, idx::ENERGY).amax();
+            assert!(series > 1e-2 * scale, "the series contributes {series:e}");
+        }
     }
 }
