@@ -16,6 +16,14 @@ pub enum OutputError {
     /// The solve did not converge; nothing is written.
     #[error("the solve did not converge; no output written")]
     NotConverged,
+    /// The output path exists and is not a directory.
+    #[error("cannot write into {0}: it exists and is not a directory; choose another --out path")]
+    NotADirectory(PathBuf),
+    /// A directory is where an output file should go.
+    #[error(
+        "cannot write {0}: a directory of that name is in the way; remove it or choose another --out path"
+    )]
+    InTheWay(PathBuf),
     /// A file system error.
     #[error("cannot write {path}")]
     Io {
@@ -212,6 +220,28 @@ pub fn contour_csv(shape: &Shape) -> String {
     out
 }
 
+/// Makes sure `write` can put its files into `dir`: creates it if missing, and refuses a
+/// path that is a file or a directory that holds a directory under an output file's name.
+/// The CLI calls it before solving, so a bad `--out` costs no solve. Returns whether it
+/// created `dir` (so that a caller with nothing to write can remove it again).
+pub fn prepare(dir: &Path) -> Result<bool, OutputError> {
+    if dir.exists() && !dir.is_dir() {
+        return Err(OutputError::NotADirectory(dir.to_path_buf()));
+    }
+    let created = !dir.exists();
+    std::fs::create_dir_all(dir).map_err(|source| OutputError::Io {
+        path: dir.to_path_buf(),
+        source,
+    })?;
+    for name in ["contour.csv", "summary.json"] {
+        let target = dir.join(name);
+        if target.is_dir() {
+            return Err(OutputError::InTheWay(target));
+        }
+    }
+    Ok(created)
+}
+
 /// Writes `summary.json` and `contour.csv` into `dir` (created if missing), or nothing.
 ///
 /// Both files are staged under temporary names first. Existing targets are then moved aside,
@@ -224,14 +254,7 @@ pub fn write(dir: &Path, report: &SolveReport, run: &Run) -> Result<(), OutputEr
         let path = path.to_path_buf();
         move |source| OutputError::Io { path, source }
     };
-    std::fs::create_dir_all(dir).map_err(io(dir))?;
-    for name in ["contour.csv", "summary.json"] {
-        let target = dir.join(name);
-        if target.is_dir() {
-            let e = std::io::Error::other("a directory of that name is in the way; remove it");
-            return Err(io(&target)(e));
-        }
-    }
+    prepare(dir)?;
     let summary = serde_json::to_string_pretty(&summary(report, run)).expect("serialisable") + "\n";
     let files = [
         ("contour.csv", contour_csv(shape)),
@@ -584,7 +607,7 @@ mod tests {
         let target = tmp.0.join("out");
         std::fs::write(&target, "not a directory").unwrap();
         match write(&target, &report, &run) {
-            Err(OutputError::Io { path, .. }) => assert_eq!(path, target),
+            Err(OutputError::NotADirectory(path)) => assert_eq!(path, target),
             other => panic!("expected an I/O error, got {other:?}"),
         }
         assert_eq!(entries(&tmp.0), ["out"]);
@@ -611,6 +634,22 @@ mod tests {
         let read = |name: &str| std::fs::read_to_string(tmp.0.join(name)).unwrap();
         assert_eq!(read("contour.csv"), "old contour");
         assert_eq!(read("summary.json"), "old summary");
+    }
+
+    #[test]
+    fn a_directory_in_the_way_is_an_error_and_leaves_nothing() {
+        // contour.csv is taken by a (non-empty) directory: refused before anything is
+        // written, and the directory is left alone.
+        let (report, run) = solved(SPHERE_C0);
+        let tmp = TempDir::new("in-the-way");
+        std::fs::create_dir(tmp.0.join("contour.csv")).unwrap();
+        std::fs::write(tmp.0.join("contour.csv/keep"), "").unwrap();
+        match write(&tmp.0, &report, &run) {
+            Err(OutputError::InTheWay(path)) => assert_eq!(path, tmp.0.join("contour.csv")),
+            other => panic!("expected InTheWay, got {other:?}"),
+        }
+        assert_eq!(entries(&tmp.0), ["contour.csv"]);
+        assert_eq!(entries(&tmp.0.join("contour.csv")), ["keep"]);
     }
 
     #[test]

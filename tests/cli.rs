@@ -176,3 +176,54 @@ fn bad_input_exits_with_a_message_naming_field_and_line() {
     assert_eq!(out.status.code(), Some(2));
     assert!(text(&out.stderr).contains("no-such.toml"));
 }
+
+#[test]
+fn a_bad_out_path_is_refused_before_the_solve() {
+    let dir = tempfile::tempdir().unwrap();
+    std::fs::write(dir.path().join("afile"), "x").unwrap();
+    let out = spindle(&["solve", "--json", "--out", "afile"], dir.path());
+    assert_eq!(out.status.code(), Some(2));
+    // Nothing on stdout: a pipeline never sees a result with a failing exit code.
+    assert!(out.stdout.is_empty(), "{}", text(&out.stdout));
+    let stderr = text(&out.stderr);
+    assert!(
+        stderr.contains("afile") && stderr.contains("not a directory"),
+        "{stderr}"
+    );
+    assert_eq!(
+        std::fs::read_to_string(dir.path().join("afile")).unwrap(),
+        "x"
+    );
+}
+
+#[test]
+fn stdout_failures_are_errors_and_a_closed_pipe_is_not() {
+    let dir = tempfile::tempdir().unwrap();
+    if let Ok(full) = std::fs::OpenOptions::new().write(true).open("/dev/full") {
+        let out = Command::new(env!("CARGO_BIN_EXE_spindle"))
+            .arg("solve")
+            .current_dir(dir.path())
+            .stdout(full)
+            .output()
+            .expect("runs");
+        assert_eq!(out.status.code(), Some(2));
+        let stderr = text(&out.stderr);
+        assert!(
+            stderr.contains("cannot write to standard output"),
+            "{stderr}"
+        );
+        assert!(!stderr.contains("panicked"), "{stderr}");
+    }
+    // A reader that has gone away before the output is written.
+    let mut child = Command::new(env!("CARGO_BIN_EXE_spindle"))
+        .arg("solve")
+        .current_dir(dir.path())
+        .stdout(std::process::Stdio::piped())
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .expect("runs");
+    drop(child.stdout.take());
+    let out = child.wait_with_output().expect("finishes");
+    assert!(out.status.success(), "{}", text(&out.stderr));
+    assert!(!text(&out.stderr).contains("panicked"));
+}

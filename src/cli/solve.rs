@@ -16,18 +16,30 @@ pub fn run(args: &SolveArgs) -> anyhow::Result<ExitCode> {
         Some(path) => config::load(path)?,
         None => config::default_run(),
     };
+    // A bad --out is refused before the solve, not after it.
+    let created = match &args.out {
+        Some(dir) => output::prepare(dir)?,
+        None => false,
+    };
     let report = solve(&run);
-    if args.json {
-        let text = serde_json::to_string(&output::summary(&report, &run))
-            .context("serialising the summary")?;
-        println!("{text}");
+    let mut text = if args.json {
+        serde_json::to_string(&output::summary(&report, &run)).context("serialising the summary")?
+            + "\n"
     } else {
-        print_summary(&report, &run, args.config.is_none());
-    }
+        summary_text(&report, &run, args.config.is_none())
+    };
     if !report.converged {
+        if let (true, Some(dir)) = (created, &args.out) {
+            let _ = std::fs::remove_dir(dir); // nothing is written for an unconverged solve
+        }
+        print(&text)?;
+        let residual = if report.residual.is_finite() {
+            format!("residual {:.3e}", report.residual)
+        } else {
+            "no residual: the start could not be integrated".to_string()
+        };
         eprintln!(
-            "spindle: not converged (residual {:.3e} after {} iteration{}): {}",
-            report.residual,
+            "spindle: not converged ({residual} after {} iteration{}): {}",
             report.iterations,
             if report.iterations == 1 { "" } else { "s" },
             report.hint.as_deref().unwrap_or("no hint")
@@ -37,14 +49,28 @@ pub fn run(args: &SolveArgs) -> anyhow::Result<ExitCode> {
     if let Some(dir) = &args.out {
         output::write(dir, &report, &run)?;
         if !args.json {
-            println!(
-                "wrote {}/summary.json and {}/contour.csv",
+            text += &format!(
+                "wrote {}/summary.json and {}/contour.csv\n",
                 dir.display(),
                 dir.display()
             );
         }
     }
+    print(&text)?;
     Ok(ExitCode::SUCCESS)
+}
+
+/// Writes `text` to stdout. A closed pipe (`spindle solve | head -1`) is not an error: the
+/// reader has what it wanted. Any other failure (a full disk) is.
+fn print(text: &str) -> anyhow::Result<()> {
+    use std::io::Write;
+    let mut out = std::io::stdout().lock();
+    match out.write_all(text.as_bytes()).and_then(|()| out.flush()) {
+        Err(e) if e.kind() != std::io::ErrorKind::BrokenPipe => {
+            Err(e).context("cannot write to standard output")
+        }
+        _ => Ok(()),
+    }
 }
 
 fn describe(run: &Run) -> String {
@@ -83,24 +109,31 @@ fn compact(x: f64) -> String {
     }
 }
 
-fn print_summary(report: &SolveReport, run: &Run, default: bool) {
+fn summary_text(report: &SolveReport, run: &Run, default: bool) -> String {
+    use std::fmt::Write;
+    let mut s = String::new();
     let source = if default { " [built-in default]" } else { "" };
-    println!("spindle solve{source}: {}", describe(run));
+    let _ = writeln!(s, "spindle solve{source}: {}", describe(run));
     let verdict = if report.converged {
         "converged".to_string()
     } else {
         format!("NOT converged ({})", report.stop.describe())
     };
     let plural = if report.iterations == 1 { "" } else { "s" };
-    println!(
-        "{verdict}: {} Newton iteration{plural}, residual {:.2e}, {} rhs evaluations, {:.3} ms",
+    let residual = if report.residual.is_finite() {
+        format!("residual {:.2e}", report.residual)
+    } else {
+        "no residual".to_string()
+    };
+    let _ = writeln!(
+        s,
+        "{verdict}: {} Newton iteration{plural}, {residual}, {} rhs evaluations, {:.3} ms",
         report.iterations,
-        report.residual,
         report.rhs_evaluations,
         report.wall_seconds * 1e3
     );
     let Some(shape) = report.converged_shape() else {
-        return;
+        return s;
     };
     let o = &shape.observables;
     let rows = [
@@ -114,11 +147,16 @@ fn print_summary(report: &SolveReport, run: &Run, default: bool) {
         ("energy E/(8 pi k)", o.energy),
     ];
     for (name, value) in rows {
-        println!("  {name:<20} {value:>18.12}");
+        let _ = writeln!(s, "  {name:<20} {value:>18.12}");
     }
     if let Some(a) = o.pole_slope_south {
-        println!("  {:<20} {a:>18.12}", "pole slope (south)");
+        let _ = writeln!(s, "  {:<20} {a:>18.12}", "pole slope (south)");
     }
-    println!("  {:<20} {:>18.3e}", "max |Hamiltonian|", o.hamiltonian_max);
-    println!("  {:<20} {:>18.3e}", "pole offset s0", o.pole_offset);
+    let _ = writeln!(
+        s,
+        "  {:<20} {:>18.3e}",
+        "max |Hamiltonian|", o.hamiltonian_max
+    );
+    let _ = writeln!(s, "  {:<20} {:>18.3e}", "pole offset s0", o.pole_offset);
+    s
 }
