@@ -91,7 +91,7 @@ impl Symmetry {
 pub enum SceneError {
     /// Not exactly two quantities fixed.
     #[error(
-        "[fixed] sets {count} quantities ({given}); set exactly two of reduced_volume, force, length, height, pressure, tension"
+        "[fixed] sets {count} {noun} ({given}); set exactly two of reduced_volume, force, length, height, pressure, tension", noun = if *count == 1 { "quantity" } else { "quantities" }
     )]
     WrongCount {
         /// How many were set.

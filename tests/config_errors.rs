@@ -175,7 +175,7 @@ fn shape_guess_and_solver() {
         (
             "[solver]\npole_offset = 0.5\n",
             "solver.pole_offset",
-            "(0, 0.25]",
+            "at most 0.0442",
         ),
     ];
     for (tail, field, needle) in cases {
@@ -213,6 +213,16 @@ fn offsets_and_lengths_that_cannot_work() {
             "fixed.length",
             "2 sqrt 2",
         ),
+        (
+            "[fixed]\nlength = 3.6\nheight = 3.6\n",
+            "fixed",
+            "lower height or raise length",
+        ),
+        (
+            "[fixed]\nreduced_volume = 1\ntension = 2\n",
+            "fixed",
+            "pressure = -4",
+        ),
     ] {
         let (message, located) = error(text);
         assert_eq!(
@@ -234,4 +244,47 @@ fn a_quantity_given_twice_is_refused_by_the_library() {
     )
     .unwrap_err();
     assert_eq!(e, SceneError::Duplicate(Quantity::Force));
+}
+
+#[test]
+fn guesses_that_would_be_ignored_or_cannot_be_right() {
+    for (text, line, field, needle) in [
+        (
+            "[fixed]\nreduced_volume = 0.9\nforce = 0\n[guess]\neta = 3\n",
+            5,
+            "guess.eta",
+            "fixed.force = 0 already fixes it",
+        ),
+        (
+            "[fixed]\nreduced_volume = 0.9\ntension = 3\n[guess]\ntension = 100\n",
+            5,
+            "guess.tension",
+            "remove guess.tension",
+        ),
+        (
+            "[fixed]\nlength = 3.6\npressure = 1\n[guess]\npressure = 2\n",
+            5,
+            "guess.pressure",
+            "fixed.pressure",
+        ),
+        (
+            "[fixed]\nreduced_volume = 0.9\nforce = 0\n[guess]\nlength = 2.0\n",
+            5,
+            "guess.length",
+            "2 sqrt 2",
+        ),
+    ] {
+        let (message, located) = error(text);
+        assert_eq!(located, Some((line, field.to_string())), "{message}");
+        assert!(message.contains(needle), "{message}");
+    }
+}
+
+#[test]
+fn type_errors_name_the_line_and_say_how_to_write_numbers() {
+    let (message, _) = error("[fixed]\nreduced_volume = \"0.9\"\nforce = 0\n");
+    assert!(message.starts_with("case.toml:2:"), "{message}");
+    assert!(message.contains("without quotes"), "{message}");
+    let (message, _) = error("[fixed]\nreduced_volume = 0.9\n");
+    assert!(message.contains("1 quantity ("), "{message}");
 }

@@ -126,9 +126,18 @@ struct Checker<'a> {
 
 impl Checker<'_> {
     fn check_text(&self) -> Result<Run, ConfigError> {
-        let raw: RawConfig = toml::from_str(self.text).map_err(|e| ConfigError::Syntax {
-            origin: self.origin.to_string(),
-            message: e.to_string().trim_end().to_string(),
+        let raw: RawConfig = toml::from_str(self.text).map_err(|e| {
+            let line = e.span().map_or(1, |span| self.line_of(span.start));
+            let mut message = e.to_string().trim_end().to_string();
+            if e.message().starts_with("invalid type") {
+                message.push_str(
+                    "\n(numbers are written without quotes, e.g. reduced_volume = 0.9; words in quotes, e.g. symmetry = \"none\")",
+                );
+            }
+            ConfigError::Syntax {
+                origin: format!("{}:{line}", self.origin),
+                message,
+            }
         })?;
         self.check(raw)
     }
@@ -221,6 +230,7 @@ impl Checker<'_> {
             },
         };
 
+        let raw_fixed_missing = raw.fixed.is_none();
         let fixed = raw.fixed.unwrap_or_default();
         let entries = [
             (Quantity::ReducedVolume, &fixed.reduced_volume),
@@ -245,6 +255,13 @@ impl Checker<'_> {
         }
         let scene = Scene::new(&values, c0, symmetry).map_err(|e| {
             let fixed_line = self.line_of_table("fixed");
+            if raw_fixed_missing {
+                return self.invalid(
+                    1,
+                    "fixed",
+                    "the config has no [fixed] table: add one with exactly two of reduced_volume, force, length, height, pressure, tension",
+                );
+            }
             let (line, field) = match &e {
                 SceneError::WrongCount { .. } => (fixed_line, "fixed".to_string()),
                 SceneError::NotFinite { field, .. } => (fixed_line, field.clone()),
@@ -344,6 +361,36 @@ impl Checker<'_> {
             guess.pressure = guess.pressure.or(Some(p.pressure));
             guess.length = guess.length.or(Some(p.length));
         }
+        // A guess for a fixed quantity would be silently ignored: refuse it instead.
+        for (field, raw_value, fixed) in [
+            ("guess.eta", &g.eta, Quantity::Force),
+            ("guess.tension", &g.tension, Quantity::Tension),
+            ("guess.pressure", &g.pressure, Quantity::Pressure),
+            ("guess.length", &g.length, Quantity::Length),
+        ] {
+            if let (Some(v), Some(value)) = (raw_value, scene.get(fixed)) {
+                return Err(self.invalid(
+                    self.line_of(v.span().start),
+                    field,
+                    format!(
+                        "fixed.{fixed} = {value} already fixes it: remove {field}, which would be ignored"
+                    ),
+                ));
+            }
+        }
+        if let Some(v) = &g.length {
+            let shortest = 2.0 * std::f64::consts::SQRT_2;
+            if *v.get_ref() <= shortest {
+                return Err(self.invalid(
+                    self.line_of(v.span().start),
+                    "guess.length",
+                    format!(
+                        "{} is shorter than any closed shape of area 4 pi (2 sqrt 2 = 2.828427); raise it, or leave it out to start from the spheroid's length",
+                        v.get_ref()
+                    ),
+                ));
+            }
+        }
         if guess.pole_slope_south.is_some() && symmetry == Symmetry::Mirror {
             let v = g.pole_slope_south.as_ref().expect("checked");
             return Err(self.invalid(
@@ -376,12 +423,12 @@ impl Checker<'_> {
             series_order: self
                 .integer("solver.series_order", &s.series_order, |n| {
                     (n < 1 || n > MAX_SERIES_ORDER as i64 || n % 2 == 0).then(|| {
-                        format!("{n} must be one of 1, 3, 5, ..., {MAX_SERIES_ORDER} (the pole series of psi has odd powers of s only)")
+                        format!("{n} must be one of 1, 3, 5, 7 (odd, at most {MAX_SERIES_ORDER}: the pole series of psi has odd powers of s only)")
                     })
                 })?
                 .map_or(defaults.series_order, |n| n as usize),
             pole_offset: self.number("solver.pole_offset", &s.pole_offset, |x| {
-                (!(x > 0.0 && x <= 0.25)).then(|| format!("{x} must lie in (0, 0.25]"))
+                (x <= 0.0).then(|| format!("{x} must be positive (and at most 0.25 sqrt(2) / segments)"))
             })?,
         };
         // Every closed shape of area 4 pi has L >= 2 sqrt 2, so the first shooting node lies at
