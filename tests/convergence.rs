@@ -1,6 +1,6 @@
 //! spindle's numbers are converged: refining the tolerance, the shooting segments, the pole
 //! series order and the pole offset moves the Table 1 observables by far less than the
-//! digits in which they differ from the paper (rows b and c), and the pole series order and
+//! digits in which they differ from the paper (every row of Table 1), and the pole series order and
 //! offset leave the answer unchanged within the tolerance.
 
 mod common;
@@ -38,7 +38,7 @@ fn refined(run: &Run, tolerance: f64, segments: usize, order: usize) -> Run {
 
 #[test]
 fn table_rows_are_converged() {
-    for row in ["a", "b", "c", "e"] {
+    for row in ["a", "b", "c", "d", "e", "f", "g", "h", "i", "j"] {
         let run = config(&format!("table1-{row}"));
         let base = observables(&run);
         let fine = observables(&refined(&run, 1e-12, 2 * run.solver.segments, 5));

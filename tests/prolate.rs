@@ -68,12 +68,16 @@ fn newton_converges_quadratically() {
     let (report, _) = solved(&default_run());
     let r = &report.residual_history;
     assert!(r.len() >= 4, "{r:?}");
-    // Above the noise floor each step at least squares the residual (up to a constant).
+    // Each step at least squares the residual (up to a constant), down to the noise floor of
+    // the integration (it runs at tolerance / 10 = 1e-11 at the end); the last step, from
+    // about 5e-6 to about 5e-11, is the one in the quadratic regime.
     for w in r.windows(2) {
-        if w[1] > 1e-9 {
+        if w[1] > 1e-12 {
             assert!(w[1] <= 10.0 * w[0] * w[0], "{r:?}");
         }
     }
+    let n = r.len();
+    assert!(r[n - 2] < 1e-4 && r[n - 1] <= 1e-10, "{r:?}");
     assert!(
         report.dampings.iter().all(|d| *d == 1.0),
         "{:?}",

@@ -1,45 +1,73 @@
-//! The paper's Table 1: every row from its config, compared with the printed values within
-//! the tolerances of `validation/table1/paper.csv`; the sign of the force pinned.
+//! The paper's Table 1: every row from its config, compared with the printed values at the
+//! printed precision (half a unit of the last printed digit), except the cells listed with
+//! spindle's converged value in `validation/table1/differences.csv`; the sign of the force
+//! pinned.
 
 mod common;
-use common::{config, paper_table, solved};
+use common::{config, root, solved};
+use spindle::observables::Observables;
 
-fn tolerances() -> (common::PaperRow, common::PaperRow) {
-    let table = paper_table();
-    let find = |name: &str| table.iter().find(|r| r.shape == name).unwrap().clone();
-    (find("abs_tolerance"), find("rel_tolerance"))
+const COLUMNS: [&str; 6] = ["nu", "energy", "pressure", "tension", "height", "force"];
+
+/// Data lines of a CSV file under `validation/table1/`, split into trimmed fields.
+fn csv(name: &str) -> Vec<Vec<String>> {
+    let text = std::fs::read_to_string(root().join("validation/table1").join(name))
+        .unwrap_or_else(|e| panic!("{name}: {e}"));
+    text.lines()
+        .filter(|l| !l.starts_with('#') && !l.trim().is_empty())
+        .skip(1)
+        .map(|l| l.split(',').map(|f| f.trim().to_string()).collect())
+        .collect()
 }
 
-fn check(shape: &str) -> spindle::observables::Observables {
-    let (abs, rel) = tolerances();
-    let paper = common::paper_row(shape);
+/// Half a unit of the last printed digit ("1328.5" -> 0.05, "-2614" -> 0.5).
+fn half_unit(printed: &str) -> f64 {
+    let decimals = printed.split_once('.').map_or(0, |(_, d)| d.len());
+    0.5 * 10f64.powi(-(decimals as i32))
+}
+
+fn values(o: &Observables) -> [f64; 6] {
+    [
+        o.reduced_volume,
+        o.energy,
+        o.pressure,
+        o.tension,
+        o.height,
+        o.force,
+    ]
+}
+
+fn check(shape: &str) -> Observables {
+    let paper = csv("paper.csv")
+        .into_iter()
+        .find(|r| r[0] == shape)
+        .unwrap_or_else(|| panic!("no row {shape}"));
+    let differences = csv("differences.csv");
     let (report, ours) = solved(&config(&format!("table1-{shape}")));
-    let columns = [
-        ("nu", ours.reduced_volume, paper.nu, abs.nu, rel.nu),
-        ("energy", ours.energy, paper.energy, abs.energy, rel.energy),
-        (
-            "pressure",
-            ours.pressure,
-            paper.pressure,
-            abs.pressure,
-            rel.pressure,
-        ),
-        (
-            "tension",
-            ours.tension,
-            paper.tension,
-            abs.tension,
-            rel.tension,
-        ),
-        ("height", ours.height, paper.height, abs.height, rel.height),
-        ("force", ours.force, paper.force, abs.force, rel.force),
-    ];
-    for (name, value, printed, a, r) in columns {
-        let bound = a + r * printed.abs();
-        assert!(
-            (value - printed).abs() <= bound,
-            "row {shape}, {name}: spindle {value:.6} vs paper {printed} (tolerance {bound})"
-        );
+    for ((value, printed), column) in values(&ours).into_iter().zip(&paper[1..]).zip(COLUMNS) {
+        let number: f64 = printed.parse().unwrap();
+        let half = half_unit(printed);
+        let listed = differences.iter().find(|d| d[0] == shape && d[1] == column);
+        match listed {
+            None => assert!(
+                (value - number).abs() <= half,
+                "row {shape}, {column}: spindle {value:.6} vs paper {printed}: outside the printed precision and not listed in differences.csv"
+            ),
+            Some(d) => {
+                // A listed difference is real (outside the printed precision), and spindle's
+                // value is the one recorded (converged to 1e-9, tests/convergence.rs).
+                assert_eq!(d[2], *printed, "differences.csv: row {shape}, {column}");
+                assert!(
+                    (value - number).abs() > half,
+                    "row {shape}, {column}: {value} is within the printed precision of {printed}: remove it from differences.csv"
+                );
+                let recorded: f64 = d[3].parse().unwrap();
+                assert!(
+                    (value - recorded).abs() <= 1e-8 * (1.0 + recorded.abs()),
+                    "row {shape}, {column}: spindle {value:.10e} vs recorded {recorded:.10e}"
+                );
+            }
+        }
     }
     // Every solution keeps the Hamiltonian at zero.
     assert!(
@@ -49,6 +77,17 @@ fn check(shape: &str) -> spindle::observables::Observables {
     );
     assert!(report.residual <= 1e-10);
     ours
+}
+
+#[test]
+fn every_listed_difference_is_a_cell_of_the_table() {
+    let rows: Vec<String> = csv("paper.csv").into_iter().map(|r| r[0].clone()).collect();
+    for d in csv("differences.csv") {
+        assert!(
+            rows.contains(&d[0]) && COLUMNS.contains(&d[1].as_str()),
+            "{d:?}"
+        );
+    }
 }
 
 #[test]
