@@ -270,6 +270,13 @@ fn gauss_legendre(lo: f64, hi: f64, f: impl Fn(f64) -> f64) -> f64 {
     total * 0.5 * width
 }
 
+/// The length and tension Newton starts from (guess, fixed values, defaults), which set the
+/// default number of segments ([`crate::solve::auto_segments`]).
+pub fn start_length_and_tension(scene: &Scene, guess: &Guess) -> (f64, f64) {
+    let (point, _) = scalars(scene, guess);
+    (point.length, point.params.sigma)
+}
+
 /// The scalars of the starting point (guess, fixed values, defaults) and the spheroid.
 fn scalars(scene: &Scene, guess: &Guess) -> (Point, Spheroid) {
     // Length and height grow with the aspect ratio over oblate and prolate spheroids alike;

@@ -20,7 +20,8 @@ pub struct SolverSettings {
     /// Newton stops once every residual is at most this (the integrator and the pole series
     /// are held ten times tighter, so that the residual is not swamped by their errors).
     pub tolerance: f64,
-    /// Shooting segments per chain (pole to matching point).
+    /// Shooting segments per chain (pole to matching point); configs that leave it out get
+    /// [`auto_segments`].
     pub segments: usize,
     /// Newton iteration limit.
     pub max_iterations: u64,
@@ -30,11 +31,34 @@ pub struct SolverSettings {
     pub pole_offset: Option<f64>,
 }
 
+/// The fewest segments [`auto_segments`] chooses (enough for every shape that is not under
+/// a large tension), and the most any run may have.
+pub const MIN_AUTO_SEGMENTS: usize = 8;
+/// The largest number of segments per chain.
+pub const MAX_SEGMENTS: usize = 64;
+
+/// Segments per chain for a run that does not set them, from the starting point's length `L`
+/// and tension `Sigma`.
+///
+/// Under a large positive tension the shape equations are stiff: away from the axis the
+/// linearised `psi`–`gamma` system has the growing mode `exp(sqrt(Sigma) s)` (from
+/// `psi_ss ~ gamma psi / r`, `gamma ~ Sigma r`), so a shot amplifies its errors, and Newton's
+/// linearisation loses its basin, by `exp(sqrt(Sigma) * span)`. Each chain covers `L / 2`;
+/// choosing `m >= sqrt(Sigma) L / 4` holds every segment to two e-foldings. (Row (a) of Table
+/// 1, `Sigma = 1329`: 33 segments; with 8, four times the span, Newton fails from the same
+/// start, with 16 it needs 10 iterations.) At least [`MIN_AUTO_SEGMENTS`], at most
+/// [`MAX_SEGMENTS`].
+pub fn auto_segments(length: f64, tension: f64) -> usize {
+    let e_foldings = length * tension.max(0.0).sqrt() / 4.0;
+    // `as` saturates: NaN gives 0, infinity usize::MAX; the clamp does the rest.
+    (e_foldings.ceil() as usize).clamp(MIN_AUTO_SEGMENTS, MAX_SEGMENTS)
+}
+
 impl Default for SolverSettings {
     fn default() -> Self {
         Self {
             tolerance: 1e-10,
-            segments: 8,
+            segments: MIN_AUTO_SEGMENTS,
             max_iterations: 60,
             series_order: 7,
             pole_offset: None,
@@ -72,12 +96,17 @@ pub struct Run {
 }
 
 impl Run {
-    /// A run with default guess and settings.
+    /// A run with default guess and settings, and [`auto_segments`] for its start.
     pub fn new(scene: Scene) -> Self {
+        let guess = Guess::default();
+        let (length, tension) = crate::guess::start_length_and_tension(&scene, &guess);
         Self {
+            solver: SolverSettings {
+                segments: auto_segments(length, tension),
+                ..SolverSettings::default()
+            },
             scene,
-            guess: Guess::default(),
-            solver: SolverSettings::default(),
+            guess,
         }
     }
 }
@@ -263,6 +292,20 @@ fn hint(
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn auto_segments_follow_the_tension() {
+        // No growing mode without positive tension: the minimum.
+        assert_eq!(auto_segments(3.62, -5.1), MIN_AUTO_SEGMENTS);
+        assert_eq!(auto_segments(3.62, 0.0), MIN_AUTO_SEGMENTS);
+        // Two e-foldings of exp(sqrt(Sigma) s) per segment over a chain of L / 2:
+        // sqrt(1328.64) * 3.62 / 4 = 32.99 -> 33.
+        assert_eq!(auto_segments(3.62, 1328.64), 33);
+        assert_eq!(auto_segments(3.62, 215.6), 14);
+        assert_eq!(auto_segments(3.62, 1e9), MAX_SEGMENTS);
+        assert_eq!(auto_segments(f64::NAN, 1.0), MIN_AUTO_SEGMENTS);
+        assert_eq!(auto_segments(3.62, f64::INFINITY), MAX_SEGMENTS);
+    }
     use crate::config::parse;
 
     fn run(text: &str) -> Run {

@@ -7,6 +7,8 @@ use spindle::config::default_run;
 
 #[test]
 fn default_run_is_row_d() {
+    assert_eq!(default_run().scene, config("prolate-0.90").scene);
+    assert_eq!(default_run().solver, config("prolate-0.90").solver);
     let (_, built_in) = solved(&default_run());
     let (_, from_file) = solved(&config("prolate-0.90"));
     assert_eq!(built_in, from_file);

@@ -20,7 +20,7 @@
 //!
 //! [solver]
 //! tolerance = 1e-10             # Newton stops at max |residual| <= tolerance
-//! segments = 8                  # shooting segments per pole-to-matching-point chain
+//! # segments = 8                # per pole-to-matching-point chain (default: from the start)
 //! max_iterations = 60
 //! series_order = 7              # highest odd power of s kept in the pole series
 //! # pole_offset = 0.01          # fixes s0 instead of choosing it from the tolerance
@@ -31,7 +31,7 @@ pub mod raw;
 use crate::guess::{Guess, Profile};
 use crate::scene::{Quantity, Scene, SceneError, Symmetry};
 use crate::series::pole::MAX_SERIES_ORDER;
-use crate::solve::{Run, SolverSettings};
+use crate::solve::{MAX_SEGMENTS, Run, SolverSettings, auto_segments};
 use raw::RawConfig;
 use std::path::Path;
 use toml::Spanned;
@@ -103,7 +103,6 @@ symmetry = "mirror"
 
 [solver]
 tolerance = 1e-10
-segments = 8
 "#;
 
 /// Checks config text; `origin` names it in messages, and `guess.from` is taken relative to
@@ -412,9 +411,17 @@ impl Checker<'_> {
                 .unwrap_or(defaults.tolerance),
             segments: self
                 .integer("solver.segments", &s.segments, |n| {
-                    (!(1..=64).contains(&n)).then(|| format!("{n} must lie in 1..=64"))
+                    (!(1..=MAX_SEGMENTS as i64).contains(&n))
+                        .then(|| format!("{n} must lie in 1..={MAX_SEGMENTS}"))
                 })?
-                .map_or(defaults.segments, |n| n as usize),
+                .map_or_else(
+                    || {
+                        let (length, tension) =
+                            crate::guess::start_length_and_tension(&scene, &guess);
+                        auto_segments(length, tension)
+                    },
+                    |n| n as usize,
+                ),
             max_iterations: self
                 .integer("solver.max_iterations", &s.max_iterations, |n| {
                     (!(1..=10_000).contains(&n)).then(|| format!("{n} must lie in 1..=10000"))
