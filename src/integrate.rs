@@ -11,7 +11,7 @@
 use crate::model::variational::{Extended, extended_rhs};
 use crate::model::{Parameters, State, idx, rhs};
 use nalgebra::SVector;
-use ode_solvers::dop_shared::SolverResult;
+use ode_solvers::dop_shared::{IntegrationError, SolverResult};
 use ode_solvers::{Dop853, OutputType, System};
 
 /// Tolerances and limits of one shot.
@@ -153,7 +153,15 @@ fn run<const N: usize>(
     let s_last = s.last().copied().unwrap_or(s_start);
     let stats = outcome.map_err(|e| ShotError::Integrator {
         s: s_last,
-        message: e.to_string(),
+        message: match e {
+            IntegrationError::MaxNumStepReached { n_step, .. } => {
+                format!("more than {n_step} steps were needed")
+            }
+            IntegrationError::StepSizeUnderflow { .. } => {
+                "the step size underflowed (the solution is singular there)".to_string()
+            }
+            IntegrationError::StiffnessDetected { .. } => "the problem became stiff".to_string(),
+        },
     })?;
     // The stop hook ends the shot early; its reason is re-derived from the last sample.
     let last = y.last().ok_or(ShotError::Unphysical {

@@ -271,11 +271,11 @@ fn hint(
         ),
         StopReason::SingularJacobian => "the Jacobian is singular: the fixed quantities may not determine the shape here (a bifurcation point, or nu = 1, which admits the sphere with any tension)".into(),
         StopReason::LineSearchFailed => format!(
-            "Newton stalled at residual {residual:.3e}{cause}; start closer (guess.from = the --out directory of a nearby converged run), or raise solver.segments (now {})",
+            "Newton stalled at residual {residual:.3e}{cause}; start closer (guess.from = the --out directory of a nearby converged run), or, for a shape under large tension, raise solver.segments (now {})",
             run.solver.segments
         ),
         StopReason::MaxIterations => format!(
-            "solver.max_iterations = {} reached at residual {residual:.3e}{cause}; raise solver.max_iterations, start closer (guess.from = the --out directory of a nearby converged run), or raise solver.segments (now {})",
+            "solver.max_iterations = {} reached at residual {residual:.3e}{cause}; raise solver.max_iterations, start closer (guess.from = the --out directory of a nearby converged run), or, for a shape under large tension, raise solver.segments (now {})",
             run.solver.max_iterations, run.solver.segments
         ),
         StopReason::PoleSeriesInaccurate => {

@@ -33,15 +33,18 @@ pub fn run(args: &SolveArgs) -> anyhow::Result<ExitCode> {
             let _ = std::fs::remove_dir(dir); // nothing is written for an unconverged solve
         }
         print(&text)?;
-        let residual = if report.residual.is_finite() {
-            format!("residual {:.3e}", report.residual)
+        let status = if report.residual.is_finite() {
+            format!(
+                "residual {:.3e} after {} iteration{}",
+                report.residual,
+                report.iterations,
+                if report.iterations == 1 { "" } else { "s" }
+            )
         } else {
-            "no residual: the start could not be integrated".to_string()
+            "no residual".to_string()
         };
         eprintln!(
-            "spindle: not converged ({residual} after {} iteration{}): {}",
-            report.iterations,
-            if report.iterations == 1 { "" } else { "s" },
+            "spindle: not converged ({status}): {}",
             report.hint.as_deref().unwrap_or("no hint")
         );
         return Ok(ExitCode::from(NOT_CONVERGED));
