@@ -61,8 +61,18 @@ fn free_prolate_approaches_sphere_limit() {
     let pressure = extrapolate(o[1].pressure, o[2].pressure);
     assert!((sigma + 6.0).abs() < 2e-3, "Sigma -> {sigma}");
     assert!((pressure - 12.0).abs() < 2e-3, "P -> {pressure}");
-    // ... and the branch meets the sphere: length -> pi, height -> 2.
+    // ... and the branch meets the sphere: length -> pi, height -> 2, the deformation
+    // growing like sqrt(1 - nu): (h - 2) / sqrt(1 - nu) is the same, 2.58, at 1e-4 and 1e-5.
     assert!((o[2].length - std::f64::consts::PI).abs() < 5e-3);
+    let slope: Vec<f64> = o
+        .iter()
+        .zip(eps)
+        .map(|(x, e)| (x.height - 2.0) / e.sqrt())
+        .collect();
+    assert!(
+        (slope[1] - 2.58).abs() < 5e-3 && (slope[2] - 2.58).abs() < 5e-3,
+        "{slope:?}"
+    );
 }
 
 #[test]
