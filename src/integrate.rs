@@ -33,7 +33,7 @@ impl IntegratorSettings {
         Self {
             rtol: tolerance,
             atol: tolerance,
-            max_steps: 200_000,
+            max_steps: 50_000,
             initial_step: 0.0,
         }
     }
@@ -56,7 +56,7 @@ impl IntegratorSettings {
 #[derive(Clone, Debug, PartialEq, thiserror::Error)]
 pub enum ShotError {
     /// The state left the physical domain.
-    #[error("the contour left the physical domain at s = {s:.6} ({reason})")]
+    #[error("the contour left the physical domain at s = {} ({reason})", arclength(*s))]
     Unphysical {
         /// Arclength at which the shot stopped.
         s: f64,
@@ -64,13 +64,22 @@ pub enum ShotError {
         reason: &'static str,
     },
     /// Dop853 gave up.
-    #[error("the integrator stopped at s = {s:.6}: {message}")]
+    #[error("the integrator stopped at s = {}: {message}", arclength(*s))]
     Integrator {
         /// Arclength at which the shot stopped.
         s: f64,
         /// The integrator's message.
         message: String,
     },
+}
+
+/// An arclength for messages: six decimals, or three significant digits close to a pole.
+fn arclength(s: f64) -> String {
+    if s.abs() >= 1e-3 || s == 0.0 {
+        format!("{s:.6}")
+    } else {
+        format!("{s:.3e}")
+    }
 }
 
 /// The result of a shot.

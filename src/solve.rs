@@ -294,6 +294,17 @@ mod tests {
     use super::*;
 
     #[test]
+    fn a_start_whose_pole_series_diverges_fails_at_once() {
+        // A pole force of 1e6 from the default start: the series is meaningless at every
+        // offset, and the solve stops before integrating from it.
+        let run = parse("[fixed]\nreduced_volume = 0.9\nforce = 1e6\n", "test").unwrap();
+        let report = solve(&run);
+        assert_eq!(report.stop, StopReason::StartFailed);
+        let hint = report.hint.unwrap();
+        assert!(hint.contains("pole series does not converge"), "{hint}");
+    }
+
+    #[test]
     fn auto_segments_follow_the_tension() {
         // No growing mode without positive tension: the minimum.
         assert_eq!(auto_segments(3.62, -5.1), MIN_AUTO_SEGMENTS);

@@ -20,6 +20,11 @@ use crate::model::{Parameters, State, idx, rhs};
 use crate::series::{OffsetRule, pole_start, pole_start_value};
 use nalgebra::SMatrix;
 
+/// A pole series whose truncation estimate at `s0` exceeds this is not an approximation at
+/// all (every converged run holds it below a tenth of its tolerance): integrating from it
+/// only costs time, so the chain fails at once.
+const SERIES_DIVERGES: f64 = 1e-2;
+
 /// A shot's end, with its sensitivity when asked for.
 struct Leg {
     end: State,
@@ -193,6 +198,15 @@ impl ChainSpec<'_> {
             let (s0, state, truncation) = pole_start_value(self.slope, self.params, &rule);
             (s0, state, None, truncation)
         };
+        if !(truncation <= SERIES_DIVERGES) {
+            return Err(self.fail(
+                0,
+                ShotError::Unphysical {
+                    s: s0,
+                    reason: "the pole series does not converge even at the smallest offset: the pole slope or force of this point is far too large",
+                },
+            ));
+        }
         let first = self.leg(
             0,
             &state,
