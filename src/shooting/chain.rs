@@ -198,7 +198,8 @@ impl ChainSpec<'_> {
             let (s0, state, truncation) = pole_start_value(self.slope, self.params, &rule);
             (s0, state, None, truncation)
         };
-        if !(truncation <= SERIES_DIVERGES) {
+        // (written to catch NaN as well)
+        if truncation.is_nan() || truncation > SERIES_DIVERGES {
             return Err(self.fail(
                 0,
                 ShotError::Unphysical {
