@@ -65,7 +65,7 @@ fn main() {
                 let half = half_unit(printed);
                 if (x - paper).abs() > half {
                     let units = (x - paper) / (2.0 * half);
-                    println!("{row},{column},{printed},{x:.9e},{units:.1}");
+                    println!("{row},{column},{printed},{x:.9e},{units:.2}");
                 }
             }
         } else {

@@ -14,8 +14,11 @@
 //!
 //! Defaults for unset multipliers: `eta = 0`; `Sigma = -6`, `P = 12` when both are free (the
 //! values at which the `l = 2` mode of the sphere turns neutral, where the free prolate branch
-//! starts, see [`crate::conventions`]); when one is fixed, the other from the sphere relation
-//! `P = -2 Sigma + 2 C0 - C0^2`.
+//! starts, see [`crate::conventions`]), unless a pole force puts the shape under a larger
+//! tension: a tether pulled by `eta` has `Sigma = eta^2 / 2`, which is then the start, with
+//! `P` from the sphere relation; when one is fixed, the other from the sphere relation
+//! `P = -2 Sigma + 2 C0 - C0^2`. (From the spheroid, fixed forces up to about 10 converge;
+//! larger ones need a start from a nearby run, `guess.from`, until continuation lands.)
 
 use crate::model::idx;
 use crate::scene::{Quantity, Scene};
@@ -272,9 +275,14 @@ fn gauss_legendre(lo: f64, hi: f64, f: impl Fn(f64) -> f64) -> f64 {
 
 /// The length and tension Newton starts from (guess, fixed values, defaults), which set the
 /// default number of segments ([`crate::solve::auto_segments`]).
+///
+/// A pole force puts the shape under tension even where the start's `Sigma` is small: a
+/// tether pulled by a force `F` has `Sigma = eta^2 / 2` (radius `1 / sqrt(2 Sigma)`,
+/// `F = 2 pi kappa sqrt(2 Sigma)`), so the larger of the two is returned.
 pub fn start_length_and_tension(scene: &Scene, guess: &Guess) -> (f64, f64) {
     let (point, _) = scalars(scene, guess);
-    (point.length, point.params.sigma)
+    let eta = point.params.eta;
+    (point.length, point.params.sigma.max(0.5 * eta * eta))
 }
 
 /// The scalars of the starting point (guess, fixed values, defaults) and the spheroid.
@@ -298,7 +306,20 @@ fn scalars(scene: &Scene, guess: &Guess) -> (Point, Spheroid) {
         (Some(t), Some(p)) => (t, p),
         (Some(t), None) => (t, sphere_pressure(t)),
         (None, Some(p)) => ((2.0 * c0 - c0 * c0 - p) / 2.0, p),
-        (None, None) => (-6.0, 12.0),
+        (None, None) => {
+            // Under a pole force the shape is under tension, Sigma ~ eta^2 / 2 for a tether.
+            let eta = scene
+                .get(Quantity::Force)
+                .map(crate::conventions::eta_from_force)
+                .or(guess.eta)
+                .unwrap_or(0.0);
+            let tether = 0.5 * eta * eta;
+            if tether > 6.0 {
+                (tether, sphere_pressure(tether))
+            } else {
+                (-6.0, 12.0)
+            }
+        }
     };
     let length = scene
         .get(Quantity::Length)

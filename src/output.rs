@@ -220,26 +220,70 @@ pub fn contour_csv(shape: &Shape) -> String {
     out
 }
 
-/// Makes sure `write` can put its files into `dir`: creates it if missing, and refuses a
-/// path that is a file or a directory that holds a directory under an output file's name.
-/// The CLI calls it before solving, so a bad `--out` costs no solve. Returns whether it
-/// created `dir` (so that a caller with nothing to write can remove it again).
-pub fn prepare(dir: &Path) -> Result<bool, OutputError> {
+/// Makes sure `write` can put its files into `dir`: creates it if missing, refuses a path
+/// that is a file or a directory that holds a directory under an output file's name, and
+/// checks that a file can be created in it. The CLI calls it before solving, so a bad
+/// `--out` costs no solve. Returns what it created, for [`Prepared::undo`].
+pub fn prepare(dir: &Path) -> Result<Prepared, OutputError> {
     if dir.exists() && !dir.is_dir() {
         return Err(OutputError::NotADirectory(dir.to_path_buf()));
     }
-    let created = !dir.exists();
-    std::fs::create_dir_all(dir).map_err(|source| OutputError::Io {
-        path: dir.to_path_buf(),
-        source,
-    })?;
+    // The directories create_dir_all is about to make, outermost last.
+    let created: Vec<PathBuf> = dir
+        .ancestors()
+        .take_while(|a| !a.as_os_str().is_empty() && !a.exists())
+        .map(Path::to_path_buf)
+        .collect();
+    let prepared = Prepared { created };
+    let io = |path: &Path| {
+        let path = path.to_path_buf();
+        move |source| OutputError::Io { path, source }
+    };
+    if let Err(e) = std::fs::create_dir_all(dir) {
+        prepared.undo();
+        return Err(io(dir)(e));
+    }
     for name in ["contour.csv", "summary.json"] {
         let target = dir.join(name);
         if target.is_dir() {
             return Err(OutputError::InTheWay(target));
         }
     }
-    Ok(created)
+    let probe = Transaction::new(dir).temporary("probe", "writable");
+    match std::fs::OpenOptions::new()
+        .write(true)
+        .create_new(true)
+        .open(&probe)
+    {
+        Ok(_) => {
+            let _ = std::fs::remove_file(&probe);
+        }
+        Err(e) => {
+            prepared.undo();
+            return Err(io(dir)(e));
+        }
+    }
+    Ok(prepared)
+}
+
+/// The directories [`prepare`] created.
+#[derive(Debug, Default)]
+#[must_use = "undo it when nothing is written"]
+pub struct Prepared {
+    /// Innermost first.
+    created: Vec<PathBuf>,
+}
+
+impl Prepared {
+    /// Removes the directories `prepare` created, innermost first, as long as they are empty
+    /// (never anything that was there before, never a file).
+    pub fn undo(&self) {
+        for d in &self.created {
+            if std::fs::remove_dir(d).is_err() {
+                break;
+            }
+        }
+    }
 }
 
 /// Writes `summary.json` and `contour.csv` into `dir` (created if missing), or nothing.
@@ -254,7 +298,7 @@ pub fn write(dir: &Path, report: &SolveReport, run: &Run) -> Result<(), OutputEr
         let path = path.to_path_buf();
         move |source| OutputError::Io { path, source }
     };
-    prepare(dir)?;
+    let prepared = prepare(dir)?;
     let summary = serde_json::to_string_pretty(&summary(report, run)).expect("serialisable") + "\n";
     let files = [
         ("contour.csv", contour_csv(shape)),
@@ -266,11 +310,15 @@ pub fn write(dir: &Path, report: &SolveReport, run: &Run) -> Result<(), OutputEr
         if let Err(e) = std::fs::write(&tmp, text) {
             let _ = std::fs::remove_file(&tmp);
             tx.roll_back();
-            return Err(io(&tmp)(e));
+            prepared.undo();
+            return Err(io(&dir.join(name))(e));
         }
         tx.staged.push((tmp, dir.join(name)));
     }
-    tx.commit().map_err(|(path, e)| io(&path)(e))
+    tx.commit().map_err(|(path, e)| {
+        prepared.undo();
+        io(&path)(e)
+    })
 }
 
 /// The file moves of one [`write`], undone on failure.
@@ -650,6 +698,21 @@ mod tests {
         }
         assert_eq!(entries(&tmp.0), ["contour.csv"]);
         assert_eq!(entries(&tmp.0.join("contour.csv")), ["keep"]);
+    }
+
+    #[test]
+    fn prepare_undoes_exactly_what_it_created() {
+        let tmp = TempDir::new("prepare");
+        std::fs::create_dir(tmp.0.join("kept")).unwrap();
+        let prepared = prepare(&tmp.0.join("kept/a/b/c")).unwrap();
+        assert!(tmp.0.join("kept/a/b/c").is_dir());
+        prepared.undo();
+        // a, b and c are gone; kept, which was there before, is not.
+        assert_eq!(entries(&tmp.0), ["kept"]);
+        assert!(entries(&tmp.0.join("kept")).is_empty());
+        // A directory that already existed is never removed.
+        prepare(&tmp.0.join("kept")).unwrap().undo();
+        assert_eq!(entries(&tmp.0), ["kept"]);
     }
 
     #[test]

@@ -263,6 +263,17 @@ fn hint(
     let cause = failure
         .map(|f| format!(" (last failure: {f})"))
         .unwrap_or_default();
+    // More segments help a shape under tension (see `auto_segments`), not the others.
+    let (_, tension) = crate::guess::start_length_and_tension(&run.scene, &run.guess);
+    let segments = if tension > 0.0 && run.solver.segments < MAX_SEGMENTS {
+        format!(
+            ", or raise solver.segments (now {}; the start's tension {tension:.4} grows errors like exp({:.1} s))",
+            run.solver.segments,
+            tension.sqrt(),
+        )
+    } else {
+        String::new()
+    };
     let what = match stop {
         StopReason::Converged => "the converged shape could not be integrated for output".into(),
         StopReason::StartFailed => format!(
@@ -271,12 +282,11 @@ fn hint(
         ),
         StopReason::SingularJacobian => "the Jacobian is singular: the fixed quantities may not determine the shape here (a bifurcation point, or nu = 1, which admits the sphere with any tension)".into(),
         StopReason::LineSearchFailed => format!(
-            "Newton stalled at residual {residual:.3e}{cause}; start closer (guess.from = the --out directory of a nearby converged run), or, for a shape under large tension, raise solver.segments (now {})",
-            run.solver.segments
+            "Newton stalled at residual {residual:.3e}{cause}; start closer (guess.from = the --out directory of a nearby converged run){segments}",
         ),
         StopReason::MaxIterations => format!(
-            "solver.max_iterations = {} reached at residual {residual:.3e}{cause}; raise solver.max_iterations, start closer (guess.from = the --out directory of a nearby converged run), or, for a shape under large tension, raise solver.segments (now {})",
-            run.solver.max_iterations, run.solver.segments
+            "solver.max_iterations = {} reached at residual {residual:.3e}{cause}; raise solver.max_iterations, or start closer (guess.from = the --out directory of a nearby converged run){segments}",
+            run.solver.max_iterations
         ),
         StopReason::PoleSeriesInaccurate => {
             let (s0, error) = truncation.unwrap_or((f64::NAN, f64::NAN));

@@ -114,7 +114,12 @@ fn non_convergence_exits_nonzero_and_writes_nothing() {
     )
     .unwrap();
     let out = spindle(
-        &["solve", config.to_str().unwrap(), "--out", "never"],
+        &[
+            "solve",
+            config.to_str().unwrap(),
+            "--out",
+            "never/made/here",
+        ],
         dir.path(),
     );
     assert_eq!(out.status.code(), Some(1));
@@ -214,16 +219,20 @@ fn stdout_failures_are_errors_and_a_closed_pipe_is_not() {
         );
         assert!(!stderr.contains("panicked"), "{stderr}");
     }
-    // A reader that has gone away before the output is written.
-    let mut child = Command::new(env!("CARGO_BIN_EXE_spindle"))
+    // A reader that has gone away before the output is written: the read end of the pipe is
+    // closed before the child starts, so its write fails with EPIPE.
+    let (reader, writer) = std::io::pipe().expect("a pipe");
+    drop(reader);
+    let out = Command::new(env!("CARGO_BIN_EXE_spindle"))
         .arg("solve")
         .current_dir(dir.path())
-        .stdout(std::process::Stdio::piped())
-        .stderr(std::process::Stdio::piped())
-        .spawn()
+        .stdout(writer)
+        .output()
         .expect("runs");
-    drop(child.stdout.take());
-    let out = child.wait_with_output().expect("finishes");
-    assert!(out.status.success(), "{}", text(&out.stderr));
-    assert!(!text(&out.stderr).contains("panicked"));
+    let stderr = text(&out.stderr);
+    assert!(out.status.success(), "{stderr}");
+    assert!(
+        !stderr.contains("panicked") && !stderr.contains("cannot write"),
+        "{stderr}"
+    );
 }

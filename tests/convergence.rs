@@ -83,3 +83,16 @@ fn pole_offset_does_not_move_the_answer() {
     assert_eq!(report.stop, spindle::root::StopReason::PoleSeriesInaccurate);
     assert!(report.hint.unwrap().contains("pole_offset"));
 }
+
+#[test]
+fn a_fixed_offset_too_far_out_under_a_large_force_is_reported_as_such() {
+    // Row (a), force 51: a five-term series at s0 = 0.01 is far off (the s ln s terms grow
+    // with eta), yet Newton converges; the run is refused with the offset named, not as an
+    // unusable start.
+    let mut r = config("table1-a");
+    r.solver.series_order = 5;
+    r.solver.pole_offset = Some(0.01);
+    let report = spindle::solve::solve(&r);
+    assert_eq!(report.stop, spindle::root::StopReason::PoleSeriesInaccurate);
+    assert!(report.hint.unwrap().contains("solver.pole_offset"));
+}

@@ -61,6 +61,11 @@ fn check(shape: &str) -> Observables {
                     (value - number).abs() > half,
                     "row {shape}, {column}: {value} is within the printed precision of {printed}: remove it from differences.csv"
                 );
+                let units: f64 = d[4].parse().unwrap();
+                assert!(
+                    ((value - number) / (2.0 * half) - units).abs() <= 0.005,
+                    "row {shape}, {column}: differences.csv says {units} printed units"
+                );
                 let recorded: f64 = d[3].parse().unwrap();
                 assert!(
                     (value - recorded).abs() <= 1e-8 * (1.0 + recorded.abs()),

@@ -61,3 +61,21 @@ fn energy_changes_along_the_fixed_length_branch() {
         "dE = {de:e}, predicted {predicted:e}"
     );
 }
+
+/// A vesicle pulled hard at its poles grows tethers, whose force balance is
+/// `F = 2 pi sqrt(2 kappa Sigma)`, i.e. `force = sqrt(2 Sigma)` in spindle's units. At
+/// `force = 10` the tether relation holds to a fraction of a percent (the body of the
+/// vesicle carries the rest); the solve starts from the default, whose tension is taken from
+/// the same relation.
+#[test]
+fn a_strongly_pulled_vesicle_obeys_the_tether_relation() {
+    let (_, o) = common::solved(&common::parse(
+        "[fixed]\nreduced_volume = 0.9\nforce = 10\n",
+    ));
+    let tether = 0.5 * o.force * o.force;
+    assert!(
+        (o.tension / tether - 1.0).abs() < 0.01,
+        "Sigma = {}",
+        o.tension
+    );
+}

@@ -17,9 +17,9 @@ pub fn run(args: &SolveArgs) -> anyhow::Result<ExitCode> {
         None => config::default_run(),
     };
     // A bad --out is refused before the solve, not after it.
-    let created = match &args.out {
+    let prepared = match &args.out {
         Some(dir) => output::prepare(dir)?,
-        None => false,
+        None => output::Prepared::default(),
     };
     let report = solve(&run);
     let mut text = if args.json {
@@ -29,9 +29,7 @@ pub fn run(args: &SolveArgs) -> anyhow::Result<ExitCode> {
         summary_text(&report, &run, args.config.is_none())
     };
     if !report.converged {
-        if let (true, Some(dir)) = (created, &args.out) {
-            let _ = std::fs::remove_dir(dir); // nothing is written for an unconverged solve
-        }
+        prepared.undo(); // nothing is written for an unconverged solve
         print(&text)?;
         let status = if report.residual.is_finite() {
             format!(
@@ -43,14 +41,22 @@ pub fn run(args: &SolveArgs) -> anyhow::Result<ExitCode> {
         } else {
             "no residual".to_string()
         };
-        eprintln!(
-            "spindle: not converged ({status}): {}",
-            report.hint.as_deref().unwrap_or("no hint")
-        );
+        {
+            // Written, not `eprintln!`ed: a closed stderr must not turn this into a panic.
+            use std::io::Write;
+            let _ = writeln!(
+                std::io::stderr(),
+                "spindle: not converged ({status}): {}",
+                report.hint.as_deref().unwrap_or("no hint")
+            );
+        }
         return Ok(ExitCode::from(NOT_CONVERGED));
     }
     if let Some(dir) = &args.out {
-        output::write(dir, &report, &run)?;
+        if let Err(e) = output::write(dir, &report, &run) {
+            prepared.undo();
+            return Err(e.into());
+        }
         if !args.json {
             text += &format!(
                 "wrote {}/summary.json and {}/contour.csv\n",

@@ -447,10 +447,17 @@ impl Checker<'_> {
                 return Err(self.invalid(
                     self.line_of(v.span().start),
                     "solver.pole_offset",
-                    format!(
-                        "{s0} reaches too far into the first of {} segments: it must be at most {bound:.4} (a quarter of the shortest possible first segment); lower it or use fewer segments",
-                        solver.segments
-                    ),
+                    if s.segments.is_some() {
+                        format!(
+                            "{s0} reaches too far into the first of {} segments: it must be at most {bound:.4} (a quarter of the shortest possible first segment); lower it or use fewer segments",
+                            solver.segments
+                        )
+                    } else {
+                        format!(
+                            "{s0} reaches too far into the first of the {} segments chosen for this start's tension: it must be at most {bound:.4} (a quarter of the shortest possible first segment); lower it, or set solver.segments to fewer",
+                            solver.segments
+                        )
+                    },
                 ));
             }
         }

@@ -198,8 +198,10 @@ impl ChainSpec<'_> {
             let (s0, state, truncation) = pole_start_value(self.slope, self.params, &rule);
             (s0, state, None, truncation)
         };
-        // (written to catch NaN as well)
-        if truncation.is_nan() || truncation > SERIES_DIVERGES {
+        // Only for an offset spindle chose (it tried down to the smallest one); a fixed
+        // offset that is too far out is the user's to change, and the solve reports it as
+        // `pole_series_inaccurate`. (Written to catch NaN as well.)
+        if rule.fixed.is_none() && (truncation.is_nan() || truncation > SERIES_DIVERGES) {
             return Err(self.fail(
                 0,
                 ShotError::Unphysical {
