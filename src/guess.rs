@@ -17,8 +17,9 @@
 //! starts, see [`crate::conventions`]), unless a pole force puts the shape under a larger
 //! tension: a tether pulled by `eta` has `Sigma = eta^2 / 2`, which is then the start, with
 //! `P` from the sphere relation; when one is fixed, the other from the sphere relation
-//! `P = -2 Sigma + 2 C0 - C0^2`. (From the spheroid, fixed forces up to about 10 converge;
-//! larger ones need a start from a nearby run, `guess.from`, until continuation lands.)
+//! `P = -2 Sigma + 2 C0 - C0^2`. (From the spheroid at `nu = 0.90`, fixed forces from -1 to
+//! 15 converge; others need a start from a nearby run, `guess.from`, until continuation
+//! lands.)
 
 use crate::model::idx;
 use crate::scene::{Quantity, Scene};
