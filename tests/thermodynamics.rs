@@ -79,3 +79,16 @@ fn a_strongly_pulled_vesicle_obeys_the_tether_relation() {
         o.tension
     );
 }
+
+/// The range of fixed forces that the default start reaches at `nu = 0.90` (README, "Config
+/// reference"): pushing a little, and pulling up to a long tether.
+#[test]
+fn fixed_forces_from_the_default_start() {
+    for force in [-1.0, 2.0, 5.0, 10.0, 15.0] {
+        let (_, o) = common::solved(&common::parse(&format!(
+            "[fixed]\nreduced_volume = 0.9\nforce = {force}\n"
+        )));
+        assert_eq!(o.force, force);
+        assert!((o.reduced_volume - 0.9).abs() < 1e-9);
+    }
+}
