@@ -288,10 +288,11 @@ impl Prepared {
 
 /// Writes `summary.json` and `contour.csv` into `dir` (created if missing), or nothing.
 ///
-/// Both files are staged under temporary names first. Existing targets are then moved aside,
-/// the staged files renamed into place, and the old ones removed; if any step fails, what was
-/// done is undone (old files restored, staged ones removed), so `dir` holds either the old
-/// pair or the new pair, never a mix, short of a crash in between.
+/// Both files are staged under temporary names first. Existing targets are then kept under a
+/// second name, the staged files renamed over them (atomically), and the second names
+/// removed; if any step fails, what was done is undone (old files restored, staged ones
+/// removed), so `dir` holds either the old pair or the new pair. A crash between the two
+/// renames can leave a new contour beside an old summary, never a missing or partial file.
 pub fn write(dir: &Path, report: &SolveReport, run: &Run) -> Result<(), OutputError> {
     let shape = report.converged_shape().ok_or(OutputError::NotConverged)?;
     let io = |path: &Path| {
@@ -353,11 +354,17 @@ impl Transaction {
 
     fn commit(mut self) -> Result<(), (PathBuf, std::io::Error)> {
         let staged = self.staged.clone();
+        // Keep each old target under a second name (a hard link, or a copy where links are
+        // not supported); the target itself stays in place until a rename replaces it, so
+        // at every moment both names hold a whole file.
         for (_, target) in &staged {
             if target.symlink_metadata().is_ok() {
                 let name = target.file_name().expect("a file name").to_string_lossy();
                 let backup = self.temporary(&name, "old");
-                if let Err(e) = std::fs::rename(target, &backup) {
+                let kept = std::fs::hard_link(target, &backup)
+                    .or_else(|_| std::fs::copy(target, &backup).map(|_| ()));
+                if let Err(e) = kept {
+                    let _ = std::fs::remove_file(&backup);
                     self.roll_back();
                     return Err((target.clone(), e));
                 }
@@ -377,16 +384,25 @@ impl Transaction {
         Ok(())
     }
 
-    /// Removes what was placed and staged, and puts the old targets back.
+    /// Puts the old targets back over the new ones (or removes a new one that had no old
+    /// one), and removes every staged and backup file.
     fn roll_back(&mut self) {
         for target in self.placed.drain(..) {
-            let _ = std::fs::remove_file(target);
+            match self.backups.iter().position(|(t, _)| *t == target) {
+                Some(i) => {
+                    let (_, backup) = self.backups.swap_remove(i);
+                    let _ = std::fs::rename(backup, &target);
+                }
+                None => {
+                    let _ = std::fs::remove_file(&target);
+                }
+            }
+        }
+        for (_, backup) in self.backups.drain(..) {
+            let _ = std::fs::remove_file(backup);
         }
         for (tmp, _) in self.staged.drain(..) {
             let _ = std::fs::remove_file(tmp);
-        }
-        for (target, backup) in self.backups.drain(..) {
-            let _ = std::fs::rename(backup, target);
         }
     }
 }
