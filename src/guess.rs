@@ -282,8 +282,13 @@ fn gauss_legendre(lo: f64, hi: f64, f: impl Fn(f64) -> f64) -> f64 {
 /// `F = 2 pi kappa sqrt(2 Sigma)`), so the larger of the two is returned.
 pub fn start_length_and_tension(scene: &Scene, guess: &Guess) -> (f64, f64) {
     let (point, _) = scalars(scene, guess);
-    let eta = point.params.eta;
-    (point.length, point.params.sigma.max(0.5 * eta * eta))
+    let tension = point.params.sigma.max(tether_tension(point.params.eta));
+    (point.length, tension)
+}
+
+/// The tension of a tether pulled by `eta`, `Sigma = eta^2 / 2`.
+fn tether_tension(eta: f64) -> f64 {
+    0.5 * eta * eta
 }
 
 /// The scalars of the starting point (guess, fixed values, defaults) and the spheroid.
@@ -301,6 +306,11 @@ fn scalars(scene: &Scene, guess: &Guess) -> (Point, Spheroid) {
     };
     let c0 = scene.c0;
     let sphere_pressure = |sigma: f64| -2.0 * sigma + 2.0 * c0 - c0 * c0;
+    let eta = scene
+        .get(Quantity::Force)
+        .map(crate::conventions::eta_from_force)
+        .or(guess.eta)
+        .unwrap_or(0.0);
     let tension = scene.get(Quantity::Tension).or(guess.tension);
     let pressure = scene.get(Quantity::Pressure).or(guess.pressure);
     let (sigma, pressure) = match (tension, pressure) {
@@ -308,13 +318,8 @@ fn scalars(scene: &Scene, guess: &Guess) -> (Point, Spheroid) {
         (Some(t), None) => (t, sphere_pressure(t)),
         (None, Some(p)) => ((2.0 * c0 - c0 * c0 - p) / 2.0, p),
         (None, None) => {
-            // Under a pole force the shape is under tension, Sigma ~ eta^2 / 2 for a tether.
-            let eta = scene
-                .get(Quantity::Force)
-                .map(crate::conventions::eta_from_force)
-                .or(guess.eta)
-                .unwrap_or(0.0);
-            let tether = 0.5 * eta * eta;
+            // Under a pole force the shape is under tension, that of a tether.
+            let tether = tether_tension(eta);
             if tether > 6.0 {
                 (tether, sphere_pressure(tether))
             } else {
@@ -347,11 +352,7 @@ fn scalars(scene: &Scene, guess: &Guess) -> (Point, Spheroid) {
         slope,
         slope_south: guess.pole_slope_south.unwrap_or(slope),
         params: crate::model::Parameters {
-            eta: scene
-                .get(Quantity::Force)
-                .map(crate::conventions::eta_from_force)
-                .or(guess.eta)
-                .unwrap_or(0.0),
+            eta,
             sigma,
             pressure,
             c0,

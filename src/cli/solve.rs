@@ -33,10 +33,9 @@ pub fn run(args: &SolveArgs) -> anyhow::Result<ExitCode> {
         print(&text)?;
         let status = if report.residual.is_finite() {
             format!(
-                "residual {:.3e} after {} iteration{}",
+                "residual {:.3e} after {}",
                 report.residual,
-                report.iterations,
-                if report.iterations == 1 { "" } else { "s" }
+                iterations(report.iterations, "")
             )
         } else {
             "no residual".to_string()
@@ -67,6 +66,12 @@ pub fn run(args: &SolveArgs) -> anyhow::Result<ExitCode> {
     }
     print(&text)?;
     Ok(ExitCode::SUCCESS)
+}
+
+/// "1 Newton iteration", "4 Newton iterations" (with `kind = "Newton "`).
+fn iterations(n: u64, kind: &str) -> String {
+    let plural = if n == 1 { "" } else { "s" };
+    format!("{n} {kind}iteration{plural}")
 }
 
 /// Writes `text` to stdout. A closed pipe (`spindle solve | head -1`) is not an error: the
@@ -128,7 +133,6 @@ fn summary_text(report: &SolveReport, run: &Run, default: bool) -> String {
     } else {
         format!("NOT converged ({})", report.stop.describe())
     };
-    let plural = if report.iterations == 1 { "" } else { "s" };
     let residual = if report.residual.is_finite() {
         format!("residual {:.2e}", report.residual)
     } else {
@@ -136,8 +140,8 @@ fn summary_text(report: &SolveReport, run: &Run, default: bool) -> String {
     };
     let _ = writeln!(
         s,
-        "{verdict}: {} Newton iteration{plural}, {residual}, {} rhs evaluations, {:.3} ms",
-        report.iterations,
+        "{verdict}: {}, {residual}, {} rhs evaluations, {:.3} ms",
+        iterations(report.iterations, "Newton "),
         report.rhs_evaluations,
         report.wall_seconds * 1e3
     );

@@ -456,17 +456,7 @@ pub fn pole_start(a: f64, params: &Parameters, rule: &OffsetRule, with_eta: bool
         params.c0,
         rule.series_order,
     );
-    let truncation = Truncation::new(a, params, rule.series_order);
-    let estimate = |s| truncation.at(&expansion, s);
-    let s0 = rule.fixed.unwrap_or_else(|| {
-        choose_offset(
-            estimate,
-            rule.series_order,
-            rule.tolerance,
-            rule.s_min,
-            rule.s_max,
-        )
-    });
+    let (s0, truncation) = offset_and_truncation(&expansion, a, params, rule);
     let y = expansion.state_at(s0);
     let mut state = State::zeros();
     let mut jacobian = SMatrix::<f64, { idx::LEN }, 4>::zeros();
@@ -480,7 +470,7 @@ pub fn pole_start(a: f64, params: &Parameters, rule: &OffsetRule, with_eta: bool
         s0,
         state,
         jacobian,
-        truncation: estimate(s0),
+        truncation,
     }
 }
 
@@ -495,8 +485,20 @@ pub fn pole_start_value(a: f64, params: &Parameters, rule: &OffsetRule) -> (f64,
         params.c0,
         rule.series_order,
     );
+    let (s0, truncation) = offset_and_truncation(&expansion, a, params, rule);
+    (s0, State::from(expansion.state_at(s0)), truncation)
+}
+
+/// The offset `rule` gives for `expansion` (of slope `a` and `params`), and the truncation
+/// estimate there.
+fn offset_and_truncation<T: Scalar>(
+    expansion: &PoleExpansion<T>,
+    a: f64,
+    params: &Parameters,
+    rule: &OffsetRule,
+) -> (f64, f64) {
     let truncation = Truncation::new(a, params, rule.series_order);
-    let estimate = |s| truncation.at(&expansion, s);
+    let estimate = |s| truncation.at(expansion, s);
     let s0 = rule.fixed.unwrap_or_else(|| {
         choose_offset(
             estimate,
@@ -506,7 +508,7 @@ pub fn pole_start_value(a: f64, params: &Parameters, rule: &OffsetRule) -> (f64,
             rule.s_max,
         )
     });
-    (s0, State::from(expansion.state_at(s0)), estimate(s0))
+    (s0, estimate(s0))
 }
 
 #[cfg(test)]
