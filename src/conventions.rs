@@ -62,6 +62,29 @@
 //! `(pi - psi, psi_s, -gamma, r)` obeys the same equations with the same `eta` (equal and
 //! opposite forces), and its own pole slope; see [`crate::model::reflect`].
 
+/// The pressure at which the unit sphere is stationary for tension `sigma` and spontaneous
+/// curvature `c0`: `P = -2 Sigma + 2 C0 - C0^2`.
+///
+/// On the unit sphere (`psi = s`, `psi_s = 1`, `r = sin s`) the `psi` equation reduces to
+/// `0 = (P/2) r cos psi + gamma sin psi / r`, so `gamma = -(P/2) sin s cos s`, and the `gamma`
+/// equation `gamma_s = (1 - C0)^2 / 2 - 1/2 + Sigma + P sin^2 s` then holds for every `s`
+/// exactly when `-P/2 = (1 - C0)^2 / 2 - 1/2 + Sigma`, i.e. the relation above (for `C0 = 0`,
+/// `P = -2 Sigma`: the sphere is stationary for every tension).
+pub fn sphere_pressure(sigma: f64, c0: f64) -> f64 {
+    -2.0 * sigma + 2.0 * c0 - c0 * c0
+}
+
+/// The tension at which the unit sphere is stationary for pressure `pressure`: the inverse of
+/// [`sphere_pressure`], `Sigma = (2 C0 - C0^2 - P) / 2`.
+pub fn sphere_tension(pressure: f64, c0: f64) -> f64 {
+    (2.0 * c0 - c0 * c0 - pressure) / 2.0
+}
+
+/// The shortest meridian a closed shape of area `4 pi` can have: `2 sqrt 2` (the flat double
+/// disc). Along the meridian `r <= min(s, L - s)`, so the area is at most
+/// `int 2 pi min(s, L - s) ds = pi L^2 / 2`, which reaches `4 pi` only for `L >= 2 sqrt 2`.
+pub const MIN_LENGTH: f64 = 2.0 * std::f64::consts::SQRT_2;
+
 /// Tensile pole force in units of `2 pi kappa / l_c`, from `eta`: the identity, stated once.
 #[inline]
 pub fn force_from_eta(eta: f64) -> f64 {
@@ -169,6 +192,44 @@ mod tests {
             // eta > 0: the curvature grows towards the pole (a pointed tip); eta < 0: it falls.
             assert_eq!((h(1e-6) > h(1e-3)), eta > 0.0, "eta = {eta}");
         }
+    }
+
+    #[test]
+    fn the_sphere_relation_is_its_own_inverse_and_makes_the_sphere_stationary() {
+        for (sigma, c0) in [(0.0, 0.0), (3.0, 0.0), (-6.0, 0.5), (2.0, -1.25)] {
+            let p = sphere_pressure(sigma, c0);
+            assert_eq!(sphere_tension(p, c0), sigma);
+            // The unit sphere solves the shape equations for (Sigma, P, C0): psi = s,
+            // psi_s = 1, r = sin s and gamma = -(P/2) sin s cos s, with zero Hamiltonian.
+            let params = crate::model::Parameters {
+                eta: 0.0,
+                sigma,
+                pressure: p,
+                c0,
+            };
+            for s in [0.4f64, 1.2, 2.5] {
+                let mut y = crate::model::State::zeros();
+                y[idx::PSI] = s;
+                y[idx::PSI_S] = 1.0;
+                y[idx::GAMMA] = -0.5 * p * s.sin() * s.cos();
+                y[idx::R] = s.sin();
+                let dy = crate::model::rhs(&y, &params);
+                assert!(dy[idx::PSI_S].abs() < 1e-13, "psi_ss at {s}");
+                let gamma_s = -0.5 * p * (2.0 * s).cos();
+                assert!((dy[idx::GAMMA] - gamma_s).abs() < 1e-13, "gamma_s at {s}");
+                assert!(crate::model::hamiltonian(&y, &params).abs() < 1e-13);
+            }
+        }
+        assert_eq!(sphere_pressure(3.0, 0.0), -6.0);
+        assert_eq!(sphere_tension(1.0, 0.5), -0.125);
+    }
+
+    #[test]
+    fn the_minimum_length_is_that_of_the_flat_double_disc() {
+        // The double disc of radius R has area 2 pi R^2 = 4 pi, so R = sqrt 2, and its
+        // meridian runs across one face and back: L = 2 R.
+        assert_eq!(MIN_LENGTH, 2.0 * 2f64.sqrt());
+        assert!((PI * MIN_LENGTH * MIN_LENGTH / 2.0 - AREA).abs() < 1e-14);
     }
 
     #[test]

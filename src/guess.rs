@@ -155,9 +155,9 @@ impl Spheroid {
     }
 
     /// The dynamic state `(psi, psi_s, gamma, r)` at arclength `s` from the north pole, away
-    /// from the poles. `gamma` is the value that makes the `psi` equation hold on the spheroid,
-    /// `gamma = [r psi_ss - sin psi cos psi / r + psi_s cos psi - (P/2) r^2 cos psi
-    /// + eta cos psi] / sin psi`; it vanishes at the equator, as the mirror condition wants.
+    /// from the poles. `gamma` is the value that makes the `psi` equation hold on the spheroid
+    /// ([`crate::model::gamma_on_profile`]); it vanishes at the equator, as the mirror
+    /// condition wants.
     pub fn state_at(&self, s: f64, params: &crate::model::Parameters) -> [f64; idx::DYNAMIC] {
         let (b, c) = (self.b, self.c);
         // theta with arclength(theta) = s, by Newton from the proportional guess.
@@ -175,10 +175,7 @@ impl Spheroid {
         let psi_s = b * c / v.powi(3);
         let psi_ss = -3.0 * b * c * (c * c - b * b) * st * ct / v.powi(6);
         let r = b * st;
-        let (sn, cs) = psi.sin_cos();
-        let gamma = (r * psi_ss - sn * cs / r + psi_s * cs - 0.5 * params.pressure * r * r * cs
-            + params.eta * cs)
-            / sn;
+        let gamma = crate::model::gamma_on_profile(psi, psi_s, psi_ss, r, params);
         [psi, psi_s, gamma, r]
     }
 }
@@ -305,7 +302,7 @@ fn scalars(scene: &Scene, guess: &Guess) -> (Point, Spheroid) {
         Spheroid::with_aspect(1.0)
     };
     let c0 = scene.c0;
-    let sphere_pressure = |sigma: f64| -2.0 * sigma + 2.0 * c0 - c0 * c0;
+    let sphere_pressure = |sigma: f64| crate::conventions::sphere_pressure(sigma, c0);
     let eta = scene
         .get(Quantity::Force)
         .map(crate::conventions::eta_from_force)
@@ -316,7 +313,7 @@ fn scalars(scene: &Scene, guess: &Guess) -> (Point, Spheroid) {
     let (sigma, pressure) = match (tension, pressure) {
         (Some(t), Some(p)) => (t, p),
         (Some(t), None) => (t, sphere_pressure(t)),
-        (None, Some(p)) => ((2.0 * c0 - c0 * c0 - p) / 2.0, p),
+        (None, Some(p)) => (crate::conventions::sphere_tension(p, c0), p),
         (None, None) => {
             // Under a pole force the shape is under tension, that of a tether.
             let tether = tether_tension(eta);

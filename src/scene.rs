@@ -199,10 +199,8 @@ impl Scene {
                 }
             }
         }
-        // r <= min(s, L - s) bounds the area by pi L^2 / 2, so area 4 pi needs L >= 2 sqrt 2.
         if let Some(length) = scene.get(Quantity::Length) {
-            let shortest = 2.0 * std::f64::consts::SQRT_2;
-            if length <= shortest {
+            if length <= crate::conventions::MIN_LENGTH {
                 return Err(SceneError::TooShort(length));
             }
             // |z_s| = |sin psi| <= 1 along the meridian, and = 1 throughout only on a segment.
@@ -242,13 +240,13 @@ impl Scene {
             Quantity::Length => std::f64::consts::PI,
             Quantity::Height => 2.0,
             Quantity::Tension => {
-                let pressure = -2.0 * value + 2.0 * self.c0 - self.c0 * self.c0;
+                let pressure = crate::conventions::sphere_pressure(value, self.c0);
                 return Err(SceneError::Degenerate(format!(
                     "reduced_volume = 1 admits only the unit sphere: fix tension = {value} with pressure = {pressure} (P = -2 Sigma + 2 C0 - C0^2) instead of reduced_volume, which computes it exactly"
                 )));
             }
             Quantity::Pressure => {
-                let tension = (2.0 * self.c0 - self.c0 * self.c0 - value) / 2.0;
+                let tension = crate::conventions::sphere_tension(value, self.c0);
                 return Err(SceneError::Degenerate(format!(
                     "reduced_volume = 1 admits only the unit sphere: fix pressure = {value} with tension = {tension} (P = -2 Sigma + 2 C0 - C0^2) instead of reduced_volume, which computes it exactly"
                 )));
@@ -340,7 +338,7 @@ mod tests {
 
     #[test]
     fn lengths_and_heights_a_closed_shape_cannot_have() {
-        let shortest = 2.0 * std::f64::consts::SQRT_2;
+        let shortest = crate::conventions::MIN_LENGTH;
         assert!(matches!(
             scene(&[(Quantity::Length, shortest), (Quantity::Pressure, 1.0)]),
             Err(SceneError::TooShort(_))

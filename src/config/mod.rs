@@ -378,8 +378,7 @@ impl Checker<'_> {
             }
         }
         if let Some(v) = &g.length {
-            let shortest = 2.0 * std::f64::consts::SQRT_2;
-            if *v.get_ref() <= shortest {
+            if *v.get_ref() <= crate::conventions::MIN_LENGTH {
                 return Err(self.invalid(
                     self.line_of(v.span().start),
                     "guess.length",
@@ -441,7 +440,7 @@ impl Checker<'_> {
         // Every closed shape of area 4 pi has L >= 2 sqrt 2, so the first shooting node lies at
         // s >= sqrt(2) / segments; a fixed offset must stay well inside that first segment.
         if let Some(s0) = solver.pole_offset {
-            let bound = 0.25 * std::f64::consts::SQRT_2 / solver.segments as f64;
+            let bound = 0.125 * crate::conventions::MIN_LENGTH / solver.segments as f64;
             if s0 > bound {
                 let v = s.pole_offset.as_ref().expect("set");
                 return Err(self.invalid(

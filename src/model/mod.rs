@@ -117,6 +117,22 @@ pub(crate) fn rhs_with(y: &State, p: &Parameters, (sn, cs): (f64, f64)) -> State
     dy
 }
 
+/// The `gamma` that makes the `psi` equation hold on a given profile: for a curve with tilt
+/// `psi`, `psi_s`, `psi_ss` at distance `r` from the axis, [`rhs`]'s `psi` equation solved for
+/// `gamma`,
+///
+/// ```text
+///   gamma = [r psi_ss - sin psi cos psi / r + psi_s cos psi - (P/2) r^2 cos psi
+///            + eta cos psi] / sin psi.
+/// ```
+///
+/// It is how a starting profile that is not a solution (a spheroid) gets the multiplier
+/// function closest to one; undefined where `sin psi = 0` (the poles).
+pub fn gamma_on_profile(psi: f64, psi_s: f64, psi_ss: f64, r: f64, p: &Parameters) -> f64 {
+    let (sn, cs) = psi.sin_cos();
+    (r * psi_ss - sn * cs / r + psi_s * cs - 0.5 * p.pressure * r * r * cs + p.eta * cs) / sn
+}
+
 /// The Hamiltonian (module documentation); zero on every shape spindle computes.
 pub fn hamiltonian(y: &State, p: &Parameters) -> f64 {
     let (psi, psi_s, gamma, r) = (y[idx::PSI], y[idx::PSI_S], y[idx::GAMMA], y[idx::R]);
@@ -184,6 +200,37 @@ mod tests {
                 assert_relative_eq!(mean_curvature(&y), 1.0, epsilon = 1e-14);
             }
         }
+    }
+
+    #[test]
+    fn gamma_on_a_profile_makes_the_psi_equation_hold() {
+        let p = Parameters {
+            eta: 0.7,
+            sigma: -2.0,
+            pressure: 5.5,
+            c0: 0.3,
+        };
+        let (psi, psi_s, psi_ss, r) = (1.1, 0.8, -0.35, 0.6);
+        let mut y = State::zeros();
+        y[idx::PSI] = psi;
+        y[idx::PSI_S] = psi_s;
+        y[idx::R] = r;
+        y[idx::GAMMA] = gamma_on_profile(psi, psi_s, psi_ss, r, &p);
+        assert_relative_eq!(rhs(&y, &p)[idx::PSI_S], psi_ss, epsilon = 1e-14);
+        // On the unit sphere it is the exact gamma = (Sigma/2) sin 2s, for P = -2 Sigma.
+        let sigma = 1.5;
+        let sphere = Parameters {
+            eta: 0.0,
+            sigma,
+            pressure: -2.0 * sigma,
+            c0: 0.0,
+        };
+        let s = 0.9f64;
+        assert_relative_eq!(
+            gamma_on_profile(s, 1.0, 0.0, s.sin(), &sphere),
+            0.5 * sigma * (2.0 * s).sin(),
+            epsilon = 1e-14
+        );
     }
 
     #[test]
