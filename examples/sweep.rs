@@ -9,9 +9,10 @@
 
 use nalgebra::DVector;
 use spindle::guess::starting_point;
+use spindle::run::Run;
 use spindle::scene::{Quantity, Scene, Symmetry};
 use spindle::shooting::{Layout, ShootingProblem};
-use spindle::solve::{Run, solve_from};
+use spindle::solve::solve_from;
 use std::process::ExitCode;
 use std::time::Instant;
 
@@ -47,7 +48,7 @@ fn main() -> ExitCode {
         )
         .expect("a valid scene");
         let mut run = Run::new(scene.clone());
-        run.solver.segments = segments;
+        run.solver.segments = Some(segments);
         let layout = Layout::new(&scene, segments);
         let problem =
             ShootingProblem::new(layout.clone(), run.solver.offset(), run.solver.integrator());

@@ -22,46 +22,10 @@
 //! lands.)
 
 use crate::model::idx;
+use crate::run::{Guess, PreviousShape, Profile, Sample};
 use crate::scene::{Quantity, Scene};
 use crate::shooting::{ChainSpec, Layout, Point};
-use serde::Serialize;
 use std::f64::consts::PI;
-
-/// How the starting nodes are built.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize)]
-#[serde(rename_all = "snake_case")]
-pub enum Profile {
-    /// From a spheroid (module documentation).
-    Spheroid,
-    /// By single shooting from the guessed scalars.
-    Shooting,
-    /// Interpolated from an earlier run's contour ([`Guess::previous`]).
-    Previous,
-}
-
-/// The config's `[guess]`: optional starting values of the scalars.
-#[derive(Clone, Debug, Default, PartialEq, Serialize)]
-pub struct Guess {
-    /// Pole slope `a` (north pole).
-    pub pole_slope: Option<f64>,
-    /// Pole slope at the south pole (`symmetry = "none"`).
-    pub pole_slope_south: Option<f64>,
-    /// `eta` (the force).
-    pub eta: Option<f64>,
-    /// Tension.
-    pub tension: Option<f64>,
-    /// Pressure.
-    pub pressure: Option<f64>,
-    /// Length.
-    pub length: Option<f64>,
-    /// Node profile (default: the previous shape if there is one, else the spheroid).
-    pub profile: Option<Profile>,
-    /// Where [`Self::previous`] was read from.
-    pub from: Option<std::path::PathBuf>,
-    /// An earlier run's shape to start from (its contour gives the nodes).
-    #[serde(skip)]
-    pub previous: Option<std::sync::Arc<crate::output::PreviousShape>>,
-}
 
 /// A spheroid with semi-axes `b` (equatorial) and `c` (polar).
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -180,14 +144,10 @@ impl Spheroid {
     }
 }
 
-/// The dynamic state of an earlier run's contour at scaled arclength `t` from the north pole
-/// (or, for `south`, from the south pole, mirrored into that pole's frame), by cubic Hermite
+/// The dynamic state of an earlier shape at scaled arclength `t` from the north pole (or, for
+/// `south`, from the south pole, mirrored into that pole's frame), by cubic Hermite
 /// interpolation between its samples with slopes from the shape equations.
-fn previous_node(
-    previous: &crate::output::PreviousShape,
-    t: f64,
-    south: bool,
-) -> [f64; idx::DYNAMIC] {
+fn previous_node(previous: &PreviousShape, t: f64, south: bool) -> [f64; idx::DYNAMIC] {
     let params = crate::model::Parameters {
         eta: previous.eta,
         sigma: previous.tension,
@@ -199,11 +159,11 @@ fn previous_node(
     } else {
         previous.length * t
     };
-    let contour = &previous.contour;
-    let k = contour
+    let samples = &previous.samples;
+    let k = samples
         .partition_point(|p| p.s <= s)
-        .clamp(1, contour.len() - 1);
-    let state = |p: &crate::observables::ContourPoint| {
+        .clamp(1, samples.len() - 1);
+    let state = |p: &Sample| {
         let mut y = crate::model::State::zeros();
         y[idx::PSI] = p.psi;
         y[idx::PSI_S] = p.psi_s;
@@ -211,7 +171,7 @@ fn previous_node(
         y[idx::R] = p.r;
         y
     };
-    let (p0, p1) = (&contour[k - 1], &contour[k]);
+    let (p0, p1) = (&samples[k - 1], &samples[k]);
     let (y0, y1) = (state(p0), state(p1));
     let (f0, f1) = (
         crate::model::rhs(&y0, &params),
@@ -233,6 +193,32 @@ fn previous_node(
         y = crate::model::reflect(&y);
     }
     std::array::from_fn(|c| y[c])
+}
+
+/// A converged shape in memory as a Newton start (for a solve of a nearby scene).
+pub fn previous_from_shape(shape: &crate::observables::Shape, c0: f64) -> PreviousShape {
+    let o = &shape.observables;
+    PreviousShape {
+        source: None,
+        pole_slope: o.pole_slope,
+        pole_slope_south: o.pole_slope_south,
+        eta: o.eta,
+        tension: o.tension,
+        pressure: o.pressure,
+        c0,
+        length: o.length,
+        samples: shape
+            .contour
+            .iter()
+            .map(|p| Sample {
+                s: p.s,
+                psi: p.psi,
+                psi_s: p.psi_s,
+                gamma: p.gamma,
+                r: p.r,
+            })
+            .collect(),
+    }
 }
 
 /// 16-point Gauss–Legendre on `[lo, hi]`, in two panels (the integrands are smooth; a guess
@@ -272,7 +258,7 @@ fn gauss_legendre(lo: f64, hi: f64, f: impl Fn(f64) -> f64) -> f64 {
 }
 
 /// The length and tension Newton starts from (guess, fixed values, defaults), which set the
-/// default number of segments ([`crate::solve::auto_segments`]).
+/// default number of segments ([`crate::run::auto_segments`]).
 ///
 /// A pole force puts the shape under tension even where the start's `Sigma` is small: a
 /// tether pulled by a force `F` has `Sigma = eta^2 / 2` (radius `1 / sqrt(2 Sigma)`,

@@ -33,7 +33,8 @@
 //!
 //! ```
 //! use spindle::scene::{Quantity, Scene, Symmetry};
-//! use spindle::solve::{Run, solve};
+//! use spindle::run::Run;
+//! use spindle::solve::solve;
 //!
 //! // The free prolate vesicle at reduced volume 0.9 (the paper's Table 1, row d).
 //! let scene = Scene::new(
@@ -57,6 +58,7 @@ pub mod model;
 pub mod observables;
 pub mod output;
 pub mod root;
+pub mod run;
 pub mod scene;
 pub mod series;
 pub mod shooting;

@@ -4,7 +4,8 @@
 //! for a solve that did not converge.
 
 use crate::observables::Shape;
-use crate::solve::{Run, SolveReport};
+use crate::run::{PreviousShape, Run, Sample};
+use crate::solve::SolveReport;
 use serde::Serialize;
 use serde_json::{Value, json};
 use std::fmt::Write as _;
@@ -33,30 +34,6 @@ pub enum OutputError {
         #[source]
         source: std::io::Error,
     },
-}
-
-/// A shape written by an earlier run (`summary.json` and `contour.csv` of an `--out` directory),
-/// read back as a Newton start.
-#[derive(Clone, Debug, PartialEq)]
-pub struct PreviousShape {
-    /// The directory it was read from.
-    pub source: PathBuf,
-    /// North pole slope.
-    pub pole_slope: f64,
-    /// South pole slope, if the run had no mirror symmetry.
-    pub pole_slope_south: Option<f64>,
-    /// `eta`.
-    pub eta: f64,
-    /// Tension.
-    pub tension: f64,
-    /// Pressure.
-    pub pressure: f64,
-    /// Spontaneous curvature of that run.
-    pub c0: f64,
-    /// Length.
-    pub length: f64,
-    /// The contour, in order of arclength.
-    pub contour: Vec<crate::observables::ContourPoint>,
 }
 
 /// Why an earlier run's output could not be read.
@@ -133,16 +110,12 @@ pub fn read_previous(dir: &Path) -> Result<PreviousShape, ReadError> {
                 format!("line {}: expected 9 finite numbers", i + 2),
             ));
         }
-        contour.push(crate::observables::ContourPoint {
+        contour.push(Sample {
             s: v[0],
-            r: v[1],
-            z: v[2],
             psi: v[3],
             psi_s: v[4],
             gamma: v[5],
-            c1: v[6],
-            c2: v[7],
-            mean_curvature: v[8],
+            r: v[1],
         });
     }
     if contour.len() < 4 || contour.windows(2).any(|w| w[1].s <= w[0].s) {
@@ -152,7 +125,7 @@ pub fn read_previous(dir: &Path) -> Result<PreviousShape, ReadError> {
         ));
     }
     Ok(PreviousShape {
-        source: dir.to_path_buf(),
+        source: Some(dir.to_path_buf()),
         pole_slope: number("pole_slope")?,
         pole_slope_south: summary.get("pole_slope_south").and_then(Value::as_f64),
         eta: number("eta")?,
@@ -160,7 +133,7 @@ pub fn read_previous(dir: &Path) -> Result<PreviousShape, ReadError> {
         pressure: number("pressure")?,
         c0,
         length: number("length")?,
-        contour,
+        samples: contour,
     })
 }
 
@@ -173,6 +146,7 @@ pub fn summary(report: &SolveReport, run: &Run) -> Value {
     let mut object = json!({
         "converged": report.converged,
         "stop": report.stop,
+        "segments": report.segments,
         "residual": finite_or_null(report.residual),
         "iterations": report.iterations,
         "rhs_evaluations": report.rhs_evaluations,
@@ -485,7 +459,7 @@ mod tests {
     fn summary_of_a_failed_start_has_a_null_residual_and_no_nan() {
         // A start that cannot be integrated leaves the residual infinite; the summary says null.
         let (_, run) = not_converged();
-        let layout = crate::shooting::Layout::new(&run.scene, run.solver.segments);
+        let layout = crate::shooting::Layout::new(&run.scene, 8);
         let problem = crate::shooting::ShootingProblem::new(
             layout.clone(),
             run.solver.offset(),
@@ -752,7 +726,7 @@ mod tests {
         let tmp = TempDir::new("roundtrip");
         write(&tmp.0, &report, &run).unwrap();
         let back = read_previous(&tmp.0).expect("readable");
-        assert_eq!(back.source, tmp.0);
+        assert_eq!(back.source.as_deref(), Some(tmp.0.as_path()));
         // JSON floats parse back to within an ulp (serde_json without float_roundtrip).
         let close = |a: f64, b: f64| (a - b).abs() <= 2.0 * f64::EPSILON * b.abs();
         for (name, a, b) in [
@@ -766,8 +740,10 @@ mod tests {
         }
         assert_eq!(back.c0, 0.5);
         assert_eq!(back.pole_slope_south, None);
-        // The CSV is written at full precision: the contour comes back bit for bit.
-        assert_eq!(back.contour, shape.contour);
+        // The CSV is written at full precision: the contour comes back bit for bit, and it is
+        // the start an in-memory shape gives.
+        let in_memory = crate::guess::previous_from_shape(shape, 0.5);
+        assert_eq!(back.samples, in_memory.samples);
     }
 
     #[test]

@@ -2,114 +2,15 @@
 //! and return a report. A solve never fails hard: non-convergence is a [`SolveReport`] with
 //! `converged = false`, the residual, the stop reason and a hint.
 
-use crate::guess::{Guess, starting_point};
-use crate::integrate::IntegratorSettings;
+use crate::guess::{start_length_and_tension, starting_point};
 use crate::observables::{Shape, all_finite, shape};
 use crate::root::{DampedNewton, NewtonSettings, StopReason};
-use crate::scene::Scene;
-use crate::series::OffsetRule;
+use crate::run::{MAX_SEGMENTS, Run};
 use crate::shooting::{Layout, ShootingProblem};
 use argmin::core::{Executor, State, TerminationReason, TerminationStatus};
 use nalgebra::DVector;
 use serde::Serialize;
 use std::time::Instant;
-
-/// Numerical settings of a solve.
-#[derive(Clone, Copy, Debug, PartialEq, Serialize)]
-pub struct SolverSettings {
-    /// Newton stops once every residual is at most this (the integrator and the pole series
-    /// are held ten times tighter, so that the residual is not swamped by their errors).
-    pub tolerance: f64,
-    /// Shooting segments per chain (pole to matching point); configs that leave it out get
-    /// [`auto_segments`].
-    pub segments: usize,
-    /// Newton iteration limit.
-    pub max_iterations: u64,
-    /// Highest (odd) power of `s` kept in the pole series of `psi`.
-    pub series_order: usize,
-    /// A fixed pole offset `s0`, overriding the automatic choice from the tolerance.
-    pub pole_offset: Option<f64>,
-}
-
-/// The fewest segments [`auto_segments`] chooses (enough for every shape that is not under
-/// a large tension), and the most any run may have.
-pub const MIN_AUTO_SEGMENTS: usize = 8;
-/// The largest number of segments per chain.
-pub const MAX_SEGMENTS: usize = 64;
-
-/// Segments per chain for a run that does not set them, from the starting point's length `L`
-/// and tension `Sigma`.
-///
-/// Under a large positive tension the shape equations are stiff: away from the axis the
-/// linearised `psi`–`gamma` system has the growing mode `exp(sqrt(Sigma) s)` (from
-/// `psi_ss ~ gamma psi / r`, `gamma ~ Sigma r`), so a shot amplifies its errors, and Newton's
-/// linearisation loses its basin, by `exp(sqrt(Sigma) * span)`. Each chain covers `L / 2`;
-/// choosing `m >= sqrt(Sigma) L / 4` holds every segment to two e-foldings. (Row (a) of Table
-/// 1, `Sigma = 1329`: 33 segments; with 8, four times the span, Newton fails from the same
-/// start, with 16 it needs 10 iterations.) At least [`MIN_AUTO_SEGMENTS`], at most
-/// [`MAX_SEGMENTS`].
-pub fn auto_segments(length: f64, tension: f64) -> usize {
-    let e_foldings = length * tension.max(0.0).sqrt() / 4.0;
-    // `as` saturates: NaN gives 0, infinity usize::MAX; the clamp does the rest.
-    (e_foldings.ceil() as usize).clamp(MIN_AUTO_SEGMENTS, MAX_SEGMENTS)
-}
-
-impl Default for SolverSettings {
-    fn default() -> Self {
-        Self {
-            tolerance: 1e-10,
-            segments: MIN_AUTO_SEGMENTS,
-            max_iterations: 60,
-            series_order: 7,
-            pole_offset: None,
-        }
-    }
-}
-
-impl SolverSettings {
-    /// Integrator tolerance: a tenth of the Newton tolerance, kept above round-off.
-    pub fn integrator(&self) -> IntegratorSettings {
-        IntegratorSettings::with_tolerance((0.1 * self.tolerance).max(1e-14))
-    }
-
-    /// Pole offset rule: the series' truncation estimate at most a tenth of the tolerance.
-    pub fn offset(&self) -> OffsetRule {
-        OffsetRule {
-            series_order: self.series_order,
-            tolerance: (0.1 * self.tolerance).max(1e-15),
-            fixed: self.pole_offset,
-            s_min: 1e-7,
-            s_max: 0.1,
-        }
-    }
-}
-
-/// A complete, checked description of one solve.
-#[derive(Clone, Debug, PartialEq, Serialize)]
-pub struct Run {
-    /// What is fixed.
-    pub scene: Scene,
-    /// Where Newton starts.
-    pub guess: Guess,
-    /// How hard it tries.
-    pub solver: SolverSettings,
-}
-
-impl Run {
-    /// A run with default guess and settings, and [`auto_segments`] for its start.
-    pub fn new(scene: Scene) -> Self {
-        let guess = Guess::default();
-        let (length, tension) = crate::guess::start_length_and_tension(&scene, &guess);
-        Self {
-            solver: SolverSettings {
-                segments: auto_segments(length, tension),
-                ..SolverSettings::default()
-            },
-            scene,
-            guess,
-        }
-    }
-}
 
 /// The outcome of a solve.
 #[derive(Clone, Debug, Serialize)]
@@ -118,6 +19,8 @@ pub struct SolveReport {
     pub converged: bool,
     /// Why Newton stopped.
     pub stop: StopReason,
+    /// Shooting segments per chain.
+    pub segments: usize,
     /// Newton iterations.
     pub iterations: u64,
     /// `max |F_i|` at the last iterate.
@@ -154,7 +57,8 @@ impl SolveReport {
 /// Solves one shape.
 pub fn solve(run: &Run) -> SolveReport {
     let started = Instant::now();
-    let layout = Layout::new(&run.scene, run.solver.segments);
+    let (length, tension) = start_length_and_tension(&run.scene, &run.guess);
+    let layout = Layout::new(&run.scene, run.solver.segments_for(length, tension));
     let problem =
         ShootingProblem::new(layout.clone(), run.solver.offset(), run.solver.integrator());
     let start = starting_point(&run.scene, &run.guess, &layout, &problem);
@@ -169,6 +73,7 @@ pub fn solve_from(
     x0: DVector<f64>,
     started: Instant,
 ) -> SolveReport {
+    let problem_segments = problem.layout.segments;
     let newton = DampedNewton::new(NewtonSettings::with_tolerance(run.solver.tolerance));
     let outcome = Executor::new(problem, newton)
         .configure(|s| s.param(x0.clone()).max_iters(run.solver.max_iterations))
@@ -188,6 +93,7 @@ pub fn solve_from(
             return SolveReport {
                 converged: false,
                 stop: StopReason::StartFailed,
+                segments: problem_segments,
                 iterations: 0,
                 residual: f64::INFINITY,
                 rhs_evaluations: 0,
@@ -234,11 +140,13 @@ pub fn solve_from(
             solver.last_failure.as_deref(),
             truncation,
             run,
+            problem_segments,
         )
     });
     SolveReport {
         converged,
         stop,
+        segments: problem_segments,
         iterations: state.get_iter(),
         residual,
         rhs_evaluations: work.rhs_evaluations,
@@ -259,16 +167,16 @@ fn hint(
     failure: Option<&str>,
     truncation: Option<(f64, f64)>,
     run: &Run,
+    segments: usize,
 ) -> String {
     let cause = failure
         .map(|f| format!(" (last failure: {f})"))
         .unwrap_or_default();
     // More segments help a shape under tension (see `auto_segments`), not the others.
-    let (_, tension) = crate::guess::start_length_and_tension(&run.scene, &run.guess);
-    let segments = if tension > 0.0 && run.solver.segments < MAX_SEGMENTS {
+    let (_, tension) = start_length_and_tension(&run.scene, &run.guess);
+    let segments = if tension > 0.0 && segments < MAX_SEGMENTS {
         format!(
-            ", or raise solver.segments (now {}; the start's tension {tension:.4} grows errors like exp({:.1} s))",
-            run.solver.segments,
+            ", or raise solver.segments (now {segments}; the start's tension {tension:.4} grows errors like exp({:.1} s))",
             tension.sqrt(),
         )
     } else {
@@ -314,19 +222,6 @@ mod tests {
         assert!(hint.contains("pole series does not converge"), "{hint}");
     }
 
-    #[test]
-    fn auto_segments_follow_the_tension() {
-        // No growing mode without positive tension: the minimum.
-        assert_eq!(auto_segments(3.62, -5.1), MIN_AUTO_SEGMENTS);
-        assert_eq!(auto_segments(3.62, 0.0), MIN_AUTO_SEGMENTS);
-        // Two e-foldings of exp(sqrt(Sigma) s) per segment over a chain of L / 2:
-        // sqrt(1328.64) * 3.62 / 4 = 32.99 -> 33.
-        assert_eq!(auto_segments(3.62, 1328.64), 33);
-        assert_eq!(auto_segments(3.62, 215.6), 14);
-        assert_eq!(auto_segments(3.62, 1e9), MAX_SEGMENTS);
-        assert_eq!(auto_segments(f64::NAN, 1.0), MIN_AUTO_SEGMENTS);
-        assert_eq!(auto_segments(3.62, f64::INFINITY), MAX_SEGMENTS);
-    }
     use crate::config::parse;
 
     fn run(text: &str) -> Run {
@@ -334,74 +229,6 @@ mod tests {
     }
 
     const PROLATE: &str = "[fixed]\nreduced_volume = 0.9\nforce = 0.0\n";
-
-    #[test]
-    fn defaults_are_the_documented_ones() {
-        // README "Config reference": tolerance 1e-10, 8 segments, 60 iterations, order 7,
-        // s0 chosen automatically; a config without [solver] gets exactly these.
-        let d = SolverSettings::default();
-        assert_eq!(d.tolerance, 1e-10);
-        assert_eq!(d.segments, 8);
-        assert_eq!(d.max_iterations, 60);
-        assert_eq!(d.series_order, 7);
-        assert_eq!(d.pole_offset, None);
-        assert_eq!(run(PROLATE).solver, d);
-        let scene = run(PROLATE).scene;
-        assert_eq!(Run::new(scene.clone()).solver, d);
-        assert_eq!(Run::new(scene).guess, Guess::default());
-    }
-
-    #[test]
-    fn integrator_runs_at_a_tenth_of_the_tolerance() {
-        for tolerance in [1e-3, 1e-6, 1e-10, 1e-12] {
-            let settings = SolverSettings {
-                tolerance,
-                ..SolverSettings::default()
-            };
-            let i = settings.integrator();
-            let expected = IntegratorSettings::with_tolerance(0.1 * tolerance);
-            assert_eq!(i, expected, "tolerance {tolerance}");
-            assert_eq!(i.rtol, 0.1 * tolerance);
-            assert_eq!(i.atol, 0.1 * tolerance);
-        }
-        // Kept above round-off: never tighter than 1e-14, however small the tolerance.
-        for tolerance in [1e-14, 1e-16, 0.0] {
-            let settings = SolverSettings {
-                tolerance,
-                ..SolverSettings::default()
-            };
-            assert_eq!(settings.integrator().rtol, 1e-14, "tolerance {tolerance}");
-            assert_eq!(settings.integrator().atol, 1e-14, "tolerance {tolerance}");
-        }
-    }
-
-    #[test]
-    fn offset_rule_holds_the_series_to_a_tenth_of_the_tolerance() {
-        let settings = SolverSettings {
-            tolerance: 1e-8,
-            series_order: 5,
-            pole_offset: None,
-            ..SolverSettings::default()
-        };
-        let rule = settings.offset();
-        assert_eq!(rule.tolerance, 0.1 * 1e-8);
-        assert_eq!(rule.series_order, 5);
-        assert_eq!(rule.fixed, None);
-        assert!(0.0 < rule.s_min && rule.s_min < rule.s_max);
-        // A fixed offset is passed through untouched.
-        let fixed = SolverSettings {
-            pole_offset: Some(0.003),
-            ..settings
-        };
-        assert_eq!(fixed.offset().fixed, Some(0.003));
-        assert_eq!(fixed.offset().tolerance, rule.tolerance);
-        // And the target never drops below 1e-15.
-        let tiny = SolverSettings {
-            tolerance: 1e-17,
-            ..settings
-        };
-        assert_eq!(tiny.offset().tolerance, 1e-15);
-    }
 
     #[test]
     fn a_converged_solve_reports_consistently() {
@@ -426,7 +253,8 @@ mod tests {
     }
 
     fn run_layout(run: &Run) -> Layout {
-        Layout::new(&run.scene, run.solver.segments)
+        let (length, tension) = start_length_and_tension(&run.scene, &run.guess);
+        Layout::new(&run.scene, run.solver.segments_for(length, tension))
     }
 
     #[test]

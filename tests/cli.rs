@@ -55,7 +55,9 @@ fn json_has_every_required_field() {
     }
     assert_eq!(v["converged"], true);
     assert!((v["reduced_volume"].as_f64().unwrap() - 0.9).abs() < 1e-10);
-    assert_eq!(v["config"]["solver"]["segments"], 8);
+    // The config leaves the segments to spindle (null); the report says how many it used.
+    assert_eq!(v["config"]["solver"]["segments"], serde_json::Value::Null);
+    assert_eq!(v["segments"], 8);
 }
 
 #[test]

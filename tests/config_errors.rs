@@ -195,7 +195,7 @@ fn a_valid_config_with_every_section_parses() {
         "full.toml",
     )
     .unwrap();
-    assert_eq!(run.solver.segments, 6);
+    assert_eq!(run.solver.segments, Some(6));
     assert_eq!(run.guess.pole_slope_south, Some(2.0));
     assert_eq!(run.scene.c0, 0.5);
 }

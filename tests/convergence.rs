@@ -6,7 +6,7 @@
 mod common;
 use common::{config, solved};
 use spindle::observables::Observables;
-use spindle::solve::Run;
+use spindle::run::Run;
 
 fn observables(run: &Run) -> Observables {
     solved(run).1
@@ -31,7 +31,7 @@ fn close(a: &Observables, b: &Observables, rel: f64, what: &str) {
 fn refined(run: &Run, tolerance: f64, segments: usize, order: usize) -> Run {
     let mut r = run.clone();
     r.solver.tolerance = tolerance;
-    r.solver.segments = segments;
+    r.solver.segments = Some(segments);
     r.solver.series_order = order;
     r
 }
@@ -40,8 +40,8 @@ fn refined(run: &Run, tolerance: f64, segments: usize, order: usize) -> Run {
 fn table_rows_are_converged() {
     for row in ["a", "b", "c", "d", "e", "f", "g", "h", "i", "j"] {
         let run = config(&format!("table1-{row}"));
-        let base = observables(&run);
-        let fine = observables(&refined(&run, 1e-12, 2 * run.solver.segments, 5));
+        let (report, base) = solved(&run);
+        let fine = observables(&refined(&run, 1e-12, 2 * report.segments, 5));
         close(
             &base,
             &fine,

@@ -17,7 +17,7 @@ use spindle::shooting::{Layout, ShootingProblem};
 fn check(name: &str) {
     let run = config(name);
     let (report, observables) = solved(&run);
-    let layout = Layout::new(&run.scene, run.solver.segments);
+    let layout = Layout::new(&run.scene, report.segments);
     let mut offset = run.solver.offset();
     offset.fixed = Some(observables.pole_offset);
     let problem = ShootingProblem::new(layout, offset, IntegratorSettings::with_tolerance(1e-13));

@@ -103,7 +103,7 @@ fn a_start_at_the_root_is_accepted_at_once() {
     // without a Newton step, instead of failing its line search at round-off.
     let run = default_run();
     let (first, _) = solved(&run);
-    let layout = spindle::shooting::Layout::new(&run.scene, run.solver.segments);
+    let layout = spindle::shooting::Layout::new(&run.scene, first.segments);
     let problem = spindle::shooting::ShootingProblem::new(
         layout,
         run.solver.offset(),

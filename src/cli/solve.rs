@@ -4,8 +4,9 @@ use super::SolveArgs;
 use anyhow::Context;
 use spindle::config;
 use spindle::output;
+use spindle::run::Run;
 use spindle::scene::{Quantity, Symmetry};
-use spindle::solve::{Run, SolveReport, solve};
+use spindle::solve::{SolveReport, solve};
 use std::process::ExitCode;
 
 /// Exit code of a solve that did not converge.
@@ -87,7 +88,7 @@ fn print(text: &str) -> anyhow::Result<()> {
     }
 }
 
-fn describe(run: &Run) -> String {
+fn describe(run: &Run, segments: usize) -> String {
     let fixed: Vec<String> = run
         .scene
         .fixed()
@@ -109,7 +110,7 @@ fn describe(run: &Run) -> String {
         "{kind}{} (C0 = {}, symmetry {symmetry}, {} segments, tolerance {:e})",
         fixed.join(", "),
         compact(run.scene.c0),
-        run.solver.segments,
+        segments,
         run.solver.tolerance
     )
 }
@@ -127,7 +128,11 @@ fn summary_text(report: &SolveReport, run: &Run, default: bool) -> String {
     use std::fmt::Write;
     let mut s = String::new();
     let source = if default { " [built-in default]" } else { "" };
-    let _ = writeln!(s, "spindle solve{source}: {}", describe(run));
+    let _ = writeln!(
+        s,
+        "spindle solve{source}: {}",
+        describe(run, report.segments)
+    );
     let verdict = if report.converged {
         "converged".to_string()
     } else {

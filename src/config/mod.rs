@@ -28,10 +28,9 @@
 
 pub mod raw;
 
-use crate::guess::{Guess, Profile};
+use crate::run::{Guess, MAX_SEGMENTS, Profile, Run, SolverSettings, auto_segments};
 use crate::scene::{Quantity, Scene, SceneError, Symmetry};
 use crate::series::pole::MAX_SERIES_ORDER;
-use crate::solve::{MAX_SEGMENTS, Run, SolverSettings, auto_segments};
 use raw::RawConfig;
 use std::path::Path;
 use toml::Spanned;
@@ -343,7 +342,7 @@ impl Checker<'_> {
             pressure: self.number("guess.pressure", &g.pressure, any)?,
             length: self.number("guess.length", &g.length, positive)?,
             profile,
-            from: previous.as_ref().map(|p| p.source.clone()),
+            from: previous.as_ref().and_then(|p| p.source.clone()),
             previous: previous.clone(),
         };
         // Unset scalars come from the earlier run.
@@ -413,14 +412,7 @@ impl Checker<'_> {
                     (!(1..=MAX_SEGMENTS as i64).contains(&n))
                         .then(|| format!("{n} must lie in 1..={MAX_SEGMENTS}"))
                 })?
-                .map_or_else(
-                    || {
-                        let (length, tension) =
-                            crate::guess::start_length_and_tension(&scene, &guess);
-                        auto_segments(length, tension)
-                    },
-                    |n| n as usize,
-                ),
+                .map(|n| n as usize),
             max_iterations: self
                 .integer("solver.max_iterations", &s.max_iterations, |n| {
                     (!(1..=10_000).contains(&n)).then(|| format!("{n} must lie in 1..=10000"))
@@ -440,7 +432,11 @@ impl Checker<'_> {
         // Every closed shape of area 4 pi has L >= 2 sqrt 2, so the first shooting node lies at
         // s >= sqrt(2) / segments; a fixed offset must stay well inside that first segment.
         if let Some(s0) = solver.pole_offset {
-            let bound = 0.125 * crate::conventions::MIN_LENGTH / solver.segments as f64;
+            let segments = solver.segments.unwrap_or_else(|| {
+                let (length, tension) = crate::guess::start_length_and_tension(&scene, &guess);
+                auto_segments(length, tension)
+            });
+            let bound = 0.125 * crate::conventions::MIN_LENGTH / segments as f64;
             if s0 > bound {
                 let v = s.pole_offset.as_ref().expect("set");
                 return Err(self.invalid(
@@ -448,13 +444,11 @@ impl Checker<'_> {
                     "solver.pole_offset",
                     if s.segments.is_some() {
                         format!(
-                            "{s0} reaches too far into the first of {} segments: it must be at most {bound:.4} (a quarter of the shortest possible first segment); lower it or use fewer segments",
-                            solver.segments
+                            "{s0} reaches too far into the first of {segments} segments: it must be at most {bound:.4} (a quarter of the shortest possible first segment); lower it or use fewer segments",
                         )
                     } else {
                         format!(
-                            "{s0} reaches too far into the first of the {} segments chosen for this start's tension: it must be at most {bound:.4} (a quarter of the shortest possible first segment); lower it, or set solver.segments to fewer",
-                            solver.segments
+                            "{s0} reaches too far into the first of the {segments} segments chosen for this start's tension: it must be at most {bound:.4} (a quarter of the shortest possible first segment); lower it, or set solver.segments to fewer",
                         )
                     },
                 ));
@@ -497,7 +491,7 @@ mod tests {
         assert_eq!(run.scene.get(Quantity::ReducedVolume), Some(0.9));
         assert_eq!(run.scene.get(Quantity::Force), Some(0.0));
         assert_eq!(run.solver.tolerance, 1e-10);
-        assert_eq!(run.solver.segments, 8);
+        assert_eq!(run.solver.segments, None);
     }
 
     #[test]

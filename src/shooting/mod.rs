@@ -283,7 +283,7 @@ impl argmin::core::Jacobian for ShootingProblem {
 mod tests {
     use super::*;
     use crate::root::Accuracy;
-    use crate::solve::Run;
+    use crate::run::Run;
     use argmin::core::{Jacobian, Operator};
 
     fn run(toml: &str) -> Run {
@@ -292,7 +292,7 @@ mod tests {
 
     /// The problem of a config with its Newton start.
     fn problem_and_start(run: &Run) -> (ShootingProblem, DVector<f64>) {
-        let layout = Layout::new(&run.scene, run.solver.segments);
+        let layout = Layout::new(&run.scene, run.solver.segments.unwrap_or(8));
         let problem =
             ShootingProblem::new(layout.clone(), run.solver.offset(), run.solver.integrator());
         let start = crate::guess::starting_point(&run.scene, &run.guess, &layout, &problem);

@@ -107,9 +107,9 @@ pub fn component_scales(point: &Point, chains: &[Chain]) -> [f64; idx::DYNAMIC] 
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::run::Run;
     use crate::shooting::ShootingProblem;
     use crate::shooting::chain::SegmentEnd;
-    use crate::solve::Run;
 
     fn run(toml: &str) -> Run {
         crate::config::parse(toml, "test").unwrap_or_else(|e| panic!("{e}"))

@@ -3,7 +3,8 @@
 
 use spindle::config;
 use spindle::observables::Observables;
-use spindle::solve::{Run, SolveReport, solve};
+use spindle::run::Run;
+use spindle::solve::{SolveReport, solve};
 use std::path::{Path, PathBuf};
 
 /// The repository root.

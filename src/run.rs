@@ -1,0 +1,278 @@
+//! What a run is asked to do, as plain data: the scene, where Newton starts, and the numerical
+//! settings. Nothing here computes a shape; [`crate::config`] builds a [`Run`] from TOML,
+//! [`crate::guess`] turns its [`Guess`] into a starting point and [`crate::solve`] runs it.
+
+use crate::integrate::IntegratorSettings;
+use crate::scene::Scene;
+use crate::series::OffsetRule;
+use serde::Serialize;
+use std::path::PathBuf;
+use std::sync::Arc;
+
+/// Numerical settings of a solve.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize)]
+pub struct SolverSettings {
+    /// Newton stops once every residual is at most this (the integrator and the pole series
+    /// are held ten times tighter, so that the residual is not swamped by their errors).
+    pub tolerance: f64,
+    /// Shooting segments per chain (pole to matching point), or `None` to choose them from the
+    /// start with [`auto_segments`] (and, along a branch, again as the tension grows).
+    pub segments: Option<usize>,
+    /// Newton iteration limit.
+    pub max_iterations: u64,
+    /// Highest (odd) power of `s` kept in the pole series of `psi`.
+    pub series_order: usize,
+    /// A fixed pole offset `s0`, overriding the automatic choice from the tolerance.
+    pub pole_offset: Option<f64>,
+}
+
+/// The fewest segments [`auto_segments`] chooses (enough for every shape that is not under
+/// a large tension).
+pub const MIN_AUTO_SEGMENTS: usize = 8;
+/// The largest number of segments per chain.
+pub const MAX_SEGMENTS: usize = 64;
+
+/// Segments per chain for a shape of length `L` under tension `Sigma`, when the run does not
+/// set them.
+///
+/// Under a large positive tension the shape equations are stiff: away from the axis the
+/// linearised `psi`–`gamma` system has the growing mode `exp(sqrt(Sigma) s)` (from
+/// `psi_ss ~ gamma psi / r`, `gamma ~ Sigma r`), so a shot amplifies its errors, and Newton's
+/// linearisation loses its basin, by `exp(sqrt(Sigma) * span)`. Each chain covers `L / 2`;
+/// choosing `m >= sqrt(Sigma) L / 4` holds every segment to two e-foldings. (Row (a) of Table
+/// 1, `Sigma = 1329`: 33 segments; with 8, four times the span, Newton fails from the same
+/// start, with 16 it needs 10 iterations.) At least [`MIN_AUTO_SEGMENTS`], at most
+/// [`MAX_SEGMENTS`].
+pub fn auto_segments(length: f64, tension: f64) -> usize {
+    let e_foldings = length * tension.max(0.0).sqrt() / 4.0;
+    // `as` saturates: NaN gives 0, infinity usize::MAX; the clamp does the rest.
+    (e_foldings.ceil() as usize).clamp(MIN_AUTO_SEGMENTS, MAX_SEGMENTS)
+}
+
+impl Default for SolverSettings {
+    fn default() -> Self {
+        Self {
+            tolerance: 1e-10,
+            segments: None,
+            max_iterations: 60,
+            series_order: 7,
+            pole_offset: None,
+        }
+    }
+}
+
+impl SolverSettings {
+    /// Integrator tolerance: a tenth of the Newton tolerance, kept above round-off.
+    pub fn integrator(&self) -> IntegratorSettings {
+        IntegratorSettings::with_tolerance((0.1 * self.tolerance).max(1e-14))
+    }
+
+    /// Pole offset rule: the series' truncation estimate at most a tenth of the tolerance.
+    pub fn offset(&self) -> OffsetRule {
+        OffsetRule {
+            series_order: self.series_order,
+            tolerance: (0.1 * self.tolerance).max(1e-15),
+            fixed: self.pole_offset,
+            s_min: 1e-7,
+            s_max: 0.1,
+        }
+    }
+
+    /// The segments for a shape of length `length` and tension `tension`: the fixed number,
+    /// or [`auto_segments`].
+    pub fn segments_for(&self, length: f64, tension: f64) -> usize {
+        self.segments
+            .unwrap_or_else(|| auto_segments(length, tension))
+    }
+}
+
+/// How the starting nodes are built.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Profile {
+    /// From a spheroid ([`crate::guess`]).
+    Spheroid,
+    /// By single shooting from the guessed scalars.
+    Shooting,
+    /// Interpolated from an earlier shape ([`Guess::previous`]).
+    Previous,
+}
+
+/// The config's `[guess]`: optional starting values of the scalars.
+#[derive(Clone, Debug, Default, PartialEq, Serialize)]
+pub struct Guess {
+    /// Pole slope `a` (north pole).
+    pub pole_slope: Option<f64>,
+    /// Pole slope at the south pole (`symmetry = "none"`).
+    pub pole_slope_south: Option<f64>,
+    /// `eta` (the force).
+    pub eta: Option<f64>,
+    /// Tension.
+    pub tension: Option<f64>,
+    /// Pressure.
+    pub pressure: Option<f64>,
+    /// Length.
+    pub length: Option<f64>,
+    /// Node profile (default: the previous shape if there is one, else the spheroid).
+    pub profile: Option<Profile>,
+    /// Where [`Self::previous`] was read from.
+    pub from: Option<PathBuf>,
+    /// An earlier shape to start from (its contour gives the nodes).
+    #[serde(skip)]
+    pub previous: Option<Arc<PreviousShape>>,
+}
+
+impl Guess {
+    /// Whether the run gives any starting value at all (else the start is spindle's own).
+    pub fn is_default(&self) -> bool {
+        *self == Guess::default()
+    }
+}
+
+/// The dynamic state of a shape at arclength `s` from the north pole.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Sample {
+    /// Arclength from the north pole.
+    pub s: f64,
+    /// Tilt angle.
+    pub psi: f64,
+    /// `d psi / ds`.
+    pub psi_s: f64,
+    /// The multiplier function `gamma`.
+    pub gamma: f64,
+    /// Distance from the axis.
+    pub r: f64,
+}
+
+/// A converged shape to start Newton from: its scalars and its state along the meridian, from
+/// an earlier run's `--out` directory or from a shape in memory.
+#[derive(Clone, Debug, PartialEq)]
+pub struct PreviousShape {
+    /// The directory it was read from (`None` for a shape in memory).
+    pub source: Option<PathBuf>,
+    /// North pole slope.
+    pub pole_slope: f64,
+    /// South pole slope, if the shape has no mirror symmetry.
+    pub pole_slope_south: Option<f64>,
+    /// `eta`.
+    pub eta: f64,
+    /// Tension.
+    pub tension: f64,
+    /// Pressure.
+    pub pressure: f64,
+    /// Spontaneous curvature.
+    pub c0: f64,
+    /// Length.
+    pub length: f64,
+    /// The state along the meridian, in increasing arclength.
+    pub samples: Vec<Sample>,
+}
+
+/// A complete, checked description of one solve.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct Run {
+    /// What is fixed.
+    pub scene: Scene,
+    /// Where Newton starts.
+    pub guess: Guess,
+    /// How hard it tries.
+    pub solver: SolverSettings,
+}
+
+impl Run {
+    /// A run of `scene` with the default guess and settings.
+    pub fn new(scene: Scene) -> Self {
+        Self {
+            scene,
+            guess: Guess::default(),
+            solver: SolverSettings::default(),
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn defaults_are_the_documented_ones() {
+        // README "Config reference": tolerance 1e-10, segments from the start, 60 iterations,
+        // order 7, s0 chosen automatically.
+        let d = SolverSettings::default();
+        assert_eq!(d.tolerance, 1e-10);
+        assert_eq!(d.segments, None);
+        assert_eq!(d.max_iterations, 60);
+        assert_eq!(d.series_order, 7);
+        assert_eq!(d.pole_offset, None);
+        assert!(Guess::default().is_default());
+    }
+
+    #[test]
+    fn auto_segments_follow_the_tension() {
+        // No growing mode without positive tension: the minimum.
+        assert_eq!(auto_segments(3.62, -5.1), MIN_AUTO_SEGMENTS);
+        assert_eq!(auto_segments(3.62, 0.0), MIN_AUTO_SEGMENTS);
+        // Two e-foldings of exp(sqrt(Sigma) s) per segment over a chain of L / 2:
+        // sqrt(1328.64) * 3.62 / 4 = 32.99 -> 33.
+        assert_eq!(auto_segments(3.62, 1328.64), 33);
+        assert_eq!(auto_segments(3.62, 215.6), 14);
+        assert_eq!(auto_segments(3.62, 1e9), MAX_SEGMENTS);
+        assert_eq!(auto_segments(f64::NAN, 1.0), MIN_AUTO_SEGMENTS);
+        assert_eq!(auto_segments(3.62, f64::INFINITY), MAX_SEGMENTS);
+        let fixed = SolverSettings {
+            segments: Some(5),
+            ..SolverSettings::default()
+        };
+        assert_eq!(fixed.segments_for(3.62, 1328.64), 5);
+        assert_eq!(SolverSettings::default().segments_for(3.62, 1328.64), 33);
+    }
+
+    #[test]
+    fn integrator_runs_at_a_tenth_of_the_tolerance() {
+        for tolerance in [1e-3, 1e-6, 1e-10, 1e-12] {
+            let settings = SolverSettings {
+                tolerance,
+                ..SolverSettings::default()
+            };
+            let i = settings.integrator();
+            assert_eq!(i, IntegratorSettings::with_tolerance(0.1 * tolerance));
+        }
+        // Kept above round-off: never tighter than 1e-14, however small the tolerance.
+        for tolerance in [1e-14, 1e-16, 0.0] {
+            let settings = SolverSettings {
+                tolerance,
+                ..SolverSettings::default()
+            };
+            assert_eq!(settings.integrator().rtol, 1e-14, "tolerance {tolerance}");
+            assert_eq!(settings.integrator().atol, 1e-14, "tolerance {tolerance}");
+        }
+    }
+
+    #[test]
+    fn offset_rule_holds_the_series_to_a_tenth_of_the_tolerance() {
+        let settings = SolverSettings {
+            tolerance: 1e-8,
+            series_order: 5,
+            pole_offset: None,
+            ..SolverSettings::default()
+        };
+        let rule = settings.offset();
+        assert_eq!(rule.tolerance, 0.1 * 1e-8);
+        assert_eq!(rule.series_order, 5);
+        assert_eq!(rule.fixed, None);
+        assert!(0.0 < rule.s_min && rule.s_min < rule.s_max);
+        // A fixed offset is passed through untouched.
+        let fixed = SolverSettings {
+            pole_offset: Some(0.003),
+            ..settings
+        };
+        assert_eq!(fixed.offset().fixed, Some(0.003));
+        assert_eq!(fixed.offset().tolerance, rule.tolerance);
+        // And the target never drops below 1e-15.
+        let tiny = SolverSettings {
+            tolerance: 1e-17,
+            ..settings
+        };
+        assert_eq!(tiny.offset().tolerance, 1e-15);
+    }
+}
