@@ -14,13 +14,13 @@ use std::path::Path;
 
 fn solves(c: &mut Criterion) {
     let prolate = config::default_run();
-    assert!(solve(&prolate).converged);
+    assert!(solve(&prolate).converged());
     c.bench_function(
         "solve free prolate nu=0.90 tol=1e-10 (default guess)",
         |b| b.iter(|| black_box(solve(black_box(&prolate)))),
     );
     let spindle_c = config::load(Path::new("configs/table1-c.toml")).expect("config");
-    assert!(solve(&spindle_c).converged);
+    assert!(solve(&spindle_c).converged());
     c.bench_function("solve Table 1 row c (spindle, config guess)", |b| {
         b.iter(|| black_box(solve(black_box(&spindle_c))))
     });

@@ -14,7 +14,6 @@ use spindle::scene::{Quantity, Scene, Symmetry};
 use spindle::shooting::{Layout, ShootingProblem};
 use spindle::solve::solve_from;
 use std::process::ExitCode;
-use std::time::Instant;
 
 const LENGTH: f64 = 3.619846757804;
 
@@ -55,7 +54,7 @@ fn main() -> ExitCode {
         let x0 = previous.clone().unwrap_or_else(|| {
             layout.encode(&starting_point(&scene, &run.guess, &layout, &problem))
         });
-        let report = solve_from(&run, problem, x0, Instant::now());
+        let report = solve_from(&run, problem, x0);
         let Some(shape) = report.converged_shape() else {
             eprintln!(
                 "P = {pressure}: not converged: {}",

@@ -283,7 +283,7 @@ mod tests {
         let text = format!("[fixed]\nreduced_volume = 0.9\n{extra}\n");
         let run = crate::config::parse(&text, "test").expect("valid");
         let report = crate::solve::solve(&run);
-        assert!(report.converged, "{extra}: {:?}", report.hint);
+        assert!(report.converged(), "{extra}: {:?}", report.hint);
         report.converged_shape().unwrap().observables.clone()
     }
 

@@ -342,6 +342,8 @@ fn scalars(scene: &Scene, guess: &Guess) -> (Point, Spheroid) {
         },
         tension_split: 0.0,
         length,
+        target_volume: scene.get(Quantity::ReducedVolume),
+        target_height: scene.get(Quantity::Height),
         nodes: Vec::new(),
     };
     (point, spheroid)

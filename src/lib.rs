@@ -44,7 +44,7 @@
 //! )
 //! .unwrap();
 //! let report = solve(&Run::new(scene));
-//! assert!(report.converged);
+//! assert!(report.converged());
 //! let shape = report.converged_shape().unwrap();
 //! assert!((shape.observables.pressure - 11.345).abs() < 1e-3);
 //! assert!((shape.observables.tension + 5.105).abs() < 1e-3);

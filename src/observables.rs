@@ -226,7 +226,7 @@ mod tests {
     fn solved(text: &str) -> SolveReport {
         let run = crate::config::parse(text, "test").expect("a valid config");
         let report = solve(&run);
-        assert!(report.converged, "{:?}: {:?}", report.stop, report.hint);
+        assert!(report.converged(), "{:?}: {:?}", report.status, report.hint);
         report
     }
 
@@ -377,7 +377,7 @@ mod tests {
         let run = crate::config::load(&path).expect("configs/asymmetric.toml");
         assert_eq!(run.scene.symmetry, Symmetry::None);
         let report = solve(&run);
-        assert!(report.converged, "{:?}", report.hint);
+        assert!(report.converged(), "{:?}", report.hint);
         let shape = report.converged_shape().unwrap();
         let o = &shape.observables;
         // lambda is forced to zero by a residual row held to the tolerance 1e-10; 1e-8 allows

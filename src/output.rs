@@ -144,8 +144,8 @@ pub const CONTOUR_COLUMNS: &str = "s,r,z,psi,psi_s,gamma,c1,c2,mean_curvature";
 /// shape, and the resolved run.
 pub fn summary(report: &SolveReport, run: &Run) -> Value {
     let mut object = json!({
-        "converged": report.converged,
-        "stop": report.stop,
+        "converged": report.converged(),
+        "stop": report.status,
         "segments": report.segments,
         "residual": finite_or_null(report.residual),
         "iterations": report.iterations,
@@ -430,7 +430,7 @@ mod tests {
     fn solved(text: &str) -> (SolveReport, Run) {
         let run = crate::config::parse(text, "test").expect("a valid config");
         let report = solve(&run);
-        assert!(report.converged, "{:?}", report.hint);
+        assert!(report.converged(), "{:?}", report.hint);
         (report, run)
     }
 
@@ -441,7 +441,7 @@ mod tests {
         )
         .expect("a valid config");
         let report = solve(&run);
-        assert!(!report.converged);
+        assert!(!report.converged());
         (report, run)
     }
 
@@ -459,15 +459,10 @@ mod tests {
     fn summary_of_a_failed_start_has_a_null_residual_and_no_nan() {
         // A start that cannot be integrated leaves the residual infinite; the summary says null.
         let (_, run) = not_converged();
-        let layout = crate::shooting::Layout::new(&run.scene, 8);
-        let problem = crate::shooting::ShootingProblem::new(
-            layout.clone(),
-            run.solver.offset(),
-            run.solver.integrator(),
-        );
-        let x0 = nalgebra::DVector::from_element(layout.dimension(), f64::NAN);
-        let mut report = crate::solve::solve_from(&run, problem, x0, std::time::Instant::now());
-        assert_eq!(report.stop, crate::root::StopReason::StartFailed);
+        let problem = crate::solve::prepare(&run).problem;
+        let x0 = nalgebra::DVector::from_element(problem.layout.dimension(), f64::NAN);
+        let mut report = crate::solve::solve_from(&run, problem, x0);
+        assert_eq!(report.status, crate::solve::SolveStatus::StartFailed);
         assert!(!report.residual.is_finite());
         // Non-finite numbers elsewhere come out as null too.
         report.residual_history.push(f64::NAN);

@@ -66,6 +66,41 @@ impl fmt::Display for Quantity {
     }
 }
 
+/// A quantity a branch can be continued in: one of the scene's fixed quantities, or the
+/// spontaneous curvature.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Parameter {
+    /// One of the two fixed quantities.
+    Fixed(Quantity),
+    /// The spontaneous curvature `C0`.
+    SpontaneousCurvature,
+}
+
+impl Parameter {
+    /// The config key (`spontaneous_curvature` or the quantity's).
+    pub fn key(self) -> &'static str {
+        match self {
+            Parameter::Fixed(q) => q.key(),
+            Parameter::SpontaneousCurvature => "spontaneous_curvature",
+        }
+    }
+
+    /// The parameter's value in `scene` (`None` if it is a quantity the scene does not fix).
+    pub fn value_in(self, scene: &Scene) -> Option<f64> {
+        match self {
+            Parameter::Fixed(q) => scene.get(q),
+            Parameter::SpontaneousCurvature => Some(scene.c0),
+        }
+    }
+}
+
+impl fmt::Display for Parameter {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.write_str(self.key())
+    }
+}
+
 /// Up-down symmetry imposed on the contour.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize)]
 #[serde(rename_all = "snake_case")]
@@ -261,6 +296,22 @@ impl Scene {
             Err(SceneError::Impossible(format!(
                 "reduced_volume = 1 admits only the unit sphere, whose {other} is {sphere_value}, not {value}: lower reduced_volume or set {other} = {sphere_value}"
             )))
+        }
+    }
+
+    /// The same scene with `parameter` set to `value`, checked like any scene (so a value the
+    /// scene cannot have is an error, not a shape).
+    pub fn with(&self, parameter: Parameter, value: f64) -> Result<Scene, SceneError> {
+        match parameter {
+            Parameter::Fixed(q) => {
+                let fixed: Vec<(Quantity, f64)> = self
+                    .fixed
+                    .iter()
+                    .map(|&(p, v)| (p, if p == q { value } else { v }))
+                    .collect();
+                Scene::new(&fixed, self.c0, self.symmetry)
+            }
+            Parameter::SpontaneousCurvature => Scene::new(&self.fixed, value, self.symmetry),
         }
     }
 

@@ -1,33 +1,90 @@
 //! One shape from a run description: build the shooting problem, start Newton from the guess,
-//! and return a report. A solve never fails hard: non-convergence is a [`SolveReport`] with
-//! `converged = false`, the residual, the stop reason and a hint.
+//! and return a report. A solve never fails hard: non-convergence is a [`SolveReport`] with a
+//! [`SolveStatus`] other than `Converged`, the residual and a hint.
+//!
+//! The steps are separate so that other jobs (a continuation, a check of another solver's
+//! shape) can reuse them: [`prepare`] builds the layout, the problem and Newton's start (the
+//! one place that does), [`newton`] runs the root finder, [`finish`] records the shape and
+//! writes the report.
 
 use crate::guess::{start_length_and_tension, starting_point};
 use crate::observables::{Shape, all_finite, shape};
-use crate::root::{DampedNewton, NewtonSettings, StopReason};
+use crate::root::{
+    self, Counts, Equations, Linearization, NewtonOutcome, NewtonSettings, Start, StartJacobian,
+    StopReason,
+};
 use crate::run::{MAX_SEGMENTS, Run};
-use crate::shooting::{Layout, ShootingProblem};
-use argmin::core::{Executor, State, TerminationReason, TerminationStatus};
+use crate::shooting::{Layout, ShootingProblem, residual};
 use nalgebra::DVector;
 use serde::Serialize;
 use std::time::Instant;
 
+/// How a solve ended.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum SolveStatus {
+    /// Newton met the tolerance and the shape was recorded.
+    Converged,
+    /// The iteration limit was reached first.
+    MaxIterations,
+    /// No damped Newton step reduced the residual.
+    LineSearchFailed,
+    /// The Jacobian could not be factorised.
+    SingularJacobian,
+    /// The starting point could not be integrated.
+    StartFailed,
+    /// Newton converged, but the pole series is not accurate to the tolerance at the offset
+    /// used (a fixed `pole_offset` too large for the series order).
+    PoleSeriesInaccurate,
+    /// Newton converged, but the shape could not be integrated again for output (or gave a
+    /// non-finite number).
+    RecordFailed,
+}
+
+impl SolveStatus {
+    /// A short explanation for users.
+    pub fn describe(self) -> &'static str {
+        match self {
+            SolveStatus::Converged => "converged",
+            SolveStatus::MaxIterations => StopReason::MaxIterations.describe(),
+            SolveStatus::LineSearchFailed => StopReason::LineSearchFailed.describe(),
+            SolveStatus::SingularJacobian => StopReason::SingularJacobian.describe(),
+            SolveStatus::StartFailed => StopReason::StartFailed.describe(),
+            SolveStatus::PoleSeriesInaccurate => {
+                "the pole series is not accurate to the tolerance at the pole offset"
+            }
+            SolveStatus::RecordFailed => "the converged shape could not be integrated for output",
+        }
+    }
+}
+
+impl From<&StopReason> for SolveStatus {
+    fn from(stop: &StopReason) -> Self {
+        match stop {
+            StopReason::Converged => SolveStatus::Converged,
+            StopReason::MaxIterations => SolveStatus::MaxIterations,
+            StopReason::LineSearchFailed => SolveStatus::LineSearchFailed,
+            StopReason::SingularJacobian => SolveStatus::SingularJacobian,
+            StopReason::StartFailed => SolveStatus::StartFailed,
+        }
+    }
+}
+
 /// The outcome of a solve.
-#[derive(Clone, Debug, Serialize)]
+#[derive(Clone, Debug)]
 pub struct SolveReport {
-    /// `true` if Newton met the tolerance and the shape could be recorded.
-    pub converged: bool,
-    /// Why Newton stopped.
-    pub stop: StopReason,
+    /// How it ended; [`Self::converged`] is `status == Converged`, and only then is there a
+    /// [`Self::converged_shape`].
+    pub status: SolveStatus,
     /// Shooting segments per chain.
     pub segments: usize,
     /// Newton iterations.
     pub iterations: u64,
-    /// `max |F_i|` at the last iterate.
+    /// `max |F_i|` at the last iterate (infinite if the start could not be integrated).
     pub residual: f64,
     /// Right-hand-side evaluations, all shots included.
     pub rhs_evaluations: u64,
-    /// Residual-only evaluations (line-search trials).
+    /// Residual-only evaluations.
     pub residual_evaluations: u64,
     /// Residual-and-Jacobian evaluations.
     pub jacobian_evaluations: u64,
@@ -38,131 +95,237 @@ pub struct SolveReport {
     /// `max |F_i|` at the start and after each accepted step.
     pub residual_history: Vec<f64>,
     /// The shape at the last iterate, if it could be integrated.
-    #[serde(skip)]
     pub shape: Option<Shape>,
     /// The last iterate.
-    #[serde(skip)]
     pub unknowns: DVector<f64>,
     /// A hint for users when not converged.
     pub hint: Option<String>,
 }
 
 impl SolveReport {
+    /// Whether the solve converged (and recorded its shape).
+    pub fn converged(&self) -> bool {
+        self.status == SolveStatus::Converged
+    }
+
     /// The shape, if the solve converged.
     pub fn converged_shape(&self) -> Option<&Shape> {
-        self.shape.as_ref().filter(|_| self.converged)
+        self.shape.as_ref().filter(|_| self.converged())
+    }
+}
+
+/// The shooting problem of a run and Newton's start on it.
+#[derive(Clone, Debug)]
+pub struct Prepared {
+    /// The problem, with the row scales of the start.
+    pub problem: ShootingProblem,
+    /// The start, with its linearization when it could be integrated.
+    pub start: Start,
+    /// The evaluations that took.
+    pub counts: Counts,
+}
+
+impl Equations for ShootingProblem {
+    fn finest(&self) -> f64 {
+        self.integrator.rtol
+    }
+
+    fn residual(&self, x: &DVector<f64>, accuracy: f64) -> Result<(DVector<f64>, u64), String> {
+        self.evaluate(x, accuracy, false)
+            .map(|e| (e.residual, e.rhs_evaluations))
+            .map_err(|e| e.to_string())
+    }
+
+    fn linearize(&self, x: &DVector<f64>, accuracy: f64) -> Result<(Linearization, u64), String> {
+        self.evaluate(x, accuracy, true)
+            .map(|e| {
+                let linearization = Linearization {
+                    residual: e.residual,
+                    jacobian: e.jacobian.expect("asked for"),
+                };
+                (linearization, e.rhs_evaluations)
+            })
+            .map_err(|e| e.to_string())
+    }
+}
+
+/// Newton's settings for a run.
+pub fn newton_settings(run: &Run) -> NewtonSettings {
+    NewtonSettings::with_tolerance(run.solver.tolerance)
+}
+
+/// Builds a run's layout, shooting problem and starting point, the one place this is done.
+///
+/// The row scales are those of the start ([`residual::component_scales`] over its nodes and
+/// segment ends), from one integration at Newton's coarsest accuracy with the Jacobian, which
+/// is handed to Newton as its first linearization; a start that cannot be integrated keeps
+/// the scales of its nodes, and Newton reports why it failed.
+pub fn prepare(run: &Run) -> Prepared {
+    let (length, tension) = start_length_and_tension(&run.scene, &run.guess);
+    let problem = problem_for(run, run.solver.segments_for(length, tension));
+    let start = starting_point(&run.scene, &run.guess, &problem.layout, &problem);
+    let x = problem.layout.encode(&start);
+    prepare_at(problem, x, newton_settings(run).coarsest)
+}
+
+/// The shooting problem of a run's scene and settings with `segments` segments per chain
+/// (unit row scales).
+pub fn problem_for(run: &Run, segments: usize) -> ShootingProblem {
+    ShootingProblem::new(
+        Layout::new(&run.scene, segments),
+        run.solver.offset(),
+        run.solver.integrator(),
+    )
+}
+
+/// [`prepare`] for a problem and a start given: the row scales of `x`, and its linearization
+/// at `accuracy`.
+pub fn prepare_at(problem: ShootingProblem, x: DVector<f64>, accuracy: f64) -> Prepared {
+    let unusable = |problem: ShootingProblem, x: DVector<f64>, counts: Counts| {
+        let scales = residual::component_scales(&problem.layout.decode(&x), &[]);
+        Prepared {
+            problem: problem.with_scales(scales),
+            start: Start::at(x),
+            counts,
+        }
+    };
+    let mut counts = Counts {
+        linearizations: 1,
+        ..Counts::default()
+    };
+    let integrated = match problem.integrate(&x, accuracy, true) {
+        Ok(integrated) => integrated,
+        Err(_) => return unusable(problem, x, counts),
+    };
+    counts.work += integrated.rhs_evaluations;
+    let scales = residual::component_scales(&integrated.point, &integrated.chains);
+    let problem = problem.with_scales(scales);
+    let linearization = if problem.has_difference_columns() {
+        counts.linearizations += 1;
+        match problem.evaluate(&x, accuracy, true) {
+            Ok(e) => {
+                counts.work += e.rhs_evaluations;
+                Linearization {
+                    residual: e.residual,
+                    jacobian: e.jacobian.expect("asked for"),
+                }
+            }
+            Err(_) => return unusable(problem, x, counts),
+        }
+    } else {
+        let (residual, jacobian) = problem.assemble(&integrated);
+        Linearization {
+            residual,
+            jacobian: jacobian.expect("integrated with derivatives"),
+        }
+    };
+    let start = Start {
+        x,
+        jacobian: Some(StartJacobian::AtStart(linearization, accuracy)),
+    };
+    Prepared {
+        problem,
+        start,
+        counts,
+    }
+}
+
+/// Runs Newton on a prepared problem.
+pub fn newton(run: &Run, prepared: &Prepared) -> NewtonOutcome {
+    root::solve(
+        &prepared.problem,
+        prepared.start.clone(),
+        newton_settings(run),
+        run.solver.max_iterations,
+    )
+}
+
+/// Records the shape at Newton's last iterate and writes the report; `counts` are the
+/// evaluations made to get there (Newton's, and any before it), `started` when the solve
+/// began.
+pub fn finish(
+    run: &Run,
+    problem: &ShootingProblem,
+    outcome: NewtonOutcome,
+    counts: Counts,
+    started: Instant,
+) -> SolveReport {
+    let recorded = problem.record(&outcome.x);
+    let record_work: u64 = recorded
+        .as_ref()
+        .map_or(0, |r| r.chains.iter().map(|c| c.path.rhs_evaluations).sum());
+    let shape = recorded
+        .ok()
+        .map(|r| shape(&r, problem.layout.symmetry))
+        .filter(all_finite);
+    let mut status = SolveStatus::from(&outcome.stop);
+    if status == SolveStatus::Converged {
+        status = match &shape {
+            None => SolveStatus::RecordFailed,
+            // A converged residual means nothing if the series the shots start from is off.
+            Some(s) if s.observables.pole_truncation > run.solver.tolerance => {
+                SolveStatus::PoleSeriesInaccurate
+            }
+            Some(_) => SolveStatus::Converged,
+        };
+    }
+    let truncation = shape
+        .as_ref()
+        .map(|s| (s.observables.pole_offset, s.observables.pole_truncation));
+    let hint = (status != SolveStatus::Converged).then(|| {
+        hint(
+            status,
+            outcome.residual,
+            outcome.last_failure.as_deref(),
+            truncation,
+            run,
+            problem.layout.segments,
+        )
+    });
+    SolveReport {
+        status,
+        segments: problem.layout.segments,
+        iterations: outcome.iterations,
+        residual: outcome.residual,
+        rhs_evaluations: counts.work + record_work,
+        residual_evaluations: counts.residuals,
+        jacobian_evaluations: counts.linearizations,
+        wall_seconds: started.elapsed().as_secs_f64(),
+        dampings: outcome.dampings,
+        residual_history: outcome.residual_history,
+        shape,
+        unknowns: outcome.x,
+        hint,
     }
 }
 
 /// Solves one shape.
 pub fn solve(run: &Run) -> SolveReport {
     let started = Instant::now();
-    let (length, tension) = start_length_and_tension(&run.scene, &run.guess);
-    let layout = Layout::new(&run.scene, run.solver.segments_for(length, tension));
-    let problem =
-        ShootingProblem::new(layout.clone(), run.solver.offset(), run.solver.integrator());
-    let start = starting_point(&run.scene, &run.guess, &layout, &problem);
-    let x0 = layout.encode(&start);
-    solve_from(run, problem, x0, started)
+    let prepared = prepare(run);
+    solve_prepared(run, &prepared, started)
 }
 
-/// Solves from an explicit unknown vector (a continuation predictor, for instance).
-pub fn solve_from(
-    run: &Run,
-    problem: ShootingProblem,
-    x0: DVector<f64>,
-    started: Instant,
-) -> SolveReport {
-    let problem_segments = problem.layout.segments;
-    let newton = DampedNewton::new(NewtonSettings::with_tolerance(run.solver.tolerance));
-    let outcome = Executor::new(problem, newton)
-        .configure(|s| s.param(x0.clone()).max_iters(run.solver.max_iterations))
-        .ctrlc(false)
-        .run();
-    let (problem, solver, state) = match outcome {
-        Ok(result) => (
-            result
-                .problem
-                .problem
-                .expect("the executor returns its problem"),
-            result.solver,
-            result.state,
-        ),
-        Err(e) => {
-            // argmin only errs on a missing start point, which `solve` always provides.
-            return SolveReport {
-                converged: false,
-                stop: StopReason::StartFailed,
-                segments: problem_segments,
-                iterations: 0,
-                residual: f64::INFINITY,
-                rhs_evaluations: 0,
-                residual_evaluations: 0,
-                jacobian_evaluations: 0,
-                wall_seconds: started.elapsed().as_secs_f64(),
-                dampings: Vec::new(),
-                residual_history: Vec::new(),
-                shape: None,
-                unknowns: x0,
-                hint: Some(e.to_string()),
-            };
-        }
-    };
-    let mut stop = match (solver.stop_reason(), state.get_termination_status()) {
-        (Some(reason), _) => reason.clone(),
-        (None, TerminationStatus::Terminated(TerminationReason::MaxItersReached)) => {
-            StopReason::MaxIterations
-        }
-        (None, _) => StopReason::MaxIterations,
-    };
-    let x = state.get_param().cloned().unwrap_or(x0);
-    let residual = state.get_cost();
-    let recorded = problem.record(&x);
-    let work = problem.work();
-    let shape = recorded
-        .ok()
-        .map(|r| shape(&r, run.scene.symmetry))
-        .filter(all_finite);
-    // A converged residual means nothing if the series the shots start from is off.
-    if let Some(s) = &shape {
-        if stop == StopReason::Converged && s.observables.pole_truncation > run.solver.tolerance {
-            stop = StopReason::PoleSeriesInaccurate;
-        }
-    }
-    let converged = stop == StopReason::Converged && shape.is_some();
-    let truncation = shape
-        .as_ref()
-        .map(|s| (s.observables.pole_offset, s.observables.pole_truncation));
-    let hint = (!converged).then(|| {
-        hint(
-            &stop,
-            residual,
-            solver.last_failure.as_deref(),
-            truncation,
-            run,
-            problem_segments,
-        )
-    });
-    SolveReport {
-        converged,
-        stop,
-        segments: problem_segments,
-        iterations: state.get_iter(),
-        residual,
-        rhs_evaluations: work.rhs_evaluations,
-        residual_evaluations: work.residuals,
-        jacobian_evaluations: work.linearizations,
-        wall_seconds: started.elapsed().as_secs_f64(),
-        dampings: solver.dampings,
-        residual_history: solver.residuals,
-        shape,
-        unknowns: x,
-        hint,
-    }
+/// Solves from a prepared problem and start (a continuation predictor, a converged shape fed
+/// back, a start built by hand).
+pub fn solve_prepared(run: &Run, prepared: &Prepared, started: Instant) -> SolveReport {
+    let outcome = newton(run, prepared);
+    // The start's own integration (for the scales) counts too.
+    let mut counts = prepared.counts;
+    counts += outcome.counts;
+    finish(run, &prepared.problem, outcome, counts, started)
+}
+
+/// Solves from an explicit unknown vector on `problem` (whose row scales are replaced by
+/// those of `x0`).
+pub fn solve_from(run: &Run, problem: ShootingProblem, x0: DVector<f64>) -> SolveReport {
+    let started = Instant::now();
+    let prepared = prepare_at(problem, x0, newton_settings(run).coarsest);
+    solve_prepared(run, &prepared, started)
 }
 
 fn hint(
-    stop: &StopReason,
+    status: SolveStatus,
     residual: f64,
     failure: Option<&str>,
     truncation: Option<(f64, f64)>,
@@ -174,7 +337,7 @@ fn hint(
         .unwrap_or_default();
     // More segments help a shape under tension (see `auto_segments`), not the others.
     let (_, tension) = start_length_and_tension(&run.scene, &run.guess);
-    let segments = if tension > 0.0 && segments < MAX_SEGMENTS {
+    let more_segments = if tension > 0.0 && segments < MAX_SEGMENTS {
         format!(
             ", or raise solver.segments (now {segments}; the start's tension {tension:.4} grows errors like exp({:.1} s))",
             tension.sqrt(),
@@ -182,21 +345,24 @@ fn hint(
     } else {
         String::new()
     };
-    let what = match stop {
-        StopReason::Converged => "the converged shape could not be integrated for output".into(),
-        StopReason::StartFailed => format!(
+    let what = match status {
+        SolveStatus::Converged => String::new(),
+        SolveStatus::RecordFailed => {
+            "lower solver.tolerance or change solver.segments, and report the config if it persists".into()
+        }
+        SolveStatus::StartFailed => format!(
             "{}; give [guess] values closer to a solution (pole_slope, tension, pressure, length), or another profile",
             failure.unwrap_or("no details")
         ),
-        StopReason::SingularJacobian => "the Jacobian is singular: the fixed quantities may not determine the shape here (a bifurcation point, or nu = 1, which admits the sphere with any tension)".into(),
-        StopReason::LineSearchFailed => format!(
-            "Newton stalled at residual {residual:.3e}{cause}; start closer (guess.from = the --out directory of a nearby converged run){segments}",
+        SolveStatus::SingularJacobian => "the fixed quantities may not determine the shape here (a bifurcation point, or nu = 1, which admits the sphere with any tension)".into(),
+        SolveStatus::LineSearchFailed => format!(
+            "Newton stalled at residual {residual:.3e}{cause}; start closer (guess.from = the --out directory of a nearby converged run){more_segments}",
         ),
-        StopReason::MaxIterations => format!(
-            "solver.max_iterations = {} reached at residual {residual:.3e}{cause}; raise solver.max_iterations, or start closer (guess.from = the --out directory of a nearby converged run){segments}",
+        SolveStatus::MaxIterations => format!(
+            "solver.max_iterations = {} reached at residual {residual:.3e}{cause}; raise solver.max_iterations, or start closer (guess.from = the --out directory of a nearby converged run){more_segments}",
             run.solver.max_iterations
         ),
-        StopReason::PoleSeriesInaccurate => {
+        SolveStatus::PoleSeriesInaccurate => {
             let (s0, error) = truncation.unwrap_or((f64::NAN, f64::NAN));
             format!(
                 "its truncation error at s0 = {s0:.3e} is about {error:.2e}, above the tolerance {:.0e}; lower solver.pole_offset, raise solver.series_order, or remove pole_offset to let spindle choose s0",
@@ -204,7 +370,7 @@ fn hint(
             )
         }
     };
-    format!("{}: {what}", stop.describe())
+    format!("{}: {what}", status.describe())
 }
 
 #[cfg(test)]
@@ -217,7 +383,7 @@ mod tests {
         // offset, and the solve stops before integrating from it.
         let run = parse("[fixed]\nreduced_volume = 0.9\nforce = 1e6\n", "test").unwrap();
         let report = solve(&run);
-        assert_eq!(report.stop, StopReason::StartFailed);
+        assert_eq!(report.status, SolveStatus::StartFailed);
         let hint = report.hint.unwrap();
         assert!(hint.contains("pole series does not converge"), "{hint}");
     }
@@ -234,8 +400,8 @@ mod tests {
     fn a_converged_solve_reports_consistently() {
         let run = run(PROLATE);
         let report = solve(&run);
-        assert!(report.converged);
-        assert_eq!(report.stop, StopReason::Converged);
+        assert!(report.converged());
+        assert_eq!(report.status, SolveStatus::Converged);
         assert_eq!(report.hint, None);
         assert!(report.residual <= run.solver.tolerance);
         // One damping per accepted step, one residual at the start and after each step.
@@ -263,8 +429,8 @@ mod tests {
         let run = run(&format!("{PROLATE}[solver]\nmax_iterations = 1\n"));
         assert_eq!(run.solver.max_iterations, 1);
         let report = solve(&run);
-        assert!(!report.converged);
-        assert_eq!(report.stop, StopReason::MaxIterations);
+        assert!(!report.converged());
+        assert_eq!(report.status, SolveStatus::MaxIterations);
         assert_eq!(report.iterations, 1);
         assert!(report.converged_shape().is_none());
         assert!(report.residual.is_finite() && report.residual > run.solver.tolerance);
@@ -277,8 +443,8 @@ mod tests {
         );
         assert!(hint.contains("solver.max_iterations = 1"), "{hint}");
         assert!(hint.contains("raise solver.max_iterations"), "{hint}");
-        // The report serialises with its stop reason in snake case.
-        let json = serde_json::to_value(&report).unwrap();
+        // The summary carries its status in snake case.
+        let json = crate::output::summary(&report, &run);
         assert_eq!(json["stop"], "max_iterations");
         assert_eq!(json["converged"], false);
     }
@@ -291,8 +457,8 @@ mod tests {
             "{PROLATE}[solver]\ntolerance = 1e-10\nseries_order = 3\npole_offset = 0.04\n"
         ));
         let report = solve(&run);
-        assert!(!report.converged);
-        assert_eq!(report.stop, StopReason::PoleSeriesInaccurate);
+        assert!(!report.converged());
+        assert_eq!(report.status, SolveStatus::PoleSeriesInaccurate);
         assert!(report.converged_shape().is_none());
         let shape = report
             .shape
@@ -309,13 +475,12 @@ mod tests {
     fn an_unusable_start_fails_softly() {
         // solve_from with a start that is no shape: StartFailed, no residual, no shape.
         let run = run(PROLATE);
-        let layout = run_layout(&run);
-        let problem =
-            ShootingProblem::new(layout.clone(), run.solver.offset(), run.solver.integrator());
+        let problem = prepare(&run).problem;
+        let layout = problem.layout.clone();
         let x0 = DVector::from_element(layout.dimension(), f64::NAN);
-        let report = solve_from(&run, problem, x0, Instant::now());
-        assert!(!report.converged);
-        assert_eq!(report.stop, StopReason::StartFailed);
+        let report = solve_from(&run, problem, x0);
+        assert!(!report.converged());
+        assert_eq!(report.status, SolveStatus::StartFailed);
         assert_eq!(report.iterations, 0);
         assert!(
             !report.residual.is_finite(),

@@ -16,7 +16,7 @@ fn every_config_converges_with_zero_hamiltonian() {
     for path in names {
         let run = spindle::config::load(&path).unwrap_or_else(|e| panic!("{e}"));
         let report = spindle::solve::solve(&run);
-        assert!(report.converged, "{}: {:?}", path.display(), report.hint);
+        assert!(report.converged(), "{}: {:?}", path.display(), report.hint);
         let shape = report.converged_shape().unwrap();
         let o = &shape.observables;
         // Ham is conserved to the integrator's accuracy along each segment, and its jumps at

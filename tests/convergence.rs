@@ -79,8 +79,11 @@ fn pole_offset_does_not_move_the_answer() {
     );
     r.solver.pole_offset = Some(1e-5);
     let report = spindle::solve::solve(&r);
-    assert!(!report.converged);
-    assert_eq!(report.stop, spindle::root::StopReason::PoleSeriesInaccurate);
+    assert!(!report.converged());
+    assert_eq!(
+        report.status,
+        spindle::solve::SolveStatus::PoleSeriesInaccurate
+    );
     assert!(report.hint.unwrap().contains("pole_offset"));
 }
 
@@ -93,6 +96,9 @@ fn a_fixed_offset_too_far_out_under_a_large_force_is_reported_as_such() {
     r.solver.series_order = 5;
     r.solver.pole_offset = Some(0.01);
     let report = spindle::solve::solve(&r);
-    assert_eq!(report.stop, spindle::root::StopReason::PoleSeriesInaccurate);
+    assert_eq!(
+        report.status,
+        spindle::solve::SolveStatus::PoleSeriesInaccurate
+    );
     assert!(report.hint.unwrap().contains("solver.pole_offset"));
 }

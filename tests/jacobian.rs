@@ -8,19 +8,16 @@
 //! differences are smooth in the unknowns.
 
 mod common;
-use argmin::core::{Jacobian, Operator};
 use common::{config, solved};
 use nalgebra::DVector;
 use spindle::integrate::IntegratorSettings;
-use spindle::shooting::{Layout, ShootingProblem};
 
 fn check(name: &str) {
     let run = config(name);
     let (report, observables) = solved(&run);
-    let layout = Layout::new(&run.scene, report.segments);
-    let mut offset = run.solver.offset();
-    offset.fixed = Some(observables.pole_offset);
-    let problem = ShootingProblem::new(layout, offset, IntegratorSettings::with_tolerance(1e-13));
+    let mut problem = spindle::solve::problem_for(&run, report.segments);
+    problem.offset.fixed = Some(observables.pole_offset);
+    problem.integrator = IntegratorSettings::with_tolerance(1e-13);
     // Off the root by a deterministic, component-dependent amount.
     let x = DVector::from_iterator(
         report.unknowns.len(),
@@ -30,8 +27,15 @@ fn check(name: &str) {
             .enumerate()
             .map(|(i, v)| v + 1e-3 * (1.0 + v.abs()) * (0.37 * i as f64).sin()),
     );
-    let lin = problem.jacobian(&x).expect("the Jacobian evaluates");
-    let residual = problem.apply(&x).expect("the residual evaluates");
+    let tol = problem.integrator.rtol;
+    let lin = problem
+        .evaluate(&x, tol, true)
+        .expect("the Jacobian evaluates");
+    let residual = problem
+        .evaluate(&x, tol, false)
+        .expect("the residual evaluates")
+        .residual;
+    let apply = |y: &DVector<f64>| problem.evaluate(y, tol, false).unwrap().residual;
     assert!(
         (&lin.residual - &residual).amax() < 1e-12,
         "{name}: residual with and without the Jacobian differ"
@@ -43,8 +47,8 @@ fn check(name: &str) {
         let (mut plus, mut minus) = (x.clone(), x.clone());
         plus[j] += h;
         minus[j] -= h;
-        let fd = (problem.apply(&plus).unwrap() - problem.apply(&minus).unwrap()) / (2.0 * h);
-        let column = lin.jacobian.column(j);
+        let fd = (apply(&plus) - apply(&minus)) / (2.0 * h);
+        let column = lin.jacobian.as_ref().unwrap().column(j);
         let scale = 1.0 + fd.amax();
         worst = worst.max((column - &fd).amax() / scale);
     }

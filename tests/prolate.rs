@@ -103,18 +103,8 @@ fn a_start_at_the_root_is_accepted_at_once() {
     // without a Newton step, instead of failing its line search at round-off.
     let run = default_run();
     let (first, _) = solved(&run);
-    let layout = spindle::shooting::Layout::new(&run.scene, first.segments);
-    let problem = spindle::shooting::ShootingProblem::new(
-        layout,
-        run.solver.offset(),
-        run.solver.integrator(),
-    );
-    let again = spindle::solve::solve_from(
-        &run,
-        problem,
-        first.unknowns.clone(),
-        std::time::Instant::now(),
-    );
-    assert!(again.converged, "{:?}", again.hint);
+    let problem = spindle::solve::problem_for(&run, first.segments);
+    let again = spindle::solve::solve_from(&run, problem, first.unknowns.clone());
+    assert!(again.converged(), "{:?}", again.hint);
     assert_eq!(again.iterations, 0);
 }

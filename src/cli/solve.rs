@@ -29,7 +29,7 @@ pub fn run(args: &SolveArgs) -> anyhow::Result<ExitCode> {
     } else {
         summary_text(&report, &run, args.config.is_none())
     };
-    if !report.converged {
+    if !report.converged() {
         prepared.undo(); // nothing is written for an unconverged solve
         print(&text)?;
         let status = if report.residual.is_finite() {
@@ -133,10 +133,10 @@ fn summary_text(report: &SolveReport, run: &Run, default: bool) -> String {
         "spindle solve{source}: {}",
         describe(run, report.segments)
     );
-    let verdict = if report.converged {
+    let verdict = if report.converged() {
         "converged".to_string()
     } else {
-        format!("NOT converged ({})", report.stop.describe())
+        format!("NOT converged ({})", report.status.describe())
     };
     let residual = if report.residual.is_finite() {
         format!("residual {:.2e}", report.residual)

@@ -5,18 +5,32 @@
 //! reach a tolerance. This solver takes the Newton step `dx = -J^{-1} F` by partial-pivoting LU
 //! and backtracks along it: a step `lambda dx` is accepted when
 //! `|F(x + lambda dx)| <= (1 - alpha lambda) |F(x)|` (Armijo on `|F|`, `alpha = 1e-4`), and
-//! `lambda` is halved otherwise, also when the trial point cannot be integrated. Far from the
+//! `lambda` is halved otherwise, also when the trial point cannot be evaluated. Far from the
 //! root the full step is tried with the residual and Jacobian together (one integration with
 //! the variational equations); once `|F|` is below `sqrt(tolerance)` the next iterate is likely
 //! the last, so its residual is evaluated alone first and the Jacobian only if still needed.
 //!
+//! **Chord steps.** With [`NewtonSettings::chord_contraction`] above zero, a step that divided
+//! the residual by at least `1 / chord_contraction` keeps its Jacobian for the next step
+//! (each such step costs one residual instead of a linearization); a chord step that fails the
+//! Armijo test, or a Jacobian that no longer factorises, is replaced by a fresh one at the
+//! current iterate before any damping. A Jacobian handed in with the start
+//! ([`crate::root::StartJacobian::Nearby`], the last point of a branch) is used the same way.
+//! The root found is the same (the residual is always evaluated anew), only the path to it is
+//! linear instead of quadratic, at a rate bounded by the contraction.
+//!
+//! **Inexact Newton.** From an iterate with residual `r` the next iterate has a residual of
+//! order `r^2`, and the step taken from it, of order `r^4`; the error of the next iterate's
+//! evaluation limits that second step, so trials are evaluated to `schedule * r^4` (never
+//! coarser than `coarsest`, never finer than [`crate::root::Equations::finest`]), which keeps
+//! the convergence quadratic, and convergence is confirmed only with an evaluation at the
+//! finest.
+//!
 //! It stops with [`StopReason::Converged`] once `max |F_i| <= tolerance`; every other stop is
 //! reported, not raised: the executor always returns the last iterate.
 
-use crate::shooting::Linearization;
-use argmin::core::{
-    IterState, Jacobian, KV, Operator, Problem, Solver, State, TerminationReason, TerminationStatus,
-};
+use super::{Counts, Equations, Linearization, StartJacobian};
+use argmin::core::{IterState, KV, Problem, Solver, State, TerminationReason, TerminationStatus};
 use nalgebra::{DMatrix, DVector};
 use serde::Serialize;
 
@@ -37,9 +51,6 @@ pub enum StopReason {
     SingularJacobian,
     /// The starting point could not be evaluated.
     StartFailed,
-    /// Newton converged, but the pole series is not accurate to the tolerance at the offset
-    /// used (a fixed `pole_offset` too large for the series order); set by the solve.
-    PoleSeriesInaccurate,
 }
 
 impl StopReason {
@@ -51,9 +62,6 @@ impl StopReason {
             StopReason::LineSearchFailed => "no damped Newton step reduced the residual",
             StopReason::SingularJacobian => "the Jacobian is singular",
             StopReason::StartFailed => "the starting guess could not be integrated",
-            StopReason::PoleSeriesInaccurate => {
-                "the pole series is not accurate to the tolerance at the pole offset"
-            }
         }
     }
 }
@@ -67,14 +75,17 @@ pub struct NewtonSettings {
     pub min_damping: f64,
     /// Armijo constant.
     pub armijo: f64,
-    /// Coarsest evaluation accuracy (see [`Accuracy`]).
+    /// Coarsest evaluation accuracy.
     pub coarsest: f64,
     /// Trials from an iterate with residual `r` are evaluated to accuracy `schedule * r^4`.
     pub schedule: f64,
+    /// Keep the Jacobian after a step that reduced `|F|` to at most this fraction (chord
+    /// steps); 0 takes a fresh Jacobian after every step.
+    pub chord_contraction: f64,
 }
 
 impl NewtonSettings {
-    /// Defaults for a tolerance.
+    /// Defaults for a tolerance: no chord steps.
     pub fn with_tolerance(tolerance: f64) -> Self {
         Self {
             tolerance,
@@ -82,30 +93,16 @@ impl NewtonSettings {
             armijo: 1e-4,
             coarsest: 1e-6,
             schedule: 1e-2,
+            chord_contraction: 0.0,
         }
     }
-}
-
-/// A problem whose residual is computed to an adjustable accuracy (for the shooting system,
-/// the integrator's tolerance).
-///
-/// Far from the root a residual need not be computed to the final accuracy (inexact Newton).
-/// From an iterate with residual `r` the next iterate has a residual of order `r^2`, and the
-/// step taken from it, of order `r^4`; the error of the next iterate's evaluation limits that
-/// second step, so the solver evaluates it to `schedule * r^4` (never coarser than
-/// `coarsest`, never finer than [`Accuracy::finest`]), which keeps the convergence quadratic,
-/// and it confirms convergence only with an evaluation at the finest.
-pub trait Accuracy {
-    /// The accuracy the converged answer needs; evaluations never go finer.
-    fn finest(&self) -> f64;
-    /// Evaluations from now on are computed to `tolerance` (at least [`Self::finest`]).
-    fn set_accuracy(&self, tolerance: f64);
 }
 
 /// The damped Newton solver.
 #[derive(Clone, Debug)]
 pub struct DampedNewton {
     settings: NewtonSettings,
+    start: Option<StartJacobian>,
     stop: Option<StopReason>,
     /// Damping factors of the accepted steps, in order.
     pub dampings: Vec<f64>,
@@ -113,19 +110,32 @@ pub struct DampedNewton {
     pub residuals: Vec<f64>,
     /// The message of the last failed evaluation, if any.
     pub last_failure: Option<String>,
-    /// Whether the start was (re-)evaluated at the finest accuracy.
+    /// Evaluations made.
+    pub counts: Counts,
+    /// `max |F_i|` at the current iterate.
+    cost: f64,
+    /// Whether the Jacobian in the state was computed at the current iterate, and whether at
+    /// the finest accuracy.
+    fresh: bool,
+    fresh_at_finest: bool,
+    /// Whether the start's residual was evaluated at the finest accuracy.
     start_is_finest: bool,
 }
 
 impl DampedNewton {
-    /// A solver with `settings`.
-    pub fn new(settings: NewtonSettings) -> Self {
+    /// A solver with `settings`, optionally starting with a Jacobian the caller has.
+    pub fn new(settings: NewtonSettings, start: Option<StartJacobian>) -> Self {
         Self {
             settings,
+            start,
             stop: None,
             dampings: Vec::new(),
             residuals: Vec::new(),
             last_failure: None,
+            counts: Counts::default(),
+            cost: f64::INFINITY,
+            fresh: false,
+            fresh_at_finest: false,
             start_is_finest: false,
         }
     }
@@ -136,110 +146,137 @@ impl DampedNewton {
         self.stop.as_ref()
     }
 
+    /// `max |F_i|` at the last iterate (infinite before the start was evaluated).
+    pub fn last_residual(&self) -> f64 {
+        self.cost
+    }
+
+    /// The state's Jacobian if it was computed at the last iterate at the finest accuracy.
+    pub fn take_fresh_jacobian(&self, jacobian: Option<DMatrix<f64>>) -> Option<DMatrix<f64>> {
+        jacobian.filter(|_| self.fresh && self.fresh_at_finest)
+    }
+
     fn halt(&mut self, state: NewtonState, reason: StopReason) -> NewtonState {
         let text = reason.describe().to_string();
         self.stop = Some(reason);
         state.terminate_with(TerminationReason::SolverExit(text))
     }
-}
 
-/// The outcome of a trial step.
-enum Trial {
-    /// Sufficient decrease: the residual there, and the Jacobian unless the point already
-    /// meets the tolerance.
-    Accepted(DVector<f64>, Option<DMatrix<f64>>),
-    /// Not evaluable, or not enough decrease.
-    Rejected,
-}
-
-impl DampedNewton {
-    /// Sets the accuracy for evaluations from an iterate whose residual is `residual`;
-    /// returns whether that is the finest.
-    fn schedule<O: Accuracy>(&self, problem: &mut Problem<O>, residual: f64) -> bool {
-        let finest = problem
-            .problem("accuracy", |p| Ok(p.finest()))
-            .unwrap_or(0.0);
-        let wanted = (self.settings.schedule * residual.powi(4))
+    /// The accuracy for evaluations from an iterate whose residual is `residual`.
+    fn accuracy_for(&self, finest: f64, residual: f64) -> f64 {
+        (self.settings.schedule * residual.powi(4))
             .min(self.settings.coarsest)
-            .max(finest);
-        let _ = problem.problem("accuracy", |p| {
-            p.set_accuracy(wanted);
-            Ok(())
-        });
-        wanted <= finest
+            .max(finest)
     }
 
-    fn record_failure(&mut self, e: argmin::core::Error) {
-        self.last_failure = Some(e.to_string());
-    }
-
-    /// Evaluates a trial point; `together` evaluates residual and Jacobian in one pass (the
-    /// optimistic full step far from the root), otherwise the residual comes first. A residual
-    /// below the tolerance computed at a coarse accuracy is confirmed at the finest.
-    fn try_step<O>(
+    fn residual_at<E: Equations>(
         &mut self,
-        problem: &mut Problem<O>,
+        problem: &mut Problem<E>,
+        x: &DVector<f64>,
+        accuracy: f64,
+    ) -> Option<DVector<f64>> {
+        self.counts.residuals += 1;
+        let outcome = problem.problem("residual", |e| Ok(e.residual(x, accuracy)));
+        match outcome.expect("the closure never errs") {
+            Ok((r, work)) => {
+                self.counts.work += work;
+                Some(r)
+            }
+            Err(message) => {
+                self.last_failure = Some(message);
+                None
+            }
+        }
+    }
+
+    fn linearize_at<E: Equations>(
+        &mut self,
+        problem: &mut Problem<E>,
+        x: &DVector<f64>,
+        accuracy: f64,
+    ) -> Option<Linearization> {
+        self.counts.linearizations += 1;
+        let outcome = problem.problem("jacobian", |e| Ok(e.linearize(x, accuracy)));
+        match outcome.expect("the closure never errs") {
+            Ok((lin, work)) => {
+                self.counts.work += work;
+                Some(lin)
+            }
+            Err(message) => {
+                self.last_failure = Some(message);
+                None
+            }
+        }
+    }
+
+    fn finest<E: Equations>(problem: &mut Problem<E>) -> f64 {
+        problem
+            .problem("finest", |e| Ok(e.finest()))
+            .expect("the closure never errs")
+    }
+
+    /// The start's residual and Jacobian, from what the caller handed in or evaluated here.
+    fn evaluate_start<E: Equations>(
+        &mut self,
+        problem: &mut Problem<E>,
+        x: &DVector<f64>,
+    ) -> Option<(DVector<f64>, DMatrix<f64>)> {
+        let finest = Self::finest(problem);
+        let near = self.settings.tolerance.sqrt();
+        let (lin, accuracy) = match self.start.take() {
+            Some(StartJacobian::Nearby(jacobian)) => {
+                // A start close to a known solution: its residual at the finest accuracy.
+                let residual = self.residual_at(problem, x, finest)?;
+                self.start_is_finest = true;
+                self.fresh = false;
+                return Some((residual, jacobian));
+            }
+            Some(StartJacobian::AtStart(lin, accuracy)) => (lin, accuracy.max(finest)),
+            None => {
+                // Its residual is unknown: the coarsest accuracy first.
+                let accuracy = self.settings.coarsest.max(finest);
+                (self.linearize_at(problem, x, accuracy)?, accuracy)
+            }
+        };
+        // A start that looks close to the root is evaluated again at the finest, so that a good
+        // start (a continuation step, a converged shape) is used to the full and may be accepted.
+        let lin = if accuracy > finest && max_norm(&lin.residual) <= near {
+            self.linearize_at(problem, x, finest)?
+        } else {
+            lin
+        };
+        self.start_is_finest = accuracy <= finest || max_norm(&lin.residual) <= near;
+        self.fresh = true;
+        self.fresh_at_finest = self.start_is_finest;
+        Some((lin.residual, lin.jacobian))
+    }
+
+    /// Evaluates a trial point: its residual (with the Jacobian too if `together`), accepted if
+    /// it decreases `|F|` to `bound`. A residual below the tolerance computed at a coarse
+    /// accuracy is confirmed at the finest.
+    fn try_step<E: Equations>(
+        &mut self,
+        problem: &mut Problem<E>,
         trial: &DVector<f64>,
         bound: f64,
         together: bool,
-        finest: bool,
-    ) -> Trial
-    where
-        O: Operator<Param = DVector<f64>, Output = DVector<f64>>
-            + Jacobian<Param = DVector<f64>, Jacobian = Linearization>
-            + Accuracy,
-    {
-        let tolerance = self.settings.tolerance;
+        (accuracy, finest): (f64, f64),
+    ) -> Option<(DVector<f64>, Option<DMatrix<f64>>)> {
         let (residual, jacobian) = if together {
-            match problem.jacobian(trial) {
-                Ok(lin) if lin.residual.norm() <= bound => (lin.residual, Some(lin.jacobian)),
-                Ok(_) => return Trial::Rejected,
-                Err(e) => {
-                    self.record_failure(e);
-                    return Trial::Rejected;
-                }
-            }
+            let lin = self.linearize_at(problem, trial, accuracy)?;
+            (lin.residual, Some(lin.jacobian))
         } else {
-            match problem.apply(trial) {
-                Ok(r) if r.norm() <= bound => (r, None),
-                Ok(_) => return Trial::Rejected,
-                Err(e) => {
-                    self.record_failure(e);
-                    return Trial::Rejected;
-                }
-            }
+            (self.residual_at(problem, trial, accuracy)?, None)
         };
-        if max_norm(&residual) > tolerance {
-            return match jacobian {
-                Some(j) => Trial::Accepted(residual, Some(j)),
-                None => match problem.jacobian(trial) {
-                    Ok(lin) => Trial::Accepted(lin.residual, Some(lin.jacobian)),
-                    Err(e) => {
-                        self.record_failure(e);
-                        Trial::Rejected
-                    }
-                },
-            };
+        if residual.norm() > bound {
+            return None;
         }
-        if finest {
-            return Trial::Accepted(residual, jacobian);
+        if max_norm(&residual) > self.settings.tolerance || accuracy <= finest {
+            return Some((residual, jacobian));
         }
         // Below the tolerance at a coarse accuracy: confirm at the finest.
-        self.schedule(problem, 0.0);
-        match problem.apply(trial) {
-            Ok(r) if max_norm(&r) <= tolerance => Trial::Accepted(r, None),
-            Ok(_) => match problem.jacobian(trial) {
-                Ok(lin) => Trial::Accepted(lin.residual, Some(lin.jacobian)),
-                Err(e) => {
-                    self.record_failure(e);
-                    Trial::Rejected
-                }
-            },
-            Err(e) => {
-                self.record_failure(e);
-                Trial::Rejected
-            }
-        }
+        let confirmed = self.residual_at(problem, trial, finest)?;
+        Some((confirmed, None))
     }
 }
 
@@ -247,117 +284,139 @@ fn max_norm(v: &DVector<f64>) -> f64 {
     v.iter().fold(0.0f64, |m, x| m.max(x.abs()))
 }
 
-impl<O> Solver<O, NewtonState> for DampedNewton
-where
-    O: Operator<Param = DVector<f64>, Output = DVector<f64>>
-        + Jacobian<Param = DVector<f64>, Jacobian = Linearization>
-        + Accuracy,
-{
+/// The Newton step `-J^{-1} F`, or `None` if `J` is numerically singular.
+fn newton_step(jacobian: &DMatrix<f64>, residual: &DVector<f64>) -> Option<DVector<f64>> {
+    let lu = jacobian.clone().lu();
+    // Partial pivoting leaves |U_ii| ordered only loosely; a pivot ratio at round-off level
+    // means the Jacobian is numerically singular (a bifurcation, or a degenerate scene).
+    let pivots = lu.u().diagonal().map(f64::abs);
+    let regular = pivots.min() > 1e-13 * pivots.max();
+    if !regular {
+        return None;
+    }
+    lu.solve(&(-residual))
+        .filter(|d| d.iter().all(|v| v.is_finite()))
+}
+
+impl<E: Equations> Solver<E, NewtonState> for DampedNewton {
     fn name(&self) -> &str {
         "damped Newton (LU)"
     }
 
     fn init(
         &mut self,
-        problem: &mut Problem<O>,
+        problem: &mut Problem<E>,
         state: NewtonState,
     ) -> Result<(NewtonState, Option<KV>), argmin::core::Error> {
         let x = state
             .get_param()
             .cloned()
             .ok_or_else(|| argmin::core::Error::msg("Newton needs a starting point"))?;
-        // The start is evaluated at the coarsest accuracy (its residual is unknown); a start
-        // that looks close to the root is evaluated again at the finest, so that a good start
-        // (a continuation step, a converged shape) is used to the full and may be accepted.
-        self.schedule(problem, f64::INFINITY);
-        let mut first = problem.jacobian(&x);
-        if let Ok(lin) = &first {
-            if max_norm(&lin.residual) <= self.settings.tolerance.sqrt() {
-                self.schedule(problem, 0.0);
-                first = problem.jacobian(&x);
-                self.start_is_finest = true;
-            }
-        }
-        match first {
-            Ok(lin) => {
-                let cost = max_norm(&lin.residual);
-                self.residuals.push(cost);
+        match self.evaluate_start(problem, &x) {
+            Some((residual, jacobian)) => {
+                self.cost = max_norm(&residual);
+                self.residuals.push(self.cost);
                 Ok((
                     state
                         .param(x)
-                        .residuals(lin.residual)
-                        .jacobian(lin.jacobian)
-                        .cost(cost),
+                        .residuals(residual)
+                        .jacobian(jacobian)
+                        .cost(self.cost),
                     None,
                 ))
             }
-            Err(e) => {
-                self.last_failure = Some(e.to_string());
-                Ok((self.halt(state, StopReason::StartFailed), None))
-            }
+            None => Ok((self.halt(state, StopReason::StartFailed), None)),
         }
     }
 
     fn next_iter(
         &mut self,
-        problem: &mut Problem<O>,
+        problem: &mut Problem<E>,
         mut state: NewtonState,
     ) -> Result<(NewtonState, Option<KV>), argmin::core::Error> {
         let x = state.take_param().expect("initialised");
-        let residual = state.take_residuals().expect("initialised");
-        let jacobian_at_x = state.take_jacobian().expect("initialised");
+        let mut residual = state.take_residuals().expect("initialised");
+        let mut jacobian = state.take_jacobian().expect("initialised");
+        let finest = Self::finest(problem);
+        let cost = max_norm(&residual);
         let norm = residual.norm();
-        let lu = jacobian_at_x.clone().lu();
-        // Partial pivoting leaves |U_ii| ordered only loosely; a pivot ratio at round-off level
-        // means the Jacobian is numerically singular (a bifurcation, or a degenerate scene).
-        let pivots = lu.u().diagonal().map(f64::abs);
-        let regular = pivots.min() > 1e-13 * pivots.max();
-        let step = lu.solve(&(-&residual)).filter(|_| regular);
-        let Some(step) = step.filter(|d| d.iter().all(|v| v.is_finite())) else {
-            let cost = max_norm(&residual);
-            let state = state
-                .param(x)
-                .residuals(residual)
-                .jacobian(jacobian_at_x)
-                .cost(cost);
-            return Ok((self.halt(state, StopReason::SingularJacobian), None));
+        let accuracy = self.accuracy_for(finest, cost);
+        let keep = |s: NewtonState, r: DVector<f64>, j: DMatrix<f64>| {
+            s.param(x.clone()).residuals(r).jacobian(j).cost(cost)
         };
         // Close to the root (|F| below sqrt(tolerance)) the next iterate is likely the last:
         // its residual is then evaluated alone, and the Jacobian only if it is still needed.
-        let near = max_norm(&residual) <= self.settings.tolerance.sqrt();
-        let finest = self.schedule(problem, max_norm(&residual));
-        let mut damping = 1.0;
+        let near = cost <= self.settings.tolerance.sqrt();
+        let chords = self.settings.chord_contraction > 0.0;
         loop {
-            let trial = &x + &step * damping;
-            let bound = (1.0 - self.settings.armijo * damping) * norm;
-            match self.try_step(problem, &trial, bound, damping == 1.0 && !near, finest) {
-                Trial::Accepted(residual, jacobian) => {
+            let Some(step) = newton_step(&jacobian, &residual) else {
+                if !self.fresh {
+                    if let Some(lin) = self.linearize_at(problem, &x, accuracy) {
+                        (residual, jacobian) = (lin.residual, lin.jacobian);
+                        self.fresh = true;
+                        self.fresh_at_finest = accuracy <= finest;
+                        continue;
+                    }
+                }
+                let state = keep(state, residual, jacobian);
+                return Ok((self.halt(state, StopReason::SingularJacobian), None));
+            };
+            let mut damping = 1.0;
+            loop {
+                let trial = &x + &step * damping;
+                let bound = (1.0 - self.settings.armijo * damping) * norm;
+                let together = self.fresh && damping == 1.0 && !near && !chords;
+                let accepted = self.try_step(problem, &trial, bound, together, (accuracy, finest));
+                if let Some((trial_residual, trial_jacobian)) = accepted {
+                    let trial_cost = max_norm(&trial_residual);
                     self.dampings.push(damping);
-                    let cost = max_norm(&residual);
-                    self.residuals.push(cost);
-                    let kv = argmin::kv!("damping" => damping; "residual" => cost;);
-                    // A final iterate keeps the previous Jacobian: it is never used again.
-                    let jacobian = jacobian.unwrap_or_else(|| jacobian_at_x.clone());
+                    self.residuals.push(trial_cost);
+                    self.cost = trial_cost;
+                    let contracted = trial_cost <= self.settings.chord_contraction * cost;
+                    let (next_jacobian, fresh) = match trial_jacobian {
+                        Some(j) => (j, true),
+                        // A final iterate keeps the previous Jacobian, as does a chord step that
+                        // contracted well.
+                        None if trial_cost <= self.settings.tolerance || contracted => {
+                            (jacobian, false)
+                        }
+                        None => match self.linearize_at(problem, &trial, accuracy) {
+                            Some(lin) => (lin.jacobian, true),
+                            None => (jacobian, false),
+                        },
+                    };
+                    self.fresh = fresh;
+                    self.fresh_at_finest = fresh && accuracy <= finest;
+                    let kv = argmin::kv!("damping" => damping; "residual" => trial_cost;);
                     return Ok((
                         state
                             .param(trial)
-                            .residuals(residual)
-                            .jacobian(jacobian)
-                            .cost(cost),
+                            .residuals(trial_residual)
+                            .jacobian(next_jacobian)
+                            .cost(trial_cost),
                         Some(kv),
                     ));
                 }
-                Trial::Rejected => {}
+                if !self.fresh {
+                    // A stale Jacobian's step failed: a fresh one at x before any damping.
+                    break;
+                }
+                damping *= 0.5;
+                if damping < self.settings.min_damping {
+                    let state = keep(state, residual, jacobian);
+                    return Ok((self.halt(state, StopReason::LineSearchFailed), None));
+                }
             }
-            damping *= 0.5;
-            if damping < self.settings.min_damping {
-                let cost = max_norm(&residual);
-                let state = state
-                    .param(x)
-                    .residuals(residual)
-                    .jacobian(jacobian_at_x)
-                    .cost(cost);
-                return Ok((self.halt(state, StopReason::LineSearchFailed), None));
+            match self.linearize_at(problem, &x, accuracy) {
+                Some(lin) => {
+                    (residual, jacobian) = (lin.residual, lin.jacobian);
+                    self.fresh = true;
+                    self.fresh_at_finest = accuracy <= finest;
+                }
+                None => {
+                    let state = keep(state, residual, jacobian);
+                    return Ok((self.halt(state, StopReason::LineSearchFailed), None));
+                }
             }
         }
     }
@@ -377,77 +436,196 @@ where
 #[cfg(test)]
 mod tests {
     use super::*;
-    use argmin::core::Executor;
+    use crate::root::{Start, solve};
+    use std::cell::Cell;
 
-    /// F(x, y) = (x^2 + y^2 - 4, x y - 1): a square system with known roots.
-    struct Circle;
+    /// F(x, y) = (x^2 + y^2 - 4, x y - 1): a square system with known roots, counting how
+    /// often its Jacobian is taken.
+    #[derive(Default)]
+    struct Circle {
+        jacobians: Cell<u32>,
+    }
 
     fn f(p: &DVector<f64>) -> DVector<f64> {
         DVector::from_vec(vec![p[0] * p[0] + p[1] * p[1] - 4.0, p[0] * p[1] - 1.0])
     }
 
-    impl Operator for Circle {
-        type Param = DVector<f64>;
-        type Output = DVector<f64>;
-        fn apply(&self, p: &Self::Param) -> Result<Self::Output, argmin::core::Error> {
-            Ok(f(p))
-        }
+    fn j(p: &DVector<f64>) -> DMatrix<f64> {
+        DMatrix::from_row_slice(2, 2, &[2.0 * p[0], 2.0 * p[1], p[1], p[0]])
     }
 
-    impl Accuracy for Circle {
+    impl Equations for Circle {
         fn finest(&self) -> f64 {
             0.0
         }
-        fn set_accuracy(&self, _: f64) {}
+        fn residual(&self, p: &DVector<f64>, _: f64) -> Result<(DVector<f64>, u64), String> {
+            Ok((f(p), 1))
+        }
+        fn linearize(&self, p: &DVector<f64>, _: f64) -> Result<(Linearization, u64), String> {
+            self.jacobians.set(self.jacobians.get() + 1);
+            Ok((
+                Linearization {
+                    residual: f(p),
+                    jacobian: j(p),
+                },
+                2,
+            ))
+        }
     }
 
-    impl Jacobian for Circle {
-        type Param = DVector<f64>;
-        type Jacobian = Linearization;
-        fn jacobian(&self, p: &Self::Param) -> Result<Self::Jacobian, argmin::core::Error> {
-            let j = DMatrix::from_row_slice(2, 2, &[2.0 * p[0], 2.0 * p[1], p[1], p[0]]);
-            Ok(Linearization {
-                residual: f(p),
-                jacobian: j,
-            })
-        }
+    /// The root near (2, 0.3): x = sqrt(2 + sqrt 3), y = 1/x.
+    fn root() -> DVector<f64> {
+        let x = (2.0 + 3f64.sqrt()).sqrt();
+        DVector::from_vec(vec![x, 1.0 / x])
     }
 
     #[test]
     fn converges_quadratically_to_a_root() {
-        let result = Executor::new(
-            Circle,
-            DampedNewton::new(NewtonSettings::with_tolerance(1e-13)),
-        )
-        .configure(|s| s.param(DVector::from_vec(vec![2.0, 0.3])).max_iters(50))
-        .run()
-        .unwrap();
-        assert_eq!(result.solver.stop_reason(), Some(&StopReason::Converged));
-        let x = result.state.get_best_param().unwrap();
-        assert!(max_norm(&f(x)) <= 1e-13);
-        // Roots: x = sqrt(2 + sqrt 3), y = 1/x.
-        let root = (2.0 + 3f64.sqrt()).sqrt();
-        assert!((x[0] - root).abs() < 1e-12 && (x[1] - 1.0 / root).abs() < 1e-12);
-        assert!(
-            result.state.get_iter() <= 8,
-            "{} iterations",
-            result.state.get_iter()
-        );
+        let circle = Circle::default();
+        let start = Start::at(DVector::from_vec(vec![2.0, 0.3]));
+        let outcome = solve(&circle, start, NewtonSettings::with_tolerance(1e-13), 50);
+        assert_eq!(outcome.stop, StopReason::Converged);
+        assert!(max_norm(&f(&outcome.x)) <= 1e-13);
+        assert!((&outcome.x - root()).amax() < 1e-12);
+        assert!(outcome.iterations <= 8, "{} iterations", outcome.iterations);
+        // Quadratic: each residual at most a constant times the square of the one before.
+        for w in outcome.residual_history.windows(2) {
+            assert!(
+                w[1] <= 10.0 * w[0] * w[0] + 1e-15,
+                "{:?}",
+                outcome.residual_history
+            );
+        }
+        let counts = outcome.counts;
+        assert_eq!(counts.work, counts.residuals + 2 * counts.linearizations);
+        assert_eq!(u64::from(circle.jacobians.get()), counts.linearizations);
     }
 
     #[test]
     fn singular_jacobian_is_a_stop_reason_not_an_error() {
         // At the origin the Jacobian [[0, 0], [0, 0]] is singular.
-        let result = Executor::new(
-            Circle,
-            DampedNewton::new(NewtonSettings::with_tolerance(1e-13)),
-        )
-        .configure(|s| s.param(DVector::from_vec(vec![0.0, 0.0])).max_iters(50))
-        .run()
-        .unwrap();
-        assert_eq!(
-            result.solver.stop_reason(),
-            Some(&StopReason::SingularJacobian)
+        let outcome = solve(
+            &Circle::default(),
+            Start::at(DVector::from_vec(vec![0.0, 0.0])),
+            NewtonSettings::with_tolerance(1e-13),
+            50,
         );
+        assert_eq!(outcome.stop, StopReason::SingularJacobian);
+        assert_eq!(outcome.iterations, 0);
+    }
+
+    #[test]
+    fn chord_steps_reach_the_same_root_with_fewer_jacobians() {
+        let start = || DVector::from_vec(vec![1.95, 0.52]);
+        let newton = Circle::default();
+        let plain = solve(
+            &newton,
+            Start::at(start()),
+            NewtonSettings::with_tolerance(1e-13),
+            50,
+        );
+        let chord = Circle::default();
+        let settings = NewtonSettings {
+            chord_contraction: 0.5,
+            ..NewtonSettings::with_tolerance(1e-13)
+        };
+        let chorded = solve(&chord, Start::at(start()), settings, 50);
+        assert!(plain.converged() && chorded.converged());
+        assert!((&chorded.x - root()).amax() < 1e-12);
+        assert!(
+            chord.jacobians.get() < newton.jacobians.get(),
+            "{} vs {}",
+            chord.jacobians.get(),
+            newton.jacobians.get()
+        );
+        // Every chord step contracted by at least the factor asked for.
+        for w in chorded.residual_history.windows(2) {
+            assert!(w[1] <= 0.5 * w[0], "{:?}", chorded.residual_history);
+        }
+    }
+
+    #[test]
+    fn a_nearby_jacobian_starts_chord_steps_and_a_bad_one_is_replaced() {
+        // The Jacobian of a point near the start: Newton evaluates only the residual there,
+        // and converges without taking a Jacobian when the chord steps contract.
+        let settings = NewtonSettings {
+            chord_contraction: 0.5,
+            ..NewtonSettings::with_tolerance(1e-13)
+        };
+        let near = root() + DVector::from_vec(vec![1e-3, -2e-3]);
+        let circle = Circle::default();
+        let outcome = solve(
+            &circle,
+            Start {
+                x: near.clone(),
+                jacobian: Some(StartJacobian::Nearby(j(&root()))),
+            },
+            settings,
+            50,
+        );
+        assert!(outcome.converged());
+        assert_eq!(circle.jacobians.get(), 0);
+        assert!(
+            outcome.jacobian.is_none(),
+            "no Jacobian was taken at the root"
+        );
+        // A useless Jacobian (the wrong sign): its step fails, a fresh one replaces it.
+        let circle = Circle::default();
+        let outcome = solve(
+            &circle,
+            Start {
+                x: near,
+                jacobian: Some(StartJacobian::Nearby(-j(&root()))),
+            },
+            settings,
+            50,
+        );
+        assert!(outcome.converged(), "{:?}", outcome.stop);
+        assert!(circle.jacobians.get() >= 1);
+        // And a singular one too.
+        let circle = Circle::default();
+        let outcome = solve(
+            &circle,
+            Start {
+                x: root() + DVector::from_vec(vec![1e-3, 0.0]),
+                jacobian: Some(StartJacobian::Nearby(DMatrix::zeros(2, 2))),
+            },
+            settings,
+            50,
+        );
+        assert!(outcome.converged(), "{:?}", outcome.stop);
+    }
+
+    #[test]
+    fn the_jacobian_at_the_solution_is_returned_when_it_was_taken_there() {
+        // Far from the root every step takes its Jacobian with the residual; the last one,
+        // near the root, is residual-only: no Jacobian at the solution.
+        let outcome = solve(
+            &Circle::default(),
+            Start::at(DVector::from_vec(vec![2.0, 0.3])),
+            NewtonSettings::with_tolerance(1e-13),
+            50,
+        );
+        assert!(outcome.converged() && outcome.jacobian.is_none());
+        // A start at the root, handed in with its linearization: converged at once, and that
+        // Jacobian is the one at the solution.
+        let x = root();
+        let lin = Linearization {
+            residual: f(&x),
+            jacobian: j(&x),
+        };
+        let outcome = solve(
+            &Circle::default(),
+            Start {
+                x: x.clone(),
+                jacobian: Some(StartJacobian::AtStart(lin, 0.0)),
+            },
+            NewtonSettings::with_tolerance(1e-13),
+            50,
+        );
+        assert!(outcome.converged());
+        assert_eq!(outcome.iterations, 0);
+        assert_eq!(outcome.counts.linearizations, 0);
+        assert_eq!(outcome.jacobian, Some(j(&x)));
     }
 }

@@ -359,7 +359,6 @@ impl ChainSpec<'_> {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::shooting::{Layout, ShootingProblem};
     use std::f64::consts::PI;
 
     /// Everything a [`ChainSpec`] borrows, owned, for one north chain.
@@ -380,9 +379,8 @@ mod tests {
         /// integrator and `segments` segments.
         fn from_config(toml: &str, segments: usize) -> Self {
             let run = crate::config::parse(toml, "test").unwrap_or_else(|e| panic!("{e}"));
-            let layout = Layout::new(&run.scene, segments);
-            let problem =
-                ShootingProblem::new(layout.clone(), run.solver.offset(), run.solver.integrator());
+            let problem = crate::solve::problem_for(&run, segments);
+            let layout = problem.layout.clone();
             let point = crate::guess::starting_point(&run.scene, &run.guess, &layout, &problem);
             Setup {
                 slope: point.slope,

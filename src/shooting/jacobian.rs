@@ -1,9 +1,12 @@
 //! The chain rule from segment ends to the unknown vector: every residual row is a linear
-//! combination of segment-end components, node components and constants, and this module
-//! adds each term's value and, when the segments carry derivatives, its Jacobian columns.
+//! combination of segment-end components, node components, constraint targets and constants,
+//! and this module adds each term's value and, when the segments carry derivatives, its
+//! Jacobian columns. Which derivative feeds which column is the table
+//! [`super::layout::Unknown::column`]; the columns it marks [`Column::Difference`] are left
+//! zero here and filled by [`super::ShootingProblem`].
 
 use super::chain::Chain;
-use super::layout::{Layout, Unknown};
+use super::layout::{Column, Constraint, Layout};
 use crate::model::idx;
 use nalgebra::{DMatrix, DVector};
 
@@ -18,14 +21,14 @@ pub struct Assembler<'a> {
 }
 
 impl<'a> Assembler<'a> {
-    /// An empty system for `layout`, from evaluated `chains`.
+    /// An empty system for `layout` (`rows x dimension`), from evaluated `chains`.
     pub fn new(layout: &'a Layout, chains: &'a [Chain], with_jacobian: bool) -> Self {
-        let n = layout.dimension();
+        let (rows, n) = (layout.rows(), layout.dimension());
         Self {
             layout,
             chains,
-            residual: DVector::zeros(n),
-            jacobian: with_jacobian.then(|| DMatrix::zeros(n, n)),
+            residual: DVector::zeros(rows),
+            jacobian: with_jacobian.then(|| DMatrix::zeros(rows, n)),
         }
     }
 
@@ -74,37 +77,38 @@ impl<'a> Assembler<'a> {
             .as_ref()
             .expect("a Jacobian needs segment derivatives");
         let layout = self.layout;
-        if segment == 0 {
-            let slope = if chain == 0 {
-                Unknown::PoleSlope
-            } else {
-                Unknown::PoleSlopeSouth
-            };
-            if let Some(col) = layout.column(slope) {
-                j[(row, col)] += coefficient * d.slope[component];
-            }
-        } else {
+        if segment > 0 {
             for c in 0..idx::DYNAMIC {
                 j[(row, layout.node_column(chain, segment, c))] +=
                     coefficient * d.start[(component, c)];
             }
         }
-        for (k, unknown) in [Unknown::Eta, Unknown::Tension, Unknown::Pressure]
-            .into_iter()
-            .enumerate()
-        {
-            if let Some(col) = layout.column(unknown) {
-                j[(row, col)] += coefficient * d.params[(component, k)];
-            }
+        for (col, unknown) in layout.scalar_columns() {
+            let derivative = match unknown.column() {
+                Column::Slope(c) if c == chain && segment == 0 => d.slope[component],
+                Column::Multiplier(k) => d.params[(component, k)],
+                // The south chain's tension is Sigma + lambda.
+                Column::SouthTension if chain == 1 => d.params[(component, 1)],
+                Column::Length => d.length[component],
+                Column::Slope(_)
+                | Column::SouthTension
+                | Column::Target(_)
+                | Column::Difference => continue,
+            };
+            j[(row, col)] += coefficient * derivative;
         }
-        // The south chain's tension is Sigma + lambda.
-        if chain == 1 {
-            if let Some(col) = layout.column(Unknown::TensionSplit) {
-                j[(row, col)] += coefficient * d.params[(component, 1)];
+    }
+
+    /// `row -= target of constraint` (`value`), with its column when the target is unknown.
+    pub fn subtract_target(&mut self, row: usize, constraint: Constraint, value: f64) {
+        self.residual[row] -= value;
+        let Some(j) = self.jacobian.as_mut() else {
+            return;
+        };
+        for (col, unknown) in self.layout.scalar_columns() {
+            if unknown.column() == Column::Target(constraint) {
+                j[(row, col)] -= 1.0;
             }
-        }
-        if let Some(col) = layout.column(Unknown::Length) {
-            j[(row, col)] += coefficient * d.length[component];
         }
     }
 

@@ -12,7 +12,7 @@
 //! `[continuity of chain 0..., continuity of chain 1..., end conditions, area, constraints...]`.
 
 use crate::model::idx;
-use crate::scene::{Quantity, Scene, Symmetry};
+use crate::scene::{Parameter, Quantity, Scene, Symmetry};
 
 /// A scalar unknown.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -35,18 +35,76 @@ pub enum Unknown {
     Pressure,
     /// Meridional length `L` (unless fixed).
     Length,
+    /// The target of the reduced-volume row (a continuation parameter only).
+    ReducedVolume,
+    /// The target of the height row (a continuation parameter only).
+    Height,
+    /// The spontaneous curvature (a continuation parameter only).
+    SpontaneousCurvature,
 }
 
-/// An equation beyond closure and area.
-#[derive(Clone, Copy, Debug, PartialEq)]
+/// An equation beyond closure and area; its target value is part of the point.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum Constraint {
-    /// `nu = value`.
-    ReducedVolume(f64),
-    /// `height = value`.
-    Height(f64),
+    /// `nu = target`.
+    ReducedVolume,
+    /// `height = target`.
+    Height,
 }
 
-/// The multiplier values a scene fixes (the others come from the unknown vector).
+/// Where the Jacobian column of a scalar unknown comes from: the one table that ties each
+/// unknown to the derivatives the chains carry ([`super::chain::SegmentDerivative`]).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Column {
+    /// The pole slope of chain `c`: through the pole series into segment 0 of that chain.
+    Slope(usize),
+    /// A multiplier of the right-hand side: column `k` of every segment's `params` derivative
+    /// (`0 = eta`, `1 = Sigma`, `2 = P`), in every chain.
+    Multiplier(usize),
+    /// The south chain's tension offset: the `Sigma` column, in the south chain only.
+    SouthTension,
+    /// The length: every segment's `length` derivative.
+    Length,
+    /// The target of a constraint row: `-1` in that row and nothing else.
+    Target(Constraint),
+    /// Not carried by the variational equations (the spontaneous curvature enters the pole
+    /// series and the `gamma` equation, and only a continuation in it needs its column):
+    /// central differences of the residual.
+    Difference,
+}
+
+impl Unknown {
+    /// The table: where this unknown's Jacobian column comes from.
+    pub fn column(self) -> Column {
+        match self {
+            Unknown::PoleSlope => Column::Slope(0),
+            Unknown::PoleSlopeSouth => Column::Slope(1),
+            Unknown::TensionSplit => Column::SouthTension,
+            Unknown::Eta => Column::Multiplier(0),
+            Unknown::Tension => Column::Multiplier(1),
+            Unknown::Pressure => Column::Multiplier(2),
+            Unknown::Length => Column::Length,
+            Unknown::ReducedVolume => Column::Target(Constraint::ReducedVolume),
+            Unknown::Height => Column::Target(Constraint::Height),
+            Unknown::SpontaneousCurvature => Column::Difference,
+        }
+    }
+
+    /// The unknown a continuation in `parameter` adds.
+    pub fn of(parameter: Parameter) -> Unknown {
+        match parameter {
+            Parameter::Fixed(Quantity::ReducedVolume) => Unknown::ReducedVolume,
+            Parameter::Fixed(Quantity::Force) => Unknown::Eta,
+            Parameter::Fixed(Quantity::Length) => Unknown::Length,
+            Parameter::Fixed(Quantity::Height) => Unknown::Height,
+            Parameter::Fixed(Quantity::Pressure) => Unknown::Pressure,
+            Parameter::Fixed(Quantity::Tension) => Unknown::Tension,
+            Parameter::SpontaneousCurvature => Unknown::SpontaneousCurvature,
+        }
+    }
+}
+
+/// The values a scene fixes (the others come from the unknown vector).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct FixedValues {
     /// `eta`, if the force is fixed.
@@ -57,6 +115,12 @@ pub struct FixedValues {
     pub pressure: Option<f64>,
     /// `L`, if fixed.
     pub length: Option<f64>,
+    /// The reduced-volume target, if fixed.
+    pub reduced_volume: Option<f64>,
+    /// The height target, if fixed.
+    pub height: Option<f64>,
+    /// Spontaneous curvature (unless it is the continuation parameter).
+    pub c0: Option<f64>,
 }
 
 /// The shape of the shooting system for a scene.
@@ -68,12 +132,13 @@ pub struct Layout {
     pub segments: usize,
     /// Scalar unknowns, in the order they lead the unknown vector.
     pub unknowns: Vec<Unknown>,
+    /// The continuation parameter, if any: one more unknown, the last entry of the vector,
+    /// which makes the system `n x (n + 1)`.
+    pub parameter: Option<Unknown>,
     /// Extra equations, in the order they end the residual.
     pub constraints: Vec<Constraint>,
-    /// Values of the multipliers the scene fixes.
+    /// Values of what the scene fixes.
     pub fixed: FixedValues,
-    /// Spontaneous curvature.
-    pub c0: f64,
 }
 
 /// Number of residual rows closing the chain(s) at the matching point.
@@ -86,7 +151,7 @@ pub fn end_rows(symmetry: Symmetry) -> usize {
 }
 
 impl Layout {
-    /// The layout for `scene` with `segments` segments per chain (at least one).
+    /// The square layout for `scene` with `segments` segments per chain (at least one).
     pub fn new(scene: &Scene, segments: usize) -> Self {
         let segments = segments.max(1);
         let mut unknowns = vec![Unknown::PoleSlope];
@@ -101,36 +166,62 @@ impl Layout {
             tension: scene.get(Quantity::Tension),
             pressure: scene.get(Quantity::Pressure),
             length: scene.get(Quantity::Length),
+            reduced_volume: scene.get(Quantity::ReducedVolume),
+            height: scene.get(Quantity::Height),
+            c0: Some(scene.c0),
         };
-        if fixed.eta.is_none() {
-            unknowns.push(Unknown::Eta);
-        }
-        if fixed.tension.is_none() {
-            unknowns.push(Unknown::Tension);
-        }
-        if fixed.pressure.is_none() {
-            unknowns.push(Unknown::Pressure);
-        }
-        if fixed.length.is_none() {
-            unknowns.push(Unknown::Length);
+        for (value, unknown) in [
+            (fixed.eta, Unknown::Eta),
+            (fixed.tension, Unknown::Tension),
+            (fixed.pressure, Unknown::Pressure),
+            (fixed.length, Unknown::Length),
+        ] {
+            if value.is_none() {
+                unknowns.push(unknown);
+            }
         }
         let mut constraints = Vec::new();
-        if let Some(nu) = scene.get(Quantity::ReducedVolume) {
-            constraints.push(Constraint::ReducedVolume(nu));
+        if fixed.reduced_volume.is_some() {
+            constraints.push(Constraint::ReducedVolume);
         }
-        if let Some(h) = scene.get(Quantity::Height) {
-            constraints.push(Constraint::Height(h));
+        if fixed.height.is_some() {
+            constraints.push(Constraint::Height);
         }
         let layout = Layout {
             symmetry: scene.symmetry,
             segments,
             unknowns,
+            parameter: None,
             constraints,
             fixed,
-            c0: scene.c0,
         };
         debug_assert_eq!(layout.dimension(), layout.rows());
         layout
+    }
+
+    /// The layout of a continuation of `scene` in `parameter`: the square layout, with the
+    /// parameter's fixed value released into one more unknown (`n x (n + 1)`). `None` if the
+    /// scene does not fix `parameter`.
+    pub fn with_parameter(scene: &Scene, segments: usize, parameter: Parameter) -> Option<Self> {
+        parameter.value_in(scene)?;
+        let mut layout = Layout::new(scene, segments);
+        let unknown = Unknown::of(parameter);
+        let f = &mut layout.fixed;
+        match unknown {
+            Unknown::Eta => f.eta = None,
+            Unknown::Tension => f.tension = None,
+            Unknown::Pressure => f.pressure = None,
+            Unknown::Length => f.length = None,
+            Unknown::ReducedVolume => f.reduced_volume = None,
+            Unknown::Height => f.height = None,
+            Unknown::SpontaneousCurvature => f.c0 = None,
+            Unknown::PoleSlope | Unknown::PoleSlopeSouth | Unknown::TensionSplit => {
+                unreachable!("not a parameter")
+            }
+        }
+        layout.parameter = Some(unknown);
+        debug_assert_eq!(layout.dimension(), layout.rows() + 1);
+        Some(layout)
     }
 
     /// Number of chains (1 for `mirror`, 2 for `none`).
@@ -141,22 +232,37 @@ impl Layout {
         }
     }
 
-    /// Length of the unknown vector.
-    pub fn dimension(&self) -> usize {
-        self.unknowns.len() + self.chains() * (self.segments - 1) * idx::DYNAMIC
-    }
-
-    /// Number of residual rows (equal to [`Self::dimension`]).
-    pub fn rows(&self) -> usize {
+    /// Number of node components in the unknown vector.
+    fn node_count(&self) -> usize {
         self.chains() * (self.segments - 1) * idx::DYNAMIC
-            + end_rows(self.symmetry)
-            + 1
-            + self.constraints.len()
     }
 
-    /// Column of a scalar unknown, if it is one.
+    /// Length of the unknown vector (one more than [`Self::rows`] with a parameter).
+    pub fn dimension(&self) -> usize {
+        self.unknowns.len() + self.node_count() + usize::from(self.parameter.is_some())
+    }
+
+    /// Number of residual rows.
+    pub fn rows(&self) -> usize {
+        self.node_count() + end_rows(self.symmetry) + 1 + self.constraints.len()
+    }
+
+    /// Column of a scalar unknown, if it is one (the parameter is the last column).
     pub fn column(&self, unknown: Unknown) -> Option<usize> {
+        if self.parameter == Some(unknown) {
+            return Some(self.dimension() - 1);
+        }
         self.unknowns.iter().position(|u| *u == unknown)
+    }
+
+    /// Every scalar unknown with its column, the parameter included.
+    pub fn scalar_columns(&self) -> impl Iterator<Item = (usize, Unknown)> + '_ {
+        let last = self.dimension() - 1;
+        self.unknowns
+            .iter()
+            .copied()
+            .enumerate()
+            .chain(self.parameter.map(|p| (last, p)))
     }
 
     /// Column of component `component` of node `node` (1-based, `1..segments`) of `chain`.
@@ -172,12 +278,20 @@ impl Layout {
 
     /// First row of the end conditions.
     pub fn end_row(&self) -> usize {
-        self.chains() * (self.segments - 1) * idx::DYNAMIC
+        self.node_count()
     }
 
     /// Row of the area equation.
     pub fn area_row(&self) -> usize {
         self.end_row() + end_rows(self.symmetry)
+    }
+
+    /// Row of a constraint, if the layout has it.
+    pub fn constraint_row(&self, constraint: Constraint) -> Option<usize> {
+        self.constraints
+            .iter()
+            .position(|c| *c == constraint)
+            .map(|k| self.area_row() + 1 + k)
     }
 
     /// Scaled arclength of breakpoint `i` (`0..=segments`) along a chain.
@@ -243,8 +357,74 @@ mod tests {
                     assert_eq!(layout.unknowns, expected);
                     assert_eq!(layout.constraints.len(), constraints);
                     assert_eq!(layout.dimension(), layout.rows());
+                    assert_eq!(layout.parameter, None);
                 }
             }
         }
+    }
+
+    #[test]
+    fn a_parameter_is_released_into_the_last_column() {
+        let scene = Scene::new(
+            &[(Quantity::Length, 3.6), (Quantity::Pressure, -42.0)],
+            0.5,
+            Symmetry::Mirror,
+        )
+        .unwrap();
+        for (parameter, unknown, column) in [
+            (
+                Parameter::Fixed(Quantity::Pressure),
+                Unknown::Pressure,
+                Column::Multiplier(2),
+            ),
+            (
+                Parameter::Fixed(Quantity::Length),
+                Unknown::Length,
+                Column::Length,
+            ),
+            (
+                Parameter::SpontaneousCurvature,
+                Unknown::SpontaneousCurvature,
+                Column::Difference,
+            ),
+        ] {
+            let square = Layout::new(&scene, 4);
+            let layout = Layout::with_parameter(&scene, 4, parameter).unwrap();
+            assert_eq!(layout.rows(), square.rows());
+            assert_eq!(layout.dimension(), square.dimension() + 1);
+            assert_eq!(layout.parameter, Some(unknown));
+            assert_eq!(layout.column(unknown), Some(layout.dimension() - 1));
+            assert_eq!(unknown.column(), column);
+            // The scalars and nodes keep their columns.
+            assert_eq!(layout.unknowns, square.unknowns);
+            assert_eq!(layout.node_column(0, 3, 2), square.node_column(0, 3, 2));
+            assert_eq!(
+                layout.scalar_columns().last(),
+                Some((layout.dimension() - 1, unknown))
+            );
+        }
+        let released = Layout::with_parameter(&scene, 4, Parameter::Fixed(Quantity::Pressure));
+        assert_eq!(released.unwrap().fixed.pressure, None);
+        // A quantity the scene does not fix is no parameter of it.
+        assert!(Layout::with_parameter(&scene, 4, Parameter::Fixed(Quantity::Height)).is_none());
+        // Reduced volume and height stay constraints, with an unknown target.
+        let free = Scene::new(
+            &[(Quantity::ReducedVolume, 0.9), (Quantity::Force, 0.0)],
+            0.0,
+            Symmetry::None,
+        )
+        .unwrap();
+        let layout =
+            Layout::with_parameter(&free, 3, Parameter::Fixed(Quantity::ReducedVolume)).unwrap();
+        assert_eq!(layout.constraints, [Constraint::ReducedVolume]);
+        assert_eq!(layout.fixed.reduced_volume, None);
+        assert_eq!(
+            layout.constraint_row(Constraint::ReducedVolume),
+            Some(layout.rows() - 1)
+        );
+        assert_eq!(
+            Unknown::ReducedVolume.column(),
+            Column::Target(Constraint::ReducedVolume)
+        );
     }
 }

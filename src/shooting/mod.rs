@@ -1,10 +1,12 @@
-//! Multiple shooting: the residual of a shape and its Jacobian, as an argmin problem.
+//! Multiple shooting: the residual of a shape and its Jacobian.
 //!
 //! A [`ShootingProblem`] maps an unknown vector (see [`Layout`]) to the residual of the
-//! closed-shape conditions. [`ShootingProblem::evaluate`] is the reusable kernel (a
-//! continuation corrector appends its own rows to what it returns); the argmin traits
-//! [`argmin::core::Operator`] (residual) and [`argmin::core::Jacobian`] (residual and Jacobian
-//! from one integration with the variational equations) wrap it for the Newton solver.
+//! closed-shape conditions. It holds no state: the row scales are fixed at construction, the
+//! integrator accuracy is passed into each evaluation, and each evaluation returns the work it
+//! cost. [`ShootingProblem::integrate`] runs the chains and [`ShootingProblem::assemble`]
+//! builds rows (and the Jacobian) from them; [`ShootingProblem::evaluate`] does both. With a
+//! continuation parameter in the layout the Jacobian is `n x (n + 1)`; a continuation
+//! corrector appends its own row to it.
 
 pub mod chain;
 pub mod jacobian;
@@ -13,14 +15,14 @@ pub mod point;
 pub mod residual;
 
 pub use chain::{Chain, ChainError, ChainSpec, Recording};
-pub use layout::{Constraint, Layout, Unknown};
+pub use layout::{Column, Constraint, Layout, Unknown};
 pub use point::Point;
 
 use crate::integrate::IntegratorSettings;
+use crate::model::idx;
 use crate::scene::Symmetry;
 use crate::series::OffsetRule;
 use nalgebra::{DMatrix, DVector};
-use std::cell::Cell;
 
 /// Why the residual could not be evaluated.
 #[derive(Clone, Debug, PartialEq, thiserror::Error)]
@@ -33,13 +35,18 @@ pub enum ShootingError {
     Chain(#[from] ChainError),
 }
 
-/// The residual and Jacobian at one point.
+/// Row scales of the dynamic components (see [`residual::component_scales`]).
+pub type Scales = [f64; idx::DYNAMIC];
+
+/// The chains integrated at one point.
 #[derive(Clone, Debug)]
-pub struct Linearization {
-    /// The residual.
-    pub residual: DVector<f64>,
-    /// Its Jacobian with respect to the unknown vector.
-    pub jacobian: DMatrix<f64>,
+pub struct Integrated {
+    /// The decoded point.
+    pub point: Point,
+    /// The chains, with segment derivatives if they were asked for.
+    pub chains: Vec<Chain>,
+    /// Right-hand-side evaluations spent.
+    pub rhs_evaluations: u64,
 }
 
 /// A full evaluation: residual, optional Jacobian, and the chains behind them.
@@ -47,10 +54,12 @@ pub struct Linearization {
 pub struct Evaluation {
     /// The residual.
     pub residual: DVector<f64>,
-    /// The Jacobian, if requested.
+    /// The Jacobian (`rows x dimension`), if requested.
     pub jacobian: Option<DMatrix<f64>>,
     /// The integrated chains.
     pub chains: Vec<Chain>,
+    /// Right-hand-side evaluations spent (the difference columns included).
+    pub rhs_evaluations: u64,
 }
 
 /// A recorded shape: every accepted integration step of every chain.
@@ -62,36 +71,22 @@ pub struct Recorded {
     pub chains: Vec<Recording>,
 }
 
-/// Counters of the work done.
-#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
-pub struct Work {
-    /// Right-hand-side evaluations (plain and variational alike).
-    pub rhs_evaluations: u64,
-    /// Evaluations of the residual alone.
-    pub residuals: u64,
-    /// Evaluations of residual and Jacobian together.
-    pub linearizations: u64,
-}
-
 /// The shooting system for one layout.
-#[derive(Debug)]
+#[derive(Clone, Debug)]
 pub struct ShootingProblem {
     /// Unknowns and rows.
     pub layout: Layout,
     /// Pole offset rule.
     pub offset: OffsetRule,
-    /// Integrator tolerances of the converged answer (the finest used).
+    /// Integrator tolerances of the converged answer (the finest an evaluation uses).
     pub integrator: IntegratorSettings,
+    /// Row scales of the dynamic components.
+    pub scales: Scales,
     breakpoints: Vec<f64>,
-    work: Cell<Work>,
-    /// Integrator tolerance of the evaluations in progress (at least `integrator.rtol`).
-    accuracy: Cell<f64>,
-    /// Row scales of the dynamic components, fixed by the first evaluation.
-    scales: Cell<Option<[f64; crate::model::idx::DYNAMIC]>>,
 }
 
 impl ShootingProblem {
-    /// A problem for `layout`.
+    /// A problem for `layout`, with unit row scales.
     pub fn new(layout: Layout, offset: OffsetRule, integrator: IntegratorSettings) -> Self {
         let breakpoints = (0..=layout.segments)
             .map(|i| layout.breakpoint(i))
@@ -99,38 +94,26 @@ impl ShootingProblem {
         Self {
             layout,
             offset,
-            accuracy: Cell::new(integrator.rtol),
             integrator,
+            scales: [1.0; idx::DYNAMIC],
             breakpoints,
-            work: Cell::new(Work::default()),
-            scales: Cell::new(None),
         }
     }
 
-    /// The row scales in use (`None` before the first evaluation); see
-    /// [`residual::component_scales`].
-    pub fn scales(&self) -> Option<[f64; crate::model::idx::DYNAMIC]> {
-        self.scales.get()
+    /// The same problem with row scales `scales`.
+    pub fn with_scales(self, scales: Scales) -> Self {
+        Self { scales, ..self }
     }
 
-    /// Fixes the row scales (a continuation corrector keeps one set along a branch step).
-    pub fn set_scales(&self, scales: [f64; crate::model::idx::DYNAMIC]) {
-        self.scales.set(Some(scales));
-    }
-
-    /// The integrator settings of the evaluations in progress.
-    fn current_integrator(&self) -> IntegratorSettings {
-        let tol = self.accuracy.get().max(self.integrator.rtol);
+    /// The integrator settings of an evaluation at `accuracy` (never finer than
+    /// [`Self::integrator`]).
+    pub fn integrator_at(&self, accuracy: f64) -> IntegratorSettings {
+        let tol = accuracy.max(self.integrator.rtol);
         IntegratorSettings {
             rtol: tol,
             atol: tol.max(self.integrator.atol),
             ..self.integrator
         }
-    }
-
-    /// Work done so far.
-    pub fn work(&self) -> Work {
-        self.work.get()
     }
 
     fn specs<'a>(
@@ -139,6 +122,10 @@ impl ShootingProblem {
         south: &'a crate::model::Parameters,
         integrator: &'a IntegratorSettings,
     ) -> Vec<ChainSpec<'a>> {
+        let with_eta = self
+            .layout
+            .scalar_columns()
+            .any(|(_, u)| u.column() == Column::Multiplier(0));
         let mut specs = vec![ChainSpec {
             pole: "north",
             slope: point.slope,
@@ -147,7 +134,7 @@ impl ShootingProblem {
             breakpoints: &self.breakpoints,
             offset: &self.offset,
             integrator,
-            eta_free: self.layout.solves_for(Unknown::Eta),
+            eta_free: with_eta,
         }];
         if self.layout.symmetry == Symmetry::None {
             specs.push(ChainSpec {
@@ -179,58 +166,116 @@ impl ShootingProblem {
             )));
         }
         for nodes in &point.nodes {
-            if nodes.iter().any(|n| n[crate::model::idx::R] <= 0.0) {
+            if nodes.iter().any(|n| n[idx::R] <= 0.0) {
                 return Err(ShootingError::InvalidPoint("a node has r <= 0".into()));
             }
         }
         Ok(point)
     }
 
-    /// The residual at `x`, and its Jacobian if `with_jacobian`.
-    pub fn evaluate(
+    /// Integrates the chains at `x` to `accuracy`, with the segment derivatives if
+    /// `with_derivatives`.
+    pub fn integrate(
         &self,
         x: &DVector<f64>,
-        with_jacobian: bool,
-    ) -> Result<Evaluation, ShootingError> {
+        accuracy: f64,
+        with_derivatives: bool,
+    ) -> Result<Integrated, ShootingError> {
         let point = self.check(x)?;
-        let mut work = self.work.get();
-        if with_jacobian {
-            work.linearizations += 1;
-        } else {
-            work.residuals += 1;
-        }
-        let integrator = self.current_integrator();
+        let integrator = self.integrator_at(accuracy);
         let south = point.south_params();
-        let result = self
+        let chains = self
             .specs(&point, &south, &integrator)
             .iter()
             .zip(&point.nodes)
-            .map(|(spec, nodes)| spec.evaluate(nodes, with_jacobian))
-            .collect::<Result<Vec<_>, _>>();
-        let chains = match result {
-            Ok(chains) => chains,
-            Err(e) => {
-                self.work.set(work);
-                return Err(e.into());
-            }
-        };
-        work.rhs_evaluations += chains.iter().map(|c| c.rhs_evaluations).sum::<u64>();
-        self.work.set(work);
-        let scales = self.scales.get().unwrap_or_else(|| {
-            let s = residual::component_scales(&point, &chains);
-            self.scales.set(Some(s));
-            s
-        });
-        let (residual, jacobian) =
-            residual::assemble(&self.layout, &point, &chains, &scales, with_jacobian);
-        Ok(Evaluation {
-            residual,
-            jacobian,
+            .map(|(spec, nodes)| spec.evaluate(nodes, with_derivatives))
+            .collect::<Result<Vec<_>, _>>()?;
+        let rhs_evaluations = chains.iter().map(|c| c.rhs_evaluations).sum();
+        Ok(Integrated {
+            point,
             chains,
+            rhs_evaluations,
         })
     }
 
-    /// Integrates the shape at `x` once more, keeping every accepted step.
+    /// Whether some Jacobian column is a difference ([`Column::Difference`]), which
+    /// [`Self::assemble`] leaves zero.
+    pub fn has_difference_columns(&self) -> bool {
+        self.layout
+            .scalar_columns()
+            .any(|(_, u)| u.column() == Column::Difference)
+    }
+
+    /// The residual built from integrated chains, and the Jacobian if they carry derivatives
+    /// (without the [`Column::Difference`] columns, which only [`Self::evaluate`] fills).
+    pub fn assemble(&self, integrated: &Integrated) -> (DVector<f64>, Option<DMatrix<f64>>) {
+        let with_jacobian = integrated
+            .chains
+            .iter()
+            .all(|c| c.segments.iter().all(|s| s.derivative.is_some()));
+        residual::assemble(
+            &self.layout,
+            &integrated.point,
+            &integrated.chains,
+            &self.scales,
+            with_jacobian,
+        )
+    }
+
+    /// The residual at `x` computed to `accuracy`, and its Jacobian if `with_jacobian`.
+    pub fn evaluate(
+        &self,
+        x: &DVector<f64>,
+        accuracy: f64,
+        with_jacobian: bool,
+    ) -> Result<Evaluation, ShootingError> {
+        let integrated = self.integrate(x, accuracy, with_jacobian)?;
+        let (residual, mut jacobian) = self.assemble(&integrated);
+        let mut rhs_evaluations = integrated.rhs_evaluations;
+        if let Some(j) = jacobian.as_mut() {
+            rhs_evaluations += self.difference_columns(x, accuracy, j)?;
+        }
+        Ok(Evaluation {
+            residual,
+            jacobian,
+            chains: integrated.chains,
+            rhs_evaluations,
+        })
+    }
+
+    /// Fills the [`Column::Difference`] columns of `jacobian` by central differences of the
+    /// residual at `accuracy`, with the step `accuracy^(1/3) (1 + |x_j|)` that balances the
+    /// truncation error (`h^2`) against the integrator's (`accuracy / h`): the column is
+    /// good to about `accuracy^(2/3)`, enough for a tangent and a Newton step. Returns the
+    /// work spent.
+    fn difference_columns(
+        &self,
+        x: &DVector<f64>,
+        accuracy: f64,
+        jacobian: &mut DMatrix<f64>,
+    ) -> Result<u64, ShootingError> {
+        let accuracy = accuracy.max(self.integrator.rtol);
+        let mut work = 0;
+        for (col, unknown) in self.layout.scalar_columns() {
+            if unknown.column() != Column::Difference {
+                continue;
+            }
+            let h = accuracy.cbrt() * (1.0 + x[col].abs());
+            let mut side = |sign: f64| -> Result<DVector<f64>, ShootingError> {
+                let mut moved = x.clone();
+                moved[col] += sign * h;
+                let integrated = self.integrate(&moved, accuracy, false)?;
+                work += integrated.rhs_evaluations;
+                Ok(self.assemble(&integrated).0)
+            };
+            let (plus, minus) = (side(1.0)?, side(-1.0)?);
+            jacobian.set_column(col, &((plus - minus) / (2.0 * h)));
+        }
+        Ok(work)
+    }
+
+    /// Integrates the shape at `x` once more at the finest accuracy, keeping every accepted
+    /// step.
     pub fn record(&self, x: &DVector<f64>) -> Result<Recorded, ShootingError> {
         let point = self.check(x)?;
         let south = point.south_params();
@@ -240,64 +285,17 @@ impl ShootingProblem {
             .zip(&point.nodes)
             .map(|(spec, nodes)| spec.record(nodes))
             .collect::<Result<Vec<_>, _>>()?;
-        let mut work = self.work.get();
-        work.rhs_evaluations += chains.iter().map(|c| c.path.rhs_evaluations).sum::<u64>();
-        self.work.set(work);
         Ok(Recorded { point, chains })
-    }
-}
-
-impl crate::root::Accuracy for ShootingProblem {
-    fn finest(&self) -> f64 {
-        self.integrator.rtol
-    }
-
-    fn set_accuracy(&self, tolerance: f64) {
-        self.accuracy.set(tolerance.max(self.integrator.rtol));
-    }
-}
-
-impl argmin::core::Operator for ShootingProblem {
-    type Param = DVector<f64>;
-    type Output = DVector<f64>;
-
-    fn apply(&self, x: &Self::Param) -> Result<Self::Output, argmin::core::Error> {
-        Ok(self.evaluate(x, false)?.residual)
-    }
-}
-
-impl argmin::core::Jacobian for ShootingProblem {
-    type Param = DVector<f64>;
-    type Jacobian = Linearization;
-
-    fn jacobian(&self, x: &Self::Param) -> Result<Self::Jacobian, argmin::core::Error> {
-        let e = self.evaluate(x, true)?;
-        Ok(Linearization {
-            residual: e.residual,
-            jacobian: e.jacobian.expect("requested"),
-        })
     }
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::root::Accuracy;
     use crate::run::Run;
-    use argmin::core::{Jacobian, Operator};
 
     fn run(toml: &str) -> Run {
         crate::config::parse(toml, "test").unwrap_or_else(|e| panic!("{e}"))
-    }
-
-    /// The problem of a config with its Newton start.
-    fn problem_and_start(run: &Run) -> (ShootingProblem, DVector<f64>) {
-        let layout = Layout::new(&run.scene, run.solver.segments.unwrap_or(8));
-        let problem =
-            ShootingProblem::new(layout.clone(), run.solver.offset(), run.solver.integrator());
-        let start = crate::guess::starting_point(&run.scene, &run.guess, &layout, &problem);
-        let x = layout.encode(&start);
-        (problem, x)
     }
 
     const PROLATE: &str = "[fixed]\nreduced_volume = 0.9\nforce = 0.0\n";
@@ -306,131 +304,100 @@ mod tests {
     const WHOLE: &str = "[membrane]\nspontaneous_curvature = 0.5\n\
         [fixed]\nreduced_volume = 0.9\nforce = 0.0\n[shape]\nsymmetry = \"none\"\n";
 
-    /// `x` with every node's `gamma` and `psi_s` moved far (four and one and a half times
-    /// larger in magnitude).
-    fn inflated(problem: &ShootingProblem, x: &DVector<f64>) -> DVector<f64> {
-        let mut point = problem.layout.decode(x);
-        for node in point.nodes.iter_mut().flatten() {
-            node[crate::model::idx::GAMMA] *= 4.0;
-            node[crate::model::idx::PSI_S] *= 1.5;
-        }
-        problem.layout.encode(&point)
-    }
-
     #[test]
-    fn scales_are_set_by_the_first_evaluation_and_then_frozen() {
-        let (problem, x) = problem_and_start(&run(PROLATE));
-        assert_eq!(problem.scales(), None);
-        // A point that cannot be evaluated sets nothing.
-        let mut bad = x.clone();
-        bad[problem.layout.column(Unknown::Length).unwrap()] = -1.0;
-        assert!(matches!(
-            problem.evaluate(&bad, false),
-            Err(ShootingError::InvalidPoint(_))
-        ));
-        assert_eq!(problem.scales(), None);
-
-        let first = problem.evaluate(&x, false).unwrap();
-        let point = problem.layout.decode(&x);
-        let scales = residual::component_scales(&point, &first.chains);
-        assert_eq!(problem.scales(), Some(scales));
-
-        // Elsewhere the scales would be different, but the problem keeps the first ones,
-        // and its residual is assembled with them.
-        let y = inflated(&problem, &x);
-        let second = problem.evaluate(&y, true).unwrap();
-        let moved = problem.layout.decode(&y);
-        let would_be = residual::component_scales(&moved, &second.chains);
-        assert!(would_be[crate::model::idx::GAMMA] > scales[crate::model::idx::GAMMA] + 1.0);
-        assert_eq!(problem.scales(), Some(scales));
-        let (expected, _) =
-            residual::assemble(&problem.layout, &moved, &second.chains, &scales, false);
-        assert_eq!(second.residual, expected);
-        // Going back to the first point reproduces the first residual exactly.
+    fn the_residual_uses_the_scales_it_was_given() {
+        let prepared = crate::solve::prepare(&run(PROLATE));
+        let problem = prepared.problem;
+        let x = prepared.start.x;
+        let finest = problem.integrator.rtol;
+        let integrated = problem.integrate(&x, finest, false).unwrap();
+        // The solve's scales are the component scales of its start ...
+        let natural = residual::component_scales(&integrated.point, &integrated.chains);
+        let coarse = problem.integrate(&x, 1e-6, true).unwrap();
         assert_eq!(
-            problem.evaluate(&x, false).unwrap().residual,
-            first.residual
+            problem.scales,
+            residual::component_scales(&coarse.point, &coarse.chains)
         );
-    }
-
-    #[test]
-    fn set_scales_is_honoured_before_and_after_the_first_evaluation() {
-        let (problem, x) = problem_and_start(&run(PROLATE));
-        let point = problem.layout.decode(&x);
+        // ... and another set gives another residual, the one `assemble` builds with it.
         let chosen = [2.0, 4.0, 8.0, 16.0];
-        problem.set_scales(chosen);
-        assert_eq!(problem.scales(), Some(chosen));
-        let e = problem.evaluate(&x, false).unwrap();
-        assert_eq!(
-            problem.scales(),
-            Some(chosen),
-            "the first evaluation keeps them"
+        let rescaled = problem.clone().with_scales(chosen);
+        let e = rescaled.evaluate(&x, finest, false).unwrap();
+        let (expected, _) = residual::assemble(
+            &rescaled.layout,
+            &integrated.point,
+            &e.chains,
+            &chosen,
+            false,
         );
-        let (expected, _) = residual::assemble(&problem.layout, &point, &e.chains, &chosen, false);
         assert_eq!(e.residual, expected);
-        // The natural scales give a different residual: the choice is really used.
-        let natural = residual::component_scales(&point, &e.chains);
-        let (unscaled, _) = residual::assemble(&problem.layout, &point, &e.chains, &natural, false);
+        let (unscaled, _) = residual::assemble(
+            &rescaled.layout,
+            &integrated.point,
+            &e.chains,
+            &natural,
+            false,
+        );
         assert!((&unscaled - &e.residual).amax() > 1e-6);
-        // Replacing frozen scales works too.
-        problem.set_scales(natural);
-        assert_eq!(problem.evaluate(&x, false).unwrap().residual, unscaled);
     }
 
     #[test]
-    fn operator_residual_is_the_residual_of_the_linearization() {
+    fn residual_alone_is_the_residual_of_the_linearization() {
         for toml in [PROLATE, SPINDLE, WHOLE] {
-            let (problem, x) = problem_and_start(&run(toml));
+            let prepared = crate::solve::prepare(&run(toml));
+            let (problem, x) = (prepared.problem, prepared.start.x);
             let n = problem.layout.dimension();
-            let before = problem.work();
-            let residual = problem.apply(&x).unwrap();
-            let lin = problem.jacobian(&x).unwrap();
-            let work = problem.work();
-            assert_eq!(work.residuals, before.residuals + 1);
-            assert_eq!(work.linearizations, before.linearizations + 1);
-            assert!(work.rhs_evaluations > before.rhs_evaluations);
-            assert_eq!(residual.len(), n);
-            assert_eq!(lin.residual.len(), n);
-            assert_eq!(lin.jacobian.shape(), (n, n));
+            let finest = problem.integrator.rtol;
+            let plain = problem.evaluate(&x, finest, false).unwrap();
+            let lin = problem.evaluate(&x, finest, true).unwrap();
+            assert!(lin.rhs_evaluations > plain.rhs_evaluations);
+            assert_eq!(plain.residual.len(), n);
+            assert_eq!(lin.jacobian.as_ref().unwrap().shape(), (n, n));
             // Away from the root (a spheroid or single-shooting start), so the comparison is
             // not between two zeros.
-            assert!(residual.amax() > 1e-4, "{toml}: {:e}", residual.amax());
+            assert!(plain.residual.amax() > 1e-4, "{toml}");
             // The linearised shots integrate the state together with its sensitivities,
             // whose error control takes other steps: the two residuals are the same function
             // to the integrator tolerance (1e-11 here) times the growth over a segment and
             // the 1 / scale of the rows (at most one): below 1e-11 is seen, 1e-10 bounds it.
-            let gap = (&lin.residual - &residual).amax();
-            assert!(gap < 10.0 * problem.finest(), "{toml}: gap {gap:e}");
-            // Each is reproducible: the same kind of evaluation gives the same bits.
-            assert_eq!(problem.apply(&x).unwrap(), residual);
-            assert_eq!(problem.evaluate(&x, true).unwrap().residual, lin.residual);
+            let gap = (&lin.residual - &plain.residual).amax();
+            assert!(gap < 10.0 * finest, "{toml}: gap {gap:e}");
+            // Each is reproducible: the same kind of evaluation gives the same bits, whatever
+            // was evaluated before (the problem has no state).
+            let _ = problem.evaluate(&(&x * 1.01), 1e-6, true);
+            assert_eq!(
+                problem.evaluate(&x, finest, false).unwrap().residual,
+                plain.residual
+            );
+            assert_eq!(
+                problem.evaluate(&x, finest, true).unwrap().residual,
+                lin.residual
+            );
         }
     }
 
     #[test]
-    fn converged_point_meets_the_tolerance_through_the_operator() {
-        // A fresh problem with the solve's row scales (from its start) reproduces the
-        // converged residual: below the tolerance, through `apply` and `jacobian` alike (the
-        // latter to the tolerance plus the gap of the test above).
+    fn converged_point_meets_the_tolerance() {
+        // The solve's problem reproduces the converged residual: below the tolerance, with
+        // and without the Jacobian (the latter to the tolerance plus the gap above).
         let run = run(PROLATE);
         let report = crate::solve::solve(&run);
-        assert!(report.converged, "{:?}", report.stop);
-        let (problem, x0) = problem_and_start(&run);
-        problem.evaluate(&x0, false).unwrap();
+        assert!(report.converged(), "{:?}", report.status);
+        let prepared = crate::solve::prepare(&run);
+        let problem = prepared.problem;
         let x = &report.unknowns;
-        let tolerance = run.solver.tolerance;
-        assert!(problem.apply(x).unwrap().amax() <= tolerance);
-        assert!(problem.jacobian(x).unwrap().residual.amax() <= 2.0 * tolerance);
+        let (tolerance, finest) = (run.solver.tolerance, problem.integrator.rtol);
+        assert!(problem.evaluate(x, finest, false).unwrap().residual.amax() <= tolerance);
+        assert!(problem.evaluate(x, finest, true).unwrap().residual.amax() <= 2.0 * tolerance);
         // The start is far from it.
-        assert!(problem.apply(&x0).unwrap().amax() > 1e3 * tolerance);
+        let start = problem.evaluate(&prepared.start.x, finest, false).unwrap();
+        assert!(start.residual.amax() > 1e3 * tolerance);
     }
 
     #[test]
     fn accuracy_never_goes_finer_than_the_finest() {
-        let run = run(PROLATE);
-        let (problem, x) = problem_and_start(&run);
-        let finest = problem.finest();
-        assert_eq!(finest, run.solver.integrator().rtol);
+        let prepared = crate::solve::prepare(&run(PROLATE));
+        let (problem, x) = (prepared.problem, prepared.start.x);
+        let finest = problem.integrator.rtol;
         for (asked, used) in [
             (0.0, finest),
             (1e-30, finest),
@@ -439,26 +406,70 @@ mod tests {
             (finest, finest),
             (1e-6, 1e-6),
         ] {
-            problem.set_accuracy(asked);
-            let settings = problem.current_integrator();
+            let settings = problem.integrator_at(asked);
             assert_eq!(settings.rtol, used, "asked {asked:e}");
             assert!(settings.atol >= problem.integrator.atol && settings.atol >= used);
         }
-        // Observable: below the finest the residual is the finest one to the last bit; a
-        // coarse accuracy gives another residual, for less work.
-        problem.set_accuracy(1e-20);
-        let fine = problem.apply(&x).unwrap();
-        let (fresh, _) = problem_and_start(&run);
-        assert_eq!(fresh.apply(&x).unwrap(), fine);
-        let spent = problem.work().rhs_evaluations;
-        problem.set_accuracy(1e-5);
-        let coarse = problem.apply(&x).unwrap();
-        let coarse_cost = problem.work().rhs_evaluations - spent;
-        assert_ne!(coarse, fine);
-        assert!(coarse_cost < spent, "{coarse_cost} vs {spent}");
-        // Recording always runs at the finest, whatever the accuracy in progress.
-        let recorded = problem.record(&x).unwrap();
-        let reference = fresh.record(&x).unwrap();
-        assert_eq!(recorded.chains[0].path.s, reference.chains[0].path.s);
+        // Below the finest the residual is the finest one to the last bit; a coarse accuracy
+        // gives another residual, for less work.
+        let fine = problem.evaluate(&x, finest, false).unwrap();
+        assert_eq!(
+            problem.evaluate(&x, 1e-20, false).unwrap().residual,
+            fine.residual
+        );
+        let coarse = problem.evaluate(&x, 1e-5, false).unwrap();
+        assert_ne!(coarse.residual, fine.residual);
+        assert!(coarse.rhs_evaluations < fine.rhs_evaluations);
+    }
+
+    #[test]
+    fn a_parameter_column_is_the_derivative_in_the_parameter() {
+        // The n x (n + 1) Jacobian of a continuation in each kind of parameter against central
+        // differences of the residual, at a converged shape moved off the root: a multiplier
+        // (pressure), the length, a constraint target (reduced volume) and the spontaneous
+        // curvature (itself a difference column).
+        use crate::scene::{Parameter, Quantity};
+        for (toml, parameter) in [
+            (SPINDLE, Parameter::Fixed(Quantity::Pressure)),
+            (SPINDLE, Parameter::Fixed(Quantity::Length)),
+            (PROLATE, Parameter::Fixed(Quantity::ReducedVolume)),
+            (WHOLE, Parameter::SpontaneousCurvature),
+        ] {
+            let run = run(toml);
+            let report = crate::solve::solve(&run);
+            assert!(report.converged(), "{toml}");
+            let square = Layout::new(&run.scene, report.segments);
+            let layout = Layout::with_parameter(&run.scene, report.segments, parameter).unwrap();
+            let mut point = square.decode(&report.unknowns);
+            let shape = report.converged_shape().unwrap();
+            point.target_volume = point
+                .target_volume
+                .map(|_| shape.observables.reduced_volume);
+            let mut offset = run.solver.offset();
+            offset.fixed = Some(shape.observables.pole_offset);
+            let problem = ShootingProblem::new(
+                layout.clone(),
+                offset,
+                IntegratorSettings::with_tolerance(1e-13),
+            );
+            let x = layout.encode(&point).map(|v| v * (1.0 + 1e-4));
+            let accuracy = 1e-13;
+            let lin = problem.evaluate(&x, accuracy, true).unwrap();
+            let j = lin.jacobian.unwrap();
+            assert_eq!(j.shape(), (layout.rows(), layout.dimension()));
+            let col = layout.dimension() - 1;
+            let h = 1e-5 * (1.0 + x[col].abs());
+            let (mut plus, mut minus) = (x.clone(), x.clone());
+            plus[col] += h;
+            minus[col] -= h;
+            let f = |y: &DVector<f64>| problem.evaluate(y, accuracy, false).unwrap().residual;
+            let fd = (f(&plus) - f(&minus)) / (2.0 * h);
+            let worst = (j.column(col) - &fd).amax() / (1.0 + fd.amax());
+            assert!(worst < 1e-6, "{parameter}: {worst:e}");
+            assert!(
+                fd.amax() > 1e-3,
+                "{parameter}: the parameter moves the residual"
+            );
+        }
     }
 }

@@ -1,6 +1,6 @@
 //! A decoded unknown vector: the scalars of a shape and its shooting nodes.
 
-use super::layout::{Layout, Unknown};
+use super::layout::{Constraint, Layout, Unknown};
 use crate::model::{Parameters, idx};
 use nalgebra::DVector;
 
@@ -18,11 +18,24 @@ pub struct Point {
     pub tension_split: f64,
     /// Meridional length `L`.
     pub length: f64,
+    /// Target of the reduced-volume row (`None` without one).
+    pub target_volume: Option<f64>,
+    /// Target of the height row (`None` without one).
+    pub target_height: Option<f64>,
     /// Shooting nodes per chain (`segments - 1` each), `(psi, psi_s, gamma, r)`.
     pub nodes: Vec<Vec<[f64; idx::DYNAMIC]>>,
 }
 
 impl Point {
+    /// The target of `constraint` (NaN if the point has none).
+    pub fn target(&self, constraint: Constraint) -> f64 {
+        match constraint {
+            Constraint::ReducedVolume => self.target_volume,
+            Constraint::Height => self.target_height,
+        }
+        .unwrap_or(f64::NAN)
+    }
+
     /// The parameters of the south chain: the tension offset by `tension_split`.
     pub fn south_params(&self) -> Parameters {
         Parameters {
@@ -37,6 +50,7 @@ impl Layout {
     pub fn decode(&self, x: &DVector<f64>) -> Point {
         let get = |u: Unknown| self.column(u).map(|c| x[c]);
         let slope = get(Unknown::PoleSlope).unwrap_or(f64::NAN);
+        let has = |c: Constraint| self.constraints.contains(&c);
         Point {
             slope,
             slope_south: get(Unknown::PoleSlopeSouth).unwrap_or(slope),
@@ -46,12 +60,24 @@ impl Layout {
                 pressure: get(Unknown::Pressure)
                     .or(self.fixed.pressure)
                     .unwrap_or(0.0),
-                c0: self.c0,
+                c0: get(Unknown::SpontaneousCurvature)
+                    .or(self.fixed.c0)
+                    .unwrap_or(0.0),
             },
             tension_split: get(Unknown::TensionSplit).unwrap_or(0.0),
             length: get(Unknown::Length)
                 .or(self.fixed.length)
                 .unwrap_or(f64::NAN),
+            target_volume: has(Constraint::ReducedVolume).then(|| {
+                get(Unknown::ReducedVolume)
+                    .or(self.fixed.reduced_volume)
+                    .unwrap_or(f64::NAN)
+            }),
+            target_height: has(Constraint::Height).then(|| {
+                get(Unknown::Height)
+                    .or(self.fixed.height)
+                    .unwrap_or(f64::NAN)
+            }),
             nodes: (0..self.chains())
                 .map(|chain| {
                     (1..self.segments)
@@ -65,7 +91,7 @@ impl Layout {
     /// Encodes a point (fixed values are dropped).
     pub fn encode(&self, point: &Point) -> DVector<f64> {
         let mut x = DVector::zeros(self.dimension());
-        for (col, unknown) in self.unknowns.iter().enumerate() {
+        for (col, unknown) in self.scalar_columns() {
             x[col] = match unknown {
                 Unknown::PoleSlope => point.slope,
                 Unknown::PoleSlopeSouth => point.slope_south,
@@ -74,6 +100,9 @@ impl Layout {
                 Unknown::Tension => point.params.sigma,
                 Unknown::Pressure => point.params.pressure,
                 Unknown::Length => point.length,
+                Unknown::ReducedVolume => point.target(Constraint::ReducedVolume),
+                Unknown::Height => point.target(Constraint::Height),
+                Unknown::SpontaneousCurvature => point.params.c0,
             };
         }
         for (chain, nodes) in point.nodes.iter().enumerate().take(self.chains()) {
@@ -114,7 +143,7 @@ mod tests {
                 eta: layout.fixed.eta.unwrap_or(0.375),
                 sigma: layout.fixed.tension.unwrap_or(-5.5),
                 pressure: layout.fixed.pressure.unwrap_or(11.25),
-                c0: layout.c0,
+                c0: layout.fixed.c0.unwrap_or(0.4375),
             },
             tension_split: if solved(Unknown::TensionSplit) {
                 0.0625
@@ -122,6 +151,14 @@ mod tests {
                 0.0
             },
             length: layout.fixed.length.unwrap_or(3.625),
+            target_volume: layout
+                .constraints
+                .contains(&Constraint::ReducedVolume)
+                .then(|| layout.fixed.reduced_volume.unwrap_or(0.8125)),
+            target_height: layout
+                .constraints
+                .contains(&Constraint::Height)
+                .then(|| layout.fixed.height.unwrap_or(2.5)),
             nodes: (0..layout.chains())
                 .map(|chain| {
                     (1..layout.segments)

@@ -68,19 +68,14 @@ pub fn assemble(
     let area_row = layout.area_row();
     a.add_total(area_row, idx::AREA, halves / AREA);
     a.add_constant(area_row, -1.0);
-    for (k, constraint) in layout.constraints.iter().enumerate() {
+    for (k, &constraint) in layout.constraints.iter().enumerate() {
         let row = area_row + 1 + k;
-        match *constraint {
-            Constraint::ReducedVolume(nu) => {
-                a.add_total(row, idx::VOLUME, halves / SPHERE_VOLUME);
-                a.add_constant(row, -nu);
-            }
-            Constraint::Height(h) => {
-                // z decreases along each chain: the height is minus the sum of the drops.
-                a.add_total(row, idx::Z, -halves);
-                a.add_constant(row, -h);
-            }
+        match constraint {
+            Constraint::ReducedVolume => a.add_total(row, idx::VOLUME, halves / SPHERE_VOLUME),
+            // z decreases along each chain: the height is minus the sum of the drops.
+            Constraint::Height => a.add_total(row, idx::Z, -halves),
         }
+        a.subtract_target(row, constraint, point.target(constraint));
     }
     (a.residual, a.jacobian)
 }
@@ -116,11 +111,7 @@ mod tests {
     }
 
     fn problem(run: &Run, segments: usize) -> ShootingProblem {
-        ShootingProblem::new(
-            Layout::new(&run.scene, segments),
-            run.solver.offset(),
-            run.solver.integrator(),
-        )
+        crate::solve::problem_for(run, segments)
     }
 
     /// The sphere of radius `radius` with tension `sigma`, as a point of `layout`. It is an
@@ -149,6 +140,8 @@ mod tests {
             },
             tension_split: 0.0,
             length,
+            target_volume: layout.fixed.reduced_volume,
+            target_height: layout.fixed.height,
             nodes: vec![(1..layout.segments).map(node).collect(); layout.chains()],
         }
     }
@@ -177,7 +170,10 @@ mod tests {
                     point,
                     "the fixed values are the sphere's"
                 );
-                let chains = problem.evaluate(&x, false).unwrap().chains;
+                let chains = problem
+                    .evaluate(&x, problem.integrator.rtol, false)
+                    .unwrap()
+                    .chains;
                 let scales = component_scales(&point, &chains);
                 let (f, jacobian) = assemble(layout, &point, &chains, &scales, false);
                 assert!(jacobian.is_none());
@@ -188,8 +184,9 @@ mod tests {
                     f.amax()
                 );
                 // ...and it is the residual the problem itself reports.
-                let own = problem.evaluate(&x, false).unwrap().residual;
-                assert_eq!(own, f);
+                let scaled = problem.clone().with_scales(scales);
+                let own = scaled.evaluate(&x, scaled.integrator.rtol, false).unwrap();
+                assert_eq!(own.residual, f);
             }
         }
     }
@@ -209,11 +206,11 @@ mod tests {
             let layout = &problem.layout;
             assert_eq!(
                 layout.constraints,
-                [Constraint::ReducedVolume(nu), Constraint::Height(height)]
+                [Constraint::ReducedVolume, Constraint::Height]
             );
             let point = sphere(layout, radius, sigma);
             let f = problem
-                .evaluate(&layout.encode(&point), false)
+                .evaluate(&layout.encode(&point), problem.integrator.rtol, false)
                 .unwrap()
                 .residual;
             assert_eq!(f.len(), layout.rows());
@@ -254,7 +251,7 @@ mod tests {
             let layout = &problem.layout;
             let point = sphere(layout, 1.0, 3.0);
             let chains = problem
-                .evaluate(&layout.encode(&point), false)
+                .evaluate(&layout.encode(&point), problem.integrator.rtol, false)
                 .unwrap()
                 .chains;
             let ones = [1.0; idx::DYNAMIC];
@@ -321,8 +318,8 @@ mod tests {
                 // encoded sphere to get a point of this layout.
                 point = layout.decode(&layout.encode(&point));
                 let x = layout.encode(&point);
-                let evaluation = problem.evaluate(&x, true).unwrap();
-                let scales = problem.scales().unwrap();
+                let evaluation = problem.evaluate(&x, problem.integrator.rtol, true).unwrap();
+                let scales = problem.scales;
                 let (f, j) = assemble(layout, &point, &evaluation.chains, &scales, true);
                 let j = j.expect("requested");
                 assert_eq!(f.len(), layout.rows(), "{fixed} {symmetry} {segments}");
@@ -382,6 +379,8 @@ mod tests {
             },
             tension_split: 0.0,
             length: 3.0,
+            target_volume: None,
+            target_height: None,
             nodes: vec![
                 vec![[0.5, 0.5, -40.0, 0.5], [0.5, 0.5, 0.25, 0.5]],
                 vec![[0.5, 0.5, 0.25, 2.0]],
@@ -398,15 +397,18 @@ mod tests {
     }
 
     #[test]
-    fn problem_scales_are_the_component_scales_of_its_first_evaluation() {
+    fn component_scales_of_the_unit_sphere() {
         let run = run("[fixed]\ntension = 3.0\npressure = -6.0\n[solver]\ntolerance = 1e-12\n");
         let problem = problem(&run, 4);
         let point = sphere(&problem.layout, 1.0, 3.0);
         let evaluation = problem
-            .evaluate(&problem.layout.encode(&point), false)
+            .evaluate(
+                &problem.layout.encode(&point),
+                problem.integrator.rtol,
+                false,
+            )
             .unwrap();
         let expected = component_scales(&point, &evaluation.chains);
-        assert_eq!(problem.scales(), Some(expected));
         // On the unit sphere: max psi is pi/2 at the equator, psi_s = 1, max |gamma| is
         // sigma/2 at psi = pi/4 (a node for 4 segments), max r = 1 at the equator.
         let analytic = [1.0 + FRAC_PI_2, 2.0, 1.0 + 1.5, 2.0];

@@ -27,9 +27,11 @@ pub fn parse(text: &str) -> Run {
 pub fn solved(run: &Run) -> (SolveReport, Observables) {
     let report = solve(run);
     assert!(
-        report.converged,
+        report.converged(),
         "not converged: {:?} residual {:e}: {:?}",
-        report.stop, report.residual, report.hint
+        report.status,
+        report.residual,
+        report.hint
     );
     let observables = report.shape.as_ref().expect("a shape").observables.clone();
     (report, observables)
