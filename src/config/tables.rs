@@ -1,0 +1,309 @@
+//! One checker per table of the config: each turns its serde mirror into typed values and
+//! names its own fields, lines and fixes.
+
+use super::raw::{RawFixed, RawGuess, RawMembrane, RawShape, RawSolver};
+use super::{Checker, ConfigError, any};
+use crate::run::{Guess, MAX_SEGMENTS, PreviousShape, Profile, SolverSettings, auto_segments};
+use crate::scene::{Quantity, Scene, SceneError, Symmetry};
+use crate::series::pole::MAX_SERIES_ORDER;
+use std::path::Path;
+use std::sync::Arc;
+use toml::Spanned;
+
+impl Checker<'_> {
+    /// `[membrane]`: the spontaneous curvature (default 0).
+    pub(super) fn membrane(&self, membrane: RawMembrane) -> Result<f64, ConfigError> {
+        Ok(self
+            .number(
+                "membrane.spontaneous_curvature",
+                &membrane.spontaneous_curvature,
+                any,
+            )?
+            .unwrap_or(0.0))
+    }
+
+    /// A word of `table.key` (a `what`) that must be one of `choices`, each with its value.
+    pub(super) fn choice<T: Copy>(
+        &self,
+        (field, what): (&str, &str),
+        value: &Option<Spanned<String>>,
+        choices: &[(&str, T)],
+    ) -> Result<Option<T>, ConfigError> {
+        let Some(v) = value else { return Ok(None) };
+        match choices.iter().find(|(word, _)| *word == v.get_ref()) {
+            Some((_, t)) => Ok(Some(*t)),
+            None => {
+                let words: Vec<String> = choices.iter().map(|(w, _)| format!("\"{w}\"")).collect();
+                let list = match words.split_last() {
+                    Some((last, [])) => last.clone(),
+                    Some((last, rest)) => format!("{} or {last}", rest.join(", ")),
+                    None => String::new(),
+                };
+                Err(self.invalid(
+                    self.line_of(v.span().start),
+                    field,
+                    format!("\"{}\" is not a {what}: use {list}", v.get_ref()),
+                ))
+            }
+        }
+    }
+
+    /// `[shape]`: the symmetry (default mirror).
+    pub(super) fn shape(&self, shape: RawShape) -> Result<Symmetry, ConfigError> {
+        Ok(self
+            .choice(
+                ("shape.symmetry", "symmetry"),
+                &shape.symmetry,
+                &[("mirror", Symmetry::Mirror), ("none", Symmetry::None)],
+            )?
+            .unwrap_or(Symmetry::Mirror))
+    }
+
+    /// `[fixed]`: exactly two quantities, checked as a [`Scene`], each error at its line.
+    pub(super) fn scene(
+        &self,
+        fixed: Option<RawFixed>,
+        c0: f64,
+        symmetry: Symmetry,
+    ) -> Result<Scene, ConfigError> {
+        let missing = fixed.is_none();
+        let fixed = fixed.unwrap_or_default();
+        let entries = [
+            (Quantity::ReducedVolume, &fixed.reduced_volume),
+            (Quantity::Force, &fixed.force),
+            (Quantity::Length, &fixed.length),
+            (Quantity::Height, &fixed.height),
+            (Quantity::Pressure, &fixed.pressure),
+            (Quantity::Tension, &fixed.tension),
+        ];
+        let fixed_line = self.line_of_table("fixed");
+        let line_of = |q: Quantity| {
+            entries
+                .iter()
+                .find(|(p, _)| *p == q)
+                .and_then(|(_, v)| v.as_ref())
+                .map_or(fixed_line, |v| self.line_of(v.span().start))
+        };
+        let mut values = Vec::new();
+        for (q, v) in entries {
+            if let Some(x) = self.number(&format!("fixed.{q}"), v, any)? {
+                values.push((q, x));
+            }
+        }
+        Scene::new(&values, c0, symmetry).map_err(|e| {
+            if missing {
+                return self.invalid(
+                    1,
+                    "fixed",
+                    "the config has no [fixed] table: add one with exactly two of reduced_volume, force, length, height, pressure, tension",
+                );
+            }
+            let (line, field) = match &e {
+                SceneError::WrongCount { .. } | SceneError::Duplicate(_) => {
+                    (fixed_line, "fixed".to_string())
+                }
+                SceneError::NotFinite { field, .. } => (fixed_line, field.clone()),
+                SceneError::ReducedVolume(_) => (
+                    line_of(Quantity::ReducedVolume),
+                    "fixed.reduced_volume".into(),
+                ),
+                SceneError::NotPositive { field, .. } => {
+                    let q = Quantity::ALL
+                        .into_iter()
+                        .find(|q| q.key() == *field)
+                        .unwrap_or(Quantity::Length);
+                    (line_of(q), format!("fixed.{field}"))
+                }
+                SceneError::Degenerate(_) | SceneError::Impossible(_) => {
+                    (line_of(Quantity::ReducedVolume), "fixed".into())
+                }
+                SceneError::TooShort(_) => (line_of(Quantity::Length), "fixed.length".into()),
+            };
+            self.invalid(line, &field, e.to_string())
+        })
+    }
+
+    /// `guess.from`: an earlier run's `--out` directory, relative to the config's.
+    fn previous(
+        &self,
+        from: &Option<Spanned<String>>,
+    ) -> Result<Option<Arc<PreviousShape>>, ConfigError> {
+        let Some(dir) = from else { return Ok(None) };
+        let path = Path::new(dir.get_ref());
+        let path = match self.base {
+            Some(base) if path.is_relative() => base.join(path),
+            _ => path.to_path_buf(),
+        };
+        let shape = crate::output::read_previous(&path).map_err(|e| {
+            self.invalid(
+                self.line_of(dir.span().start),
+                "guess.from",
+                format!("{e}; point it at the --out directory of a converged `spindle solve`"),
+            )
+        })?;
+        Ok(Some(Arc::new(shape)))
+    }
+
+    /// `[guess]`: starting values, none of them for a quantity the scene fixes.
+    pub(super) fn guess(&self, g: RawGuess, scene: &Scene) -> Result<Guess, ConfigError> {
+        let positive = |x: f64| (x <= 0.0).then(|| format!("{x} must be positive"));
+        let profile = self.choice(
+            ("guess.profile", "profile"),
+            &g.profile,
+            &[
+                ("spheroid", Profile::Spheroid),
+                ("shooting", Profile::Shooting),
+                ("previous", Profile::Previous),
+            ],
+        )?;
+        let previous = self.previous(&g.from)?;
+        if profile == Some(Profile::Previous) && previous.is_none() {
+            let p = g.profile.as_ref().expect("set");
+            return Err(self.invalid(
+                self.line_of(p.span().start),
+                "guess.profile",
+                "profile = \"previous\" needs guess.from, the --out directory of an earlier run",
+            ));
+        }
+        let mut guess = Guess {
+            pole_slope: self.number("guess.pole_slope", &g.pole_slope, any)?,
+            pole_slope_south: self.number("guess.pole_slope_south", &g.pole_slope_south, any)?,
+            eta: self.number("guess.eta", &g.eta, any)?,
+            tension: self.number("guess.tension", &g.tension, any)?,
+            pressure: self.number("guess.pressure", &g.pressure, any)?,
+            length: self.number("guess.length", &g.length, positive)?,
+            profile,
+            from: previous.as_ref().and_then(|p| p.source.clone()),
+            previous: previous.clone(),
+        };
+        // Unset scalars come from the earlier run.
+        if let Some(p) = &previous {
+            guess.pole_slope = guess.pole_slope.or(Some(p.pole_slope));
+            if scene.symmetry == Symmetry::None {
+                guess.pole_slope_south = guess
+                    .pole_slope_south
+                    .or(p.pole_slope_south)
+                    .or(Some(p.pole_slope));
+            }
+            guess.eta = guess.eta.or(Some(p.eta));
+            guess.tension = guess.tension.or(Some(p.tension));
+            guess.pressure = guess.pressure.or(Some(p.pressure));
+            guess.length = guess.length.or(Some(p.length));
+        }
+        // A guess for a fixed quantity would be silently ignored: refuse it instead.
+        for (field, raw_value, fixed) in [
+            ("guess.eta", &g.eta, Quantity::Force),
+            ("guess.tension", &g.tension, Quantity::Tension),
+            ("guess.pressure", &g.pressure, Quantity::Pressure),
+            ("guess.length", &g.length, Quantity::Length),
+        ] {
+            if let (Some(v), Some(value)) = (raw_value, scene.get(fixed)) {
+                return Err(self.invalid(
+                    self.line_of(v.span().start),
+                    field,
+                    format!(
+                        "fixed.{fixed} = {value} already fixes it: remove {field}, which would be ignored"
+                    ),
+                ));
+            }
+        }
+        if let Some(v) = &g.length {
+            if *v.get_ref() <= crate::conventions::MIN_LENGTH {
+                return Err(self.invalid(
+                    self.line_of(v.span().start),
+                    "guess.length",
+                    format!(
+                        "{} is shorter than any closed shape of area 4 pi (2 sqrt 2 = 2.828427); raise it, or leave it out to start from the spheroid's length",
+                        v.get_ref()
+                    ),
+                ));
+            }
+        }
+        if guess.pole_slope_south.is_some() && scene.symmetry == Symmetry::Mirror {
+            let v = g.pole_slope_south.as_ref().expect("checked");
+            return Err(self.invalid(
+                self.line_of(v.span().start),
+                "guess.pole_slope_south",
+                "only a contour without mirror symmetry has a separate south pole slope: remove it or set shape.symmetry = \"none\"",
+            ));
+        }
+        Ok(guess)
+    }
+
+    /// `[solver]`: tolerance, segments, iterations, series order and pole offset.
+    pub(super) fn solver(
+        &self,
+        s: RawSolver,
+        scene: &Scene,
+        guess: &Guess,
+    ) -> Result<SolverSettings, ConfigError> {
+        let defaults = SolverSettings::default();
+        let solver = SolverSettings {
+            tolerance: self
+                .number("solver.tolerance", &s.tolerance, |x| {
+                    (!(1e-13..=1e-3).contains(&x)).then(|| {
+                        format!("{x} is outside [1e-13, 1e-3]: double precision cannot resolve a smaller residual, and a larger one is not a shape")
+                    })
+                })?
+                .unwrap_or(defaults.tolerance),
+            segments: self
+                .integer("solver.segments", &s.segments, |n| {
+                    (!(1..=MAX_SEGMENTS as i64).contains(&n))
+                        .then(|| format!("{n} must lie in 1..={MAX_SEGMENTS}"))
+                })?
+                .map(|n| n as usize),
+            max_iterations: self
+                .integer("solver.max_iterations", &s.max_iterations, |n| {
+                    (!(1..=10_000).contains(&n)).then(|| format!("{n} must lie in 1..=10000"))
+                })?
+                .map_or(defaults.max_iterations, |n| n as u64),
+            series_order: self
+                .integer("solver.series_order", &s.series_order, |n| {
+                    (n < 1 || n > MAX_SERIES_ORDER as i64 || n % 2 == 0).then(|| {
+                        format!("{n} must be one of 1, 3, 5, 7 (odd, at most {MAX_SERIES_ORDER}: the pole series of psi has odd powers of s only)")
+                    })
+                })?
+                .map_or(defaults.series_order, |n| n as usize),
+            pole_offset: self.number("solver.pole_offset", &s.pole_offset, |x| {
+                (x <= 0.0).then(|| format!("{x} must be positive (and at most 0.25 sqrt(2) / segments)"))
+            })?,
+        };
+        // Every closed shape of area 4 pi has L >= 2 sqrt 2, so the first shooting node lies at
+        // s >= sqrt(2) / segments; a fixed offset must stay well inside that first segment.
+        if let Some(s0) = solver.pole_offset {
+            let segments = solver.segments.unwrap_or_else(|| {
+                let (length, tension) = crate::guess::start_length_and_tension(scene, guess);
+                auto_segments(length, tension)
+            });
+            let bound = 0.125 * crate::conventions::MIN_LENGTH / segments as f64;
+            if s0 > bound {
+                let v = s.pole_offset.as_ref().expect("set");
+                let which = if s.segments.is_some() {
+                    format!("the first of {segments} segments")
+                } else {
+                    format!("the first of the {segments} segments chosen for this start's tension")
+                };
+                let fix = if s.segments.is_some() {
+                    "lower it or use fewer segments"
+                } else {
+                    "lower it, or set solver.segments to fewer"
+                };
+                return Err(self.invalid(
+                    self.line_of(v.span().start),
+                    "solver.pole_offset",
+                    format!(
+                        "{s0} reaches too far into {which}: it must be at most {bound:.4} (a quarter of the shortest possible first segment); {fix}",
+                    ),
+                ));
+            }
+        }
+        if solver.series_order == 1 && solver.pole_offset.is_none() {
+            return Err(self.invalid(
+                self.line_of_table("solver"),
+                "solver.series_order",
+                "a one-term series (psi = a s - (eta/2) s ln s) is accurate only very close to the pole: set solver.pole_offset explicitly (a few 1e-7 for a tolerance of 1e-10), or use series_order >= 3",
+            ));
+        }
+        Ok(solver)
+    }
+}
