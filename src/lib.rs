@@ -51,6 +51,8 @@
 //! ```
 
 pub mod config;
+pub mod contact;
+pub mod continuation;
 pub mod conventions;
 pub mod guess;
 pub mod integrate;

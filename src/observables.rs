@@ -45,6 +45,17 @@ pub struct Observables {
     /// For `symmetry = "none"`: the south chain's tension offset, zero at a solution (a
     /// diagnostic of the matching; see `shooting::Unknown::TensionSplit`).
     pub tension_split: Option<f64>,
+    /// The smallest distance of the meridian to itself or to the axis away from the poles
+    /// ([`crate::contact`]); for a convex shape the height.
+    pub min_gap: f64,
+    /// Whether `min_gap` is within the tolerance: the surface touches or passes through itself,
+    /// so the shape solves the equations but is no vesicle.
+    pub self_contact: bool,
+    /// The smallest meridional curvature `c1 = -psi_s` over the contour (from `s0` to
+    /// `L - s0`: with a pole force `c1` diverges like `(eta/2) ln s` at the poles).
+    pub c1_min: f64,
+    /// The largest `c1` over the contour.
+    pub c1_max: f64,
 }
 
 /// One point of the contour.
@@ -96,8 +107,9 @@ pub struct Shape {
     pub contour: Vec<ContourPoint>,
 }
 
-/// Observables and contour of a recorded shape.
-pub fn shape(recorded: &Recorded, symmetry: Symmetry) -> Shape {
+/// Observables and contour of a recorded shape; `tolerance` is the distance below which the
+/// meridian counts as touching itself.
+pub fn shape(recorded: &Recorded, symmetry: Symmetry, tolerance: f64) -> Shape {
     let point = &recorded.point;
     let ends: Vec<&State> = recorded
         .chains
@@ -146,6 +158,12 @@ pub fn shape(recorded: &Recorded, symmetry: Symmetry) -> Shape {
         .iter()
         .map(|c| c.truncation)
         .fold(0.0f64, f64::max);
+    let gap = crate::contact::gap(&contour, length, height);
+    let (c1_min, c1_max) = contour
+        .iter()
+        .fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), p| {
+            (lo.min(p.c1), hi.max(p.c1))
+        });
     Shape {
         observables: Observables {
             reduced_volume: reduced_volume(area, volume),
@@ -164,6 +182,10 @@ pub fn shape(recorded: &Recorded, symmetry: Symmetry) -> Shape {
             pole_truncation: truncation,
             pole_offset_south: south_chain,
             tension_split: south_chain.map(|_| point.tension_split),
+            min_gap: gap.distance,
+            self_contact: gap.distance <= tolerance,
+            c1_min,
+            c1_max,
         },
         contour,
     }
@@ -186,6 +208,9 @@ pub fn all_finite(shape: &Shape) -> bool {
         o.pole_offset,
         o.pole_truncation,
         o.eta,
+        o.min_gap,
+        o.c1_min,
+        o.c1_max,
     ]
     .iter()
     .chain(

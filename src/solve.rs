@@ -256,7 +256,7 @@ pub fn finish(
         .map_or(0, |r| r.chains.iter().map(|c| c.path.rhs_evaluations).sum());
     let shape = recorded
         .ok()
-        .map(|r| shape(&r, problem.layout.symmetry))
+        .map(|r| shape(&r, problem.layout.symmetry, run.solver.tolerance))
         .filter(all_finite);
     let mut status = SolveStatus::from(&outcome.stop);
     if status == SolveStatus::Converged {

@@ -11,6 +11,8 @@ use std::process::ExitCode;
 
 /// Exit code of a solve that did not converge.
 const NOT_CONVERGED: u8 = 1;
+/// Exit code of a solve that converged to a shape that touches itself.
+pub const SELF_CONTACT: u8 = 3;
 
 pub fn run(args: &SolveArgs) -> anyhow::Result<ExitCode> {
     let run = match &args.config {
@@ -66,6 +68,17 @@ pub fn run(args: &SolveArgs) -> anyhow::Result<ExitCode> {
         }
     }
     print(&text)?;
+    let shape = report.converged_shape().expect("converged");
+    if shape.observables.self_contact {
+        use std::io::Write;
+        let _ = writeln!(
+            std::io::stderr(),
+            "spindle: warning: the converged shape touches itself (min_gap = {:.3e}, within the tolerance {:.0e}): it solves the shape equations but is not a vesicle",
+            shape.observables.min_gap,
+            run.solver.tolerance
+        );
+        return Ok(ExitCode::from(SELF_CONTACT));
+    }
     Ok(ExitCode::SUCCESS)
 }
 
@@ -175,6 +188,12 @@ fn summary_text(report: &SolveReport, run: &Run, default: bool) -> String {
         "  {:<20} {:>18.3e}",
         "max |Hamiltonian|", o.hamiltonian_max
     );
+    let contact = if o.self_contact {
+        " (self-contact)"
+    } else {
+        ""
+    };
+    let _ = writeln!(s, "  {:<20} {:>18.3e}{contact}", "min gap", o.min_gap);
     let _ = writeln!(s, "  {:<20} {:>18.3e}", "pole offset s0", o.pole_offset);
     s
 }

@@ -356,6 +356,44 @@ impl ChainSpec<'_> {
     }
 }
 
+impl ChainSpec<'_> {
+    /// The dynamic state of the chain through `nodes` at each scaled arclength in `at`
+    /// (ascending, inside the chain's span): each integrated from the start of the segment that
+    /// holds it (the pole series or a node). On a converged chain these are the nodes of a finer
+    /// mesh of the same shape.
+    pub fn states_at(
+        &self,
+        nodes: &[[f64; idx::DYNAMIC]],
+        at: &[f64],
+    ) -> Result<Vec<[f64; idx::DYNAMIC]>, ChainError> {
+        let rule = self.offset_rule();
+        let (s0, pole, _) = pole_start_value(self.slope, self.params, &rule);
+        let m = self.breakpoints.len() - 1;
+        at.iter()
+            .map(|&t| {
+                let segment = self.breakpoints[1..m].partition_point(|b| *b <= t);
+                let (from, start) = if segment == 0 {
+                    (s0, pole)
+                } else {
+                    (
+                        self.length * self.breakpoints[segment],
+                        self.start_of(&nodes[segment - 1]),
+                    )
+                };
+                let to = self.length * t;
+                let end = if to > from {
+                    shoot(self.params, start, from, to, self.integrator)
+                        .map_err(|e| self.fail(segment, e))?
+                        .end
+                } else {
+                    start
+                };
+                Ok(std::array::from_fn(|c| end[c]))
+            })
+            .collect()
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -470,6 +508,38 @@ mod tests {
                 }
             }
         }
+    }
+
+    #[test]
+    fn states_between_the_nodes_are_those_of_the_chain() {
+        // On a marched chain (nodes closing it to integrator accuracy), the states at the
+        // breakpoints of a finer mesh are the finer chain's own marched nodes.
+        let mut coarse = Setup::from_config(PROLATE, 3);
+        let (nodes, failure) = coarse.spec().march();
+        assert!(failure.is_none());
+        coarse.nodes = nodes;
+        let mut fine = coarse.clone();
+        fine.breakpoints = (0..=7).map(|i| i as f64 / 14.0).collect();
+        let (fine_nodes, failure) = fine.spec().march();
+        assert!(failure.is_none());
+        let at: Vec<f64> = fine.breakpoints[1..7].to_vec();
+        let states = coarse.spec().states_at(&coarse.nodes, &at).unwrap();
+        assert_eq!(states.len(), fine_nodes.len());
+        let tol = coarse.integrator.rtol;
+        for (a, b) in states.iter().zip(&fine_nodes) {
+            for c in 0..idx::DYNAMIC {
+                assert!(
+                    (a[c] - b[c]).abs() < 20.0 * tol * (1.0 + b[c].abs()),
+                    "{a:?} vs {b:?}"
+                );
+            }
+        }
+        // A breakpoint of the coarse mesh itself is its node.
+        let at_node = coarse
+            .spec()
+            .states_at(&coarse.nodes, &[coarse.breakpoints[2]])
+            .unwrap();
+        assert_eq!(at_node[0], coarse.nodes[1]);
     }
 
     #[test]

@@ -23,7 +23,17 @@ pub struct Assembler<'a> {
 impl<'a> Assembler<'a> {
     /// An empty system for `layout` (`rows x dimension`), from evaluated `chains`.
     pub fn new(layout: &'a Layout, chains: &'a [Chain], with_jacobian: bool) -> Self {
-        let (rows, n) = (layout.rows(), layout.dimension());
+        Self::with_rows(layout, chains, layout.rows(), with_jacobian)
+    }
+
+    /// An empty system of `rows` rows over `layout`'s unknowns.
+    pub fn with_rows(
+        layout: &'a Layout,
+        chains: &'a [Chain],
+        rows: usize,
+        with_jacobian: bool,
+    ) -> Self {
+        let n = layout.dimension();
         Self {
             layout,
             chains,

@@ -203,25 +203,46 @@ impl Layout {
     /// parameter's fixed value released into one more unknown (`n x (n + 1)`). `None` if the
     /// scene does not fix `parameter`.
     pub fn with_parameter(scene: &Scene, segments: usize, parameter: Parameter) -> Option<Self> {
-        parameter.value_in(scene)?;
-        let mut layout = Layout::new(scene, segments);
+        Layout::new(scene, segments)
+            .released(parameter)
+            .map(|(layout, _)| layout)
+    }
+
+    /// This square layout with `parameter`'s fixed value released into one more unknown, the
+    /// last column, and the value of that unknown. `None` if the layout has a parameter already or does not
+    /// fix this one.
+    pub fn released(&self, parameter: Parameter) -> Option<(Self, f64)> {
+        if self.parameter.is_some() {
+            return None;
+        }
+        let mut layout = self.clone();
         let unknown = Unknown::of(parameter);
         let f = &mut layout.fixed;
-        match unknown {
-            Unknown::Eta => f.eta = None,
-            Unknown::Tension => f.tension = None,
-            Unknown::Pressure => f.pressure = None,
-            Unknown::Length => f.length = None,
-            Unknown::ReducedVolume => f.reduced_volume = None,
-            Unknown::Height => f.height = None,
-            Unknown::SpontaneousCurvature => f.c0 = None,
+        let slot = match unknown {
+            Unknown::Eta => &mut f.eta,
+            Unknown::Tension => &mut f.tension,
+            Unknown::Pressure => &mut f.pressure,
+            Unknown::Length => &mut f.length,
+            Unknown::ReducedVolume => &mut f.reduced_volume,
+            Unknown::Height => &mut f.height,
+            Unknown::SpontaneousCurvature => &mut f.c0,
             Unknown::PoleSlope | Unknown::PoleSlopeSouth | Unknown::TensionSplit => {
                 unreachable!("not a parameter")
             }
-        }
+        };
+        // For the force that is eta, the unknown that carries it (the same number).
+        let value = slot.take()?;
         layout.parameter = Some(unknown);
         debug_assert_eq!(layout.dimension(), layout.rows() + 1);
-        Some(layout)
+        Some((layout, value))
+    }
+
+    /// The same layout with `segments` segments per chain.
+    pub fn with_segments(&self, segments: usize) -> Self {
+        Self {
+            segments: segments.max(1),
+            ..self.clone()
+        }
     }
 
     /// Number of chains (1 for `mirror`, 2 for `none`).

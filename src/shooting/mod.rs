@@ -274,6 +274,38 @@ impl ShootingProblem {
         Ok(work)
     }
 
+    /// The dynamic states of chain `chain` of the shape at `x` at the scaled arclengths `at`
+    /// (ascending, within the chain), at the finest accuracy: the nodes of another mesh.
+    pub fn states_at(
+        &self,
+        x: &DVector<f64>,
+        chain: usize,
+        at: &[f64],
+    ) -> Result<Vec<[f64; idx::DYNAMIC]>, ShootingError> {
+        let point = self.check(x)?;
+        let south = point.south_params();
+        let specs = self.specs(&point, &south, &self.integrator);
+        Ok(specs[chain].states_at(&point.nodes[chain], at)?)
+    }
+
+    /// The same shape on a mesh of `segments` segments per chain: the problem (unit row
+    /// scales) and the unknown vector, its nodes integrated from the current ones.
+    pub fn refined(
+        &self,
+        x: &DVector<f64>,
+        segments: usize,
+    ) -> Result<(ShootingProblem, DVector<f64>), ShootingError> {
+        let layout = self.layout.with_segments(segments);
+        let at: Vec<f64> = (1..layout.segments).map(|i| layout.breakpoint(i)).collect();
+        let mut point = self.check(x)?;
+        point.nodes = (0..layout.chains())
+            .map(|chain| self.states_at(x, chain, &at))
+            .collect::<Result<_, _>>()?;
+        let problem = ShootingProblem::new(layout, self.offset, self.integrator);
+        let y = problem.layout.encode(&point);
+        Ok((problem, y))
+    }
+
     /// Integrates the shape at `x` once more at the finest accuracy, keeping every accepted
     /// step.
     pub fn record(&self, x: &DVector<f64>) -> Result<Recorded, ShootingError> {

@@ -70,14 +70,36 @@ pub fn assemble(
     a.add_constant(area_row, -1.0);
     for (k, &constraint) in layout.constraints.iter().enumerate() {
         let row = area_row + 1 + k;
-        match constraint {
-            Constraint::ReducedVolume => a.add_total(row, idx::VOLUME, halves / SPHERE_VOLUME),
-            // z decreases along each chain: the height is minus the sum of the drops.
-            Constraint::Height => a.add_total(row, idx::Z, -halves),
-        }
+        add_measure(&mut a, row, constraint, layout.symmetry);
         a.subtract_target(row, constraint, point.target(constraint));
     }
     (a.residual, a.jacobian)
+}
+
+/// Adds the shape's reduced volume or height (what a [`Constraint`] measures) to `row`.
+fn add_measure(a: &mut Assembler, row: usize, measure: Constraint, symmetry: Symmetry) {
+    // Quadratures: the mirror chain covers half the contour.
+    let halves = symmetry.copies();
+    match measure {
+        Constraint::ReducedVolume => a.add_total(row, idx::VOLUME, halves / SPHERE_VOLUME),
+        // z decreases along each chain: the height is minus the sum of the drops.
+        Constraint::Height => a.add_total(row, idx::Z, -halves),
+    }
+}
+
+/// The reduced volume or height of the shape at `point` from its integrated `chains`, and its
+/// gradient with respect to the unknown vector if the chains carry derivatives (a fold
+/// monitor along a branch: `d nu / ds = grad nu . tangent`).
+pub fn measure(
+    layout: &Layout,
+    chains: &[Chain],
+    measure: Constraint,
+    with_gradient: bool,
+) -> (f64, Option<DVector<f64>>) {
+    let mut a = Assembler::with_rows(layout, chains, 1, with_gradient);
+    add_measure(&mut a, 0, measure, layout.symmetry);
+    let gradient = a.jacobian.map(|j| j.row(0).transpose());
+    (a.residual[0], gradient)
 }
 
 /// `1 + max |y_c|` over the nodes and segment ends, per dynamic component.

@@ -1,0 +1,434 @@
+//! Self-contact: how close the meridian comes to itself, or to the axis away from the poles.
+//!
+//! A converged shape solves the equations whether or not its surface passes through itself:
+//! the shooting never looks at the shape as a whole, so a meridian can cross itself (a negative
+//! reduced volume is the extreme case), two dimpled poles can meet and pass, and a neck can
+//! close onto the axis. None of those is a vesicle. This module measures the **gap**, the
+//! smallest of
+//!
+//! * the distance of the meridian to the axis at an interior local minimum of `r` (a neck;
+//!   near the poles `r` falls to zero by construction and does not count), and
+//! * the distance between two parts of the meridian that face each other: the two poles (their
+//!   distance is the height: for a convex shape the only such pair, for a dimpled one where it
+//!   closes first), or a local minimum of `|p(s) - p(s')|` away from `s = s'` (a *double
+//!   normal*: the chord is perpendicular to the meridian at both ends); zero where the meridian
+//!   crosses itself.
+//!
+//! Between its samples (one per integration step, with the tangent `(cos psi, -sin psi)`) the
+//! meridian is taken as the cubic Hermite curve through them, so the gap is resolved far below
+//! the sample spacing. The search compares every pair of samples (`O(N^2)` distances, a fraction
+//! of a millisecond for the few hundred samples of a shape) and refines each discrete local
+//! minimum on the cubic pieces around it.
+
+use crate::observables::ContourPoint;
+use serde::Serialize;
+
+/// Where the gap of a shape is.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize)]
+#[serde(rename_all = "snake_case", tag = "kind")]
+pub enum GapKind {
+    /// A neck: the meridian's distance to the axis at an interior minimum of `r`, at `s`.
+    Axis {
+        /// Arclength of the neck.
+        s: f64,
+    },
+    /// Two parts of the meridian facing each other, at arclengths `s1 < s2`.
+    Itself {
+        /// The first arclength.
+        s1: f64,
+        /// The second arclength.
+        s2: f64,
+    },
+    /// Nothing found (a meridian of fewer than two samples).
+    None,
+}
+
+/// The gap of a shape.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize)]
+pub struct Gap {
+    /// The smallest distance found (infinite when there is none).
+    pub distance: f64,
+    /// Where.
+    pub at: GapKind,
+}
+
+/// A sample of the meridian: arclength, position and unit tangent.
+#[derive(Clone, Copy, Debug)]
+struct Node {
+    s: f64,
+    p: [f64; 2],
+    t: [f64; 2],
+}
+
+fn node(s: f64, r: f64, z: f64, psi: f64) -> Node {
+    Node {
+        s,
+        p: [r, z],
+        t: [psi.cos(), -psi.sin()],
+    }
+}
+
+/// The point at `u` in `[0, 1]` of the cubic Hermite piece from `a` to `b`.
+fn hermite(a: &Node, b: &Node, u: f64) -> [f64; 2] {
+    let h = b.s - a.s;
+    let (h00, h10, h01, h11) = (
+        (1.0 + 2.0 * u) * (1.0 - u).powi(2),
+        u * (1.0 - u).powi(2),
+        u * u * (3.0 - 2.0 * u),
+        u * u * (u - 1.0),
+    );
+    [0, 1].map(|c| h00 * a.p[c] + h10 * h * a.t[c] + h01 * b.p[c] + h11 * h * b.t[c])
+}
+
+fn distance(a: [f64; 2], b: [f64; 2]) -> f64 {
+    (a[0] - b[0]).hypot(a[1] - b[1])
+}
+
+/// The smallest of `f` over `[lo, hi]` by golden-section search (`f` unimodal there), and
+/// where.
+fn golden(f: impl Fn(f64) -> f64, lo: f64, hi: f64) -> (f64, f64) {
+    let g = 0.5 * (5f64.sqrt() - 1.0);
+    let (mut a, mut b) = (lo, hi);
+    let mut c = b - g * (b - a);
+    let mut d = a + g * (b - a);
+    let (mut fc, mut fd) = (f(c), f(d));
+    for _ in 0..60 {
+        if fc < fd {
+            b = d;
+            (d, fd) = (c, fc);
+            c = b - g * (b - a);
+            fc = f(c);
+        } else {
+            a = c;
+            (c, fc) = (d, fd);
+            d = a + g * (b - a);
+            fd = f(d);
+        }
+    }
+    let x = 0.5 * (a + b);
+    (f(x), x)
+}
+
+/// The meridian from pole to pole: the contour with the two poles added.
+fn meridian(contour: &[ContourPoint], length: f64, height: f64) -> Vec<Node> {
+    let mut nodes = Vec::with_capacity(contour.len() + 2);
+    nodes.push(node(0.0, 0.0, height, 0.0));
+    nodes.extend(contour.iter().map(|p| node(p.s, p.r, p.z, p.psi)));
+    nodes.push(node(length, 0.0, 0.0, std::f64::consts::PI));
+    nodes
+}
+
+/// A position on the meridian: piece `k` (from node `k` to `k + 1`) at `u`.
+fn at(nodes: &[Node], k: usize, u: f64) -> [f64; 2] {
+    hermite(&nodes[k], &nodes[k + 1], u)
+}
+
+fn arclength(nodes: &[Node], k: usize, u: f64) -> f64 {
+    nodes[k].s + u * (nodes[k + 1].s - nodes[k].s)
+}
+
+/// The neck gap: the smallest `r` at an interior local minimum.
+fn axis_gap(nodes: &[Node]) -> Gap {
+    let mut best = Gap {
+        distance: f64::INFINITY,
+        at: GapKind::None,
+    };
+    for i in 2..nodes.len().saturating_sub(2) {
+        let r = |k: usize| nodes[k].p[0];
+        if !(r(i) <= r(i - 1) && r(i) <= r(i + 1)) {
+            continue;
+        }
+        // The minimum lies on one of the two pieces around sample i.
+        for k in [i - 1, i] {
+            let (value, u) = golden(|u| at(nodes, k, u)[0], 0.0, 1.0);
+            if value < best.distance {
+                best = Gap {
+                    distance: value.max(0.0),
+                    at: GapKind::Axis {
+                        s: arclength(nodes, k, u),
+                    },
+                };
+            }
+        }
+    }
+    best
+}
+
+/// The gap between two facing parts: zero if two pieces cross; else the smallest of the two
+/// poles' distance (a double normal of every meridian: both tangents are horizontal, the chord
+/// vertical) and the discrete local minima of the sample distance that are double normals (the
+/// chord at most 60 degrees from perpendicular to both tangents, which rules out neighbours
+/// along the meridian, whose chord runs along it), each refined on the cubic pieces around it.
+fn facing_gap(nodes: &[Node]) -> Gap {
+    let n = nodes.len();
+    let (first, last) = (nodes[0], nodes[n - 1]);
+    let mut best = Gap {
+        distance: distance(first.p, last.p),
+        at: GapKind::Itself {
+            s1: first.s,
+            s2: last.s,
+        },
+    };
+    if n < 5 {
+        return best;
+    }
+    if let Some((a, b)) = crossing(nodes) {
+        return Gap {
+            distance: 0.0,
+            at: GapKind::Itself {
+                s1: nodes[a].s,
+                s2: nodes[b].s,
+            },
+        };
+    }
+    let d = |i: usize, j: usize| distance(nodes[i].p, nodes[j].p);
+    for i in 0..n {
+        for j in (i + 3)..n {
+            let here = d(i, j);
+            let lower_neighbour = (-1i64..=1).any(|di| {
+                (-1i64..=1).any(|dj| {
+                    let (a, b) = (i as i64 + di, j as i64 + dj);
+                    (di, dj) != (0, 0)
+                        && a >= 0
+                        && (b as usize) < n
+                        && b > a + 2
+                        && d(a as usize, b as usize) < here
+                })
+            });
+            if lower_neighbour || !facing(&nodes[i], &nodes[j]) {
+                continue;
+            }
+            let refined = refine(nodes, i, j);
+            if refined.distance < best.distance {
+                best = refined;
+            }
+        }
+    }
+    best
+}
+
+/// Whether the chord between two samples is within 60 degrees of perpendicular to both
+/// tangents.
+fn facing(a: &Node, b: &Node) -> bool {
+    let c = [b.p[0] - a.p[0], b.p[1] - a.p[1]];
+    let length = c[0].hypot(c[1]);
+    if length == 0.0 {
+        return true;
+    }
+    let along = |t: [f64; 2]| (c[0] * t[0] + c[1] * t[1]).abs() / length;
+    along(a.t) < 0.5 && along(b.t) < 0.5
+}
+
+/// The first two pieces, not neighbours, whose chords cross.
+fn crossing(nodes: &[Node]) -> Option<(usize, usize)> {
+    let n = nodes.len();
+    let boxes: Vec<[f64; 4]> = (0..n - 1)
+        .map(|k| {
+            let (p, q) = (nodes[k].p, nodes[k + 1].p);
+            [
+                p[0].min(q[0]),
+                p[0].max(q[0]),
+                p[1].min(q[1]),
+                p[1].max(q[1]),
+            ]
+        })
+        .collect();
+    for a in 0..n - 1 {
+        for b in (a + 2)..n - 1 {
+            let (x, y) = (boxes[a], boxes[b]);
+            let overlap = x[0] <= y[1] && y[0] <= x[1] && x[2] <= y[3] && y[2] <= x[3];
+            if overlap && crosses(nodes, a, b) {
+                return Some((a, b));
+            }
+        }
+    }
+    None
+}
+
+/// The smallest distance between the pieces around samples `i` and `j`.
+fn refine(nodes: &[Node], i: usize, j: usize) -> Gap {
+    let n = nodes.len();
+    let pieces = |c: usize| {
+        [c.saturating_sub(1), c]
+            .into_iter()
+            .filter(move |k| k + 1 < n)
+    };
+    let mut best = Gap {
+        distance: distance(nodes[i].p, nodes[j].p),
+        at: GapKind::Itself {
+            s1: nodes[i].s,
+            s2: nodes[j].s,
+        },
+    };
+    for a in pieces(i) {
+        for b in pieces(j) {
+            if b <= a + 1 {
+                continue;
+            }
+            let (mut u, mut v) = (0.5, 0.5);
+            let mut value = f64::INFINITY;
+            for _ in 0..20 {
+                let q = at(nodes, b, v);
+                (_, u) = golden(|x| distance(at(nodes, a, x), q), 0.0, 1.0);
+                let p = at(nodes, a, u);
+                let (dist, vv) = golden(|x| distance(p, at(nodes, b, x)), 0.0, 1.0);
+                v = vv;
+                if (value - dist).abs() <= 1e-15 * (1.0 + dist) {
+                    value = dist;
+                    break;
+                }
+                value = dist;
+            }
+            if value < best.distance {
+                best = Gap {
+                    distance: value,
+                    at: GapKind::Itself {
+                        s1: arclength(nodes, a, u),
+                        s2: arclength(nodes, b, v),
+                    },
+                };
+            }
+        }
+    }
+    best
+}
+
+/// Whether the straight chords of pieces `a` and `b` cross (the meridian passed through itself
+/// between those samples).
+fn crosses(nodes: &[Node], a: usize, b: usize) -> bool {
+    let (p, p2, q, q2) = (nodes[a].p, nodes[a + 1].p, nodes[b].p, nodes[b + 1].p);
+    let cross = |o: [f64; 2], x: [f64; 2], y: [f64; 2]| {
+        (x[0] - o[0]) * (y[1] - o[1]) - (x[1] - o[1]) * (y[0] - o[0])
+    };
+    let d1 = cross(q, q2, p);
+    let d2 = cross(q, q2, p2);
+    let d3 = cross(p, p2, q);
+    let d4 = cross(p, p2, q2);
+    d1 * d2 < 0.0 && d3 * d4 < 0.0
+}
+
+/// The gap of the shape with `contour` (north pole first), meridional `length` and `height`.
+pub fn gap(contour: &[ContourPoint], length: f64, height: f64) -> Gap {
+    let nodes = meridian(contour, length, height);
+    let (axis, facing) = (axis_gap(&nodes), facing_gap(&nodes));
+    if axis.distance <= facing.distance {
+        axis
+    } else {
+        facing
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use std::f64::consts::PI;
+
+    /// The meridian of tilt `psi(s)` over `[0, length]` (so `r_s = cos psi`, `z_s = -sin psi`,
+    /// the south pole at `z = 0`), integrated finely, sampled at `n - 1` interior points; and
+    /// the dense polyline for reference.
+    fn meridian_of(
+        psi: impl Fn(f64) -> f64,
+        length: f64,
+        n: usize,
+    ) -> (Vec<ContourPoint>, f64, Vec<[f64; 3]>) {
+        let fine = 20_000;
+        let h = length / fine as f64;
+        let mut dense = vec![[0.0, 0.0, 0.0]]; // (s, r, z - h0)
+        for k in 0..fine {
+            let s = k as f64 * h;
+            // Simpson on each step: exact enough for a test.
+            let (a, m, b) = (psi(s), psi(s + 0.5 * h), psi(s + h));
+            let dr = h / 6.0 * (a.cos() + 4.0 * m.cos() + b.cos());
+            let dz = -h / 6.0 * (a.sin() + 4.0 * m.sin() + b.sin());
+            let [_, r, z] = dense[k];
+            dense.push([s + h, r + dr, z + dz]);
+        }
+        let height = -dense[fine][2];
+        for p in &mut dense {
+            p[2] += height;
+        }
+        let contour = (1..n)
+            .map(|k| {
+                let index = k * fine / n;
+                let [s, r, z] = dense[index];
+                ContourPoint {
+                    s,
+                    r,
+                    z,
+                    psi: psi(s),
+                    psi_s: 0.0,
+                    gamma: 0.0,
+                    c1: 0.0,
+                    c2: 0.0,
+                    mean_curvature: 0.0,
+                }
+            })
+            .collect();
+        (contour, height, dense)
+    }
+
+    #[test]
+    fn a_sphere_has_only_its_poles_facing_each_other() {
+        // The unit sphere: no neck; its poles face each other across the diameter, 2 apart.
+        let (c, height, _) = meridian_of(|s| s, PI, 40);
+        assert!((height - 2.0).abs() < 1e-9);
+        let g = gap(&c, PI, height);
+        assert!((g.distance - 2.0).abs() < 1e-9, "{g:?}");
+        match g.at {
+            GapKind::Itself { s1, s2 } => assert!(s1 < 1e-6 && (s2 - PI).abs() < 1e-6),
+            other => panic!("{other:?}"),
+        }
+    }
+
+    #[test]
+    fn a_neck_is_its_distance_to_the_axis_resolved_between_samples() {
+        // psi = pi s / L - 0.4 sin(4 pi s / L): psi = pi/2 at s = L/2 with psi_s < 0 there, so
+        // r has an interior minimum, a neck, at the equator. Sampled at 40 points (a neck
+        // about as coarse as spindle's own steps), the gap is the neck radius of the dense
+        // curve to a small fraction of the sample spacing.
+        let length = 4.0;
+        let psi = |s: f64| PI * s / length - 0.4 * (4.0 * PI * s / length).sin();
+        let (c, height, dense) = meridian_of(psi, length, 40);
+        let g = gap(&c, length, height);
+        let neck = dense
+            .iter()
+            .filter(|p| (p[0] - 2.0).abs() < 0.5)
+            .map(|p| p[1])
+            .fold(f64::INFINITY, f64::min);
+        assert!(neck > 0.01, "the test shape has a real neck ({neck})");
+        match g.at {
+            GapKind::Axis { s } => assert!((s - 2.0).abs() < 1e-3, "{s}"),
+            other => panic!("{other:?}"),
+        }
+        assert!((g.distance - neck).abs() < 1e-5, "{} vs {neck}", g.distance);
+    }
+
+    #[test]
+    fn a_meridian_that_crosses_itself_has_no_gap() {
+        // The figure eight (2 + sin(2u)/2, sin u) for u in [-pi/2, 3pi/2] passes (2, 0) twice,
+        // at u = 0 and u = pi, crossing itself there.
+        let n = 81;
+        let us: Vec<f64> = (0..n)
+            .map(|k| -PI / 2.0 + 2.0 * PI * k as f64 / (n - 1) as f64)
+            .collect();
+        let mut s = 0.0;
+        let mut nodes: Vec<Node> = Vec::new();
+        for (k, &u) in us.iter().enumerate() {
+            let p = [2.0 + (2.0 * u).sin() / 2.0, u.sin()];
+            let d = [(2.0 * u).cos(), u.cos()];
+            let norm = d[0].hypot(d[1]);
+            if k > 0 {
+                s += distance(nodes[k - 1].p, p);
+            }
+            nodes.push(Node {
+                s,
+                p,
+                t: [d[0] / norm, d[1] / norm],
+            });
+        }
+        assert!(crossing(&nodes).is_some());
+        assert_eq!(facing_gap(&nodes).distance, 0.0);
+        // Half of it does not cross.
+        assert!(crossing(&nodes[..n / 2]).is_none());
+    }
+}

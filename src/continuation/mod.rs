@@ -1,0 +1,755 @@
+//! Pseudo-arclength continuation (Keller) of the shooting system in one parameter.
+//!
+//! A branch is the curve of solutions `F(x, lambda) = 0` of a scene whose fixed quantity (or
+//! spontaneous curvature) `lambda` is released into one more unknown
+//! ([`crate::shooting::Layout::released`]): `n` residual rows for `n + 1` unknowns
+//! `y = (x, lambda)`. From a point `y_k` with unit tangent `t_k` (the null vector of the
+//! `n x (n + 1)` Jacobian, [`predictor`]), a step of size `h`
+//!
+//! 1. **predicts** `y_k + h t_k`,
+//! 2. **corrects** it onto the branch with Newton on `F = 0` closed by the arclength condition
+//!    `<t_k, y - y_k> = h` ([`corrector`]), starting with chord steps on the Jacobian of `y_k`,
+//!    so that a fold in `lambda` is passed, not hit;
+//! 3. linearizes the new point once (its Jacobian gives the next tangent, oriented along
+//!    `t_k`, and the slopes of the watched quantities, [`fold`]); a step whose corrector fails,
+//!    or whose tangent turns by more than 60 degrees, is halved and tried again
+//!    ([`step`]); one halved below the minimum ends the branch.
+//!
+//! Between two points the branch is the cubic Hermite curve through them: it predicts the
+//! trial points of everything located in between, each corrected onto the branch:
+//! **stops** (the parameter equal to a given value, solved with the condition
+//! `lambda = value`), the **target**, **folds** (a sign change of `dq/ds` for the parameter,
+//! the reduced volume, the height or the force, located by [`fold::locate`]) and **self-contact**
+//! (when the caller's [`Observer::in_contact`] says the new point touches itself, bisected to
+//! the last point that does not). Every point goes to [`Observer::accepted`] in branch order as
+//! soon as it is known, and the outcome holds them all with the reason the branch ended.
+//!
+//! Under a growing tension the segments are refined on the way (when the run leaves them to
+//! spindle): once [`crate::run::auto_segments`] asks for more than the mesh has, the point is
+//! carried to a mesh a quarter finer than asked ([`ShootingProblem::refined`]).
+//!
+//! Nothing here prints, reads files or knows the command line.
+
+pub mod corrector;
+pub mod fold;
+pub mod predictor;
+pub mod step;
+
+use crate::root::Counts;
+use crate::run::{MAX_SEGMENTS, SolverSettings, auto_segments};
+use crate::scene::Parameter;
+use crate::shooting::{ShootingProblem, residual};
+use corrector::{Condition, correct};
+use fold::{Monitored, Reading};
+use nalgebra::{DMatrix, DVector};
+use predictor::{Hermite, Metric};
+use serde::Serialize;
+use std::ops::ControlFlow;
+use std::sync::Arc;
+use step::StepControl;
+
+/// The largest step by default, in the scaled pseudo-arclength ([`predictor::Metric`]).
+pub const DEFAULT_MAX_STEP: f64 = 0.1;
+/// The smallest step by default.
+pub const DEFAULT_MIN_STEP: f64 = 1e-6;
+/// The first step.
+pub const DEFAULT_INITIAL_STEP: f64 = 0.01;
+/// The cosine of the largest turn of the tangent over one step (60 degrees).
+const MIN_TURN_COSINE: f64 = 0.5;
+
+/// What a branch does.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Settings {
+    /// The parameter.
+    pub parameter: Parameter,
+    /// Stop once the parameter reaches this value (landing on it exactly).
+    pub target: Option<f64>,
+    /// Without a target: `+1` to start with the parameter increasing, `-1` decreasing.
+    pub direction: f64,
+    /// Values of the parameter to land on exactly, each time the branch crosses them.
+    pub stops: Vec<f64>,
+    /// Most steps.
+    pub max_points: usize,
+    /// Largest step.
+    pub max_step: f64,
+    /// Smallest step: a step halved below it ends the branch.
+    pub min_step: f64,
+    /// The first step.
+    pub initial_step: f64,
+    /// Newton iterations a corrector may take before its step is halved.
+    pub max_corrector_iterations: u64,
+}
+
+impl Settings {
+    /// A continuation in `parameter` towards `target`, with the default steps.
+    pub fn towards(parameter: Parameter, target: f64) -> Self {
+        Self {
+            parameter,
+            target: Some(target),
+            direction: 1.0,
+            stops: Vec::new(),
+            max_points: 2000,
+            max_step: DEFAULT_MAX_STEP,
+            min_step: DEFAULT_MIN_STEP,
+            initial_step: DEFAULT_INITIAL_STEP,
+            max_corrector_iterations: 10,
+        }
+    }
+}
+
+/// What a point of a branch is.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum PointKind {
+    /// The point the branch starts from.
+    Start,
+    /// A continuation step.
+    Step,
+    /// The parameter at a stop value.
+    Stop(f64),
+    /// A fold in a watched quantity.
+    Fold(Monitored),
+    /// The parameter at the target.
+    Target,
+    /// The last point before the shape touches itself.
+    Contact,
+}
+
+/// A point of a branch.
+#[derive(Clone, Debug)]
+pub struct BranchPoint {
+    /// What it is.
+    pub kind: PointKind,
+    /// Scaled pseudo-arclength from the start of the branch.
+    pub arclength: f64,
+    /// The parameter's value (for the force, `eta`).
+    pub parameter: f64,
+    /// The shooting problem it solves (its mesh and row scales), with the parameter released.
+    pub problem: Arc<ShootingProblem>,
+    /// The unknowns `(x, lambda)`.
+    pub unknowns: DVector<f64>,
+    /// The unit tangent.
+    pub tangent: DVector<f64>,
+    /// The watched quantities with their slopes.
+    pub readings: Vec<Reading>,
+    /// Corrector iterations that found it (0 for the start).
+    pub iterations: u64,
+}
+
+impl BranchPoint {
+    /// The unknowns of the square problem at this parameter value (the shape as a solve of
+    /// that scene would have it): `x` without `lambda`.
+    pub fn square_unknowns(&self) -> DVector<f64> {
+        self.unknowns.rows(0, self.unknowns.len() - 1).into_owned()
+    }
+
+    /// The reading of `quantity`, if it is watched.
+    pub fn reading(&self, quantity: Monitored) -> Option<&Reading> {
+        self.readings.iter().find(|r| r.quantity == quantity)
+    }
+}
+
+/// Why a branch ended.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum BranchStop {
+    /// The parameter reached the target.
+    Target,
+    /// A step was halved below the minimum.
+    MinStep,
+    /// The shape touched itself.
+    SelfContact,
+    /// The most steps were taken.
+    MaxPoints,
+    /// A point could not be solved (a stop value, a finer mesh, the start).
+    SolveFailed,
+    /// The observer asked to stop (an interrupt).
+    Interrupted,
+}
+
+impl BranchStop {
+    /// A short explanation for users.
+    pub fn describe(self) -> &'static str {
+        match self {
+            BranchStop::Target => "the parameter reached its target",
+            BranchStop::MinStep => "the step fell below its minimum",
+            BranchStop::SelfContact => "the shape touches itself",
+            BranchStop::MaxPoints => "the most points were computed",
+            BranchStop::SolveFailed => "a point could not be solved",
+            BranchStop::Interrupted => "interrupted",
+        }
+    }
+}
+
+/// A whole branch.
+#[derive(Clone, Debug)]
+pub struct BranchOutcome {
+    /// Every point, in branch order.
+    pub points: Vec<BranchPoint>,
+    /// Why it ended.
+    pub stop: BranchStop,
+    /// Details for the stops that need them.
+    pub message: Option<String>,
+    /// The evaluations made.
+    pub counts: Counts,
+}
+
+/// What the caller does with the points of a branch as they come.
+pub trait Observer {
+    /// Whether the shape at `point` touches itself (the branch ends before it does).
+    fn in_contact(&mut self, _point: &BranchPoint) -> bool {
+        false
+    }
+
+    /// Every point, in branch order, once it is final. `Break` ends the branch there
+    /// ([`BranchStop::Interrupted`]).
+    fn accepted(&mut self, _point: &BranchPoint) -> ControlFlow<()> {
+        ControlFlow::Continue(())
+    }
+}
+
+/// An observer that does nothing.
+pub struct Quiet;
+
+impl Observer for Quiet {}
+
+/// A point on the branch with everything the next step needs.
+#[derive(Clone, Debug)]
+struct Anchor {
+    /// The problem with this point's row scales.
+    problem: Arc<ShootingProblem>,
+    y: DVector<f64>,
+    /// `max |F|` with those scales.
+    residual: f64,
+    /// `dF/dy`, `n x (n + 1)`.
+    jacobian: DMatrix<f64>,
+    tangent: DVector<f64>,
+    metric: Metric,
+    readings: Vec<Reading>,
+    iterations: u64,
+    /// The corrector's residuals that found it.
+    residuals: Vec<f64>,
+}
+
+/// How a trial point is predicted.
+#[derive(Clone, Copy)]
+enum Prediction<'a> {
+    /// Along the tangent of the point it starts from.
+    Tangent,
+    /// On the curve through the step's two points.
+    Between(&'a Hermite),
+    /// On the curve through the previous step's two points, extended by the new step.
+    Beyond(&'a Hermite),
+}
+
+/// Something located between two points of a step.
+#[derive(Clone, Debug)]
+enum Event {
+    Stop(f64),
+    Target(f64),
+    Fold(Monitored, Box<Anchor>),
+}
+
+/// Continues the converged shape `x0` of the square problem `start` in `settings.parameter`.
+pub fn continue_branch<O: Observer>(
+    start: &ShootingProblem,
+    x0: &DVector<f64>,
+    settings: &Settings,
+    solver: &SolverSettings,
+    observer: &mut O,
+) -> BranchOutcome {
+    let mut walker = Walker {
+        settings,
+        solver,
+        watched: Vec::new(),
+        observer,
+        counts: Counts::default(),
+        points: Vec::new(),
+        arclength: 0.0,
+        sign: 1.0,
+    };
+    let Some((layout, lambda0)) = start.layout.released(settings.parameter) else {
+        return walker.finish(
+            BranchStop::SolveFailed,
+            Some(format!(
+                "the scene does not fix {}, so a branch cannot follow it",
+                settings.parameter
+            )),
+        );
+    };
+    walker.watched = fold::monitored(&layout, settings.parameter);
+    walker.sign = match settings.target {
+        Some(t) if t != lambda0 => (t - lambda0).signum(),
+        _ => settings.direction.signum(),
+    };
+    let mesh = ShootingProblem::new(layout, start.offset, start.integrator);
+    let y0 = x0.clone().insert_row(x0.len(), lambda0);
+    walker.walk(mesh, y0)
+}
+
+struct Walker<'a, O> {
+    settings: &'a Settings,
+    solver: &'a SolverSettings,
+    watched: Vec<Monitored>,
+    observer: &'a mut O,
+    counts: Counts,
+    points: Vec<BranchPoint>,
+    /// Pseudo-arclength of the current point.
+    arclength: f64,
+    /// The direction of the parameter at the start.
+    sign: f64,
+}
+
+impl<O: Observer> Walker<'_, O> {
+    fn finish(self, stop: BranchStop, message: Option<String>) -> BranchOutcome {
+        BranchOutcome {
+            points: self.points,
+            stop,
+            message,
+            counts: self.counts,
+        }
+    }
+
+    /// The point `y` on the mesh `mesh`, linearized: its row scales, Jacobian, tangent (along
+    /// `previous`, or along the branch's direction) and readings.
+    fn anchor(
+        &mut self,
+        mesh: &ShootingProblem,
+        y: DVector<f64>,
+        previous: Option<&DVector<f64>>,
+        iterations: u64,
+    ) -> Result<Anchor, String> {
+        let finest = mesh.integrator.rtol;
+        let integrated = mesh
+            .integrate(&y, finest, true)
+            .map_err(|e| e.to_string())?;
+        self.counts.linearizations += 1;
+        self.counts.work += integrated.rhs_evaluations;
+        let scales = residual::component_scales(&integrated.point, &integrated.chains);
+        let problem = mesh.clone().with_scales(scales);
+        let (f, jacobian) = problem.assemble(&integrated);
+        let mut jacobian = jacobian.expect("integrated with derivatives");
+        if problem.has_difference_columns() {
+            let e = problem
+                .evaluate(&y, finest, true)
+                .map_err(|e| e.to_string())?;
+            self.counts.linearizations += 1;
+            self.counts.work += e.rhs_evaluations;
+            jacobian = e.jacobian.expect("asked for");
+        }
+        let metric = Metric::at(&problem, &y);
+        let tangent = predictor::tangent(&jacobian, &metric, previous, self.sign)
+            .ok_or_else(|| "the branch has no tangent here (a branch point?)".to_string())?;
+        let readings = fold::read(
+            &problem.layout,
+            &y,
+            &integrated.chains,
+            &tangent,
+            &self.watched,
+        );
+        Ok(Anchor {
+            problem: Arc::new(problem),
+            residual: f.amax(),
+            y,
+            jacobian,
+            tangent,
+            metric,
+            readings,
+            iterations,
+            residuals: Vec::new(),
+        })
+    }
+
+    fn point(&self, anchor: &Anchor, kind: PointKind, sigma: f64) -> BranchPoint {
+        BranchPoint {
+            kind,
+            arclength: self.arclength + sigma,
+            parameter: anchor.y[anchor.y.len() - 1],
+            problem: anchor.problem.clone(),
+            unknowns: anchor.y.clone(),
+            tangent: anchor.tangent.clone(),
+            readings: anchor.readings.clone(),
+            iterations: anchor.iterations,
+        }
+    }
+
+    /// Hands a point to the observer and keeps it.
+    fn emit(&mut self, anchor: &Anchor, kind: PointKind, sigma: f64) -> ControlFlow<()> {
+        let point = self.point(anchor, kind, sigma);
+        let flow = self.observer.accepted(&point);
+        self.points.push(point);
+        flow
+    }
+
+    fn newton(&self) -> crate::root::NewtonSettings {
+        corrector::settings(self.solver.tolerance)
+    }
+
+    /// The point at pseudo-arclength `sigma` from `from` along its tangent, predicted by
+    /// `curve` (or the tangent itself).
+    fn at_arclength(
+        &mut self,
+        from: &Anchor,
+        sigma: f64,
+        curve: Prediction,
+    ) -> Result<Anchor, String> {
+        let condition = Condition::arclength(&from.y, &from.tangent, &from.metric, sigma);
+        let predictor = match curve {
+            Prediction::Between(c) => c.at(sigma),
+            Prediction::Beyond(c) => {
+                // The point of the extended curve that meets the arclength condition.
+                let row = from.metric.lower(&from.tangent);
+                let along = |u: f64| row.dot(&(c.at(u) - &from.y)) - sigma;
+                let (mut u0, mut u1) = (c.span(), c.span() + sigma);
+                let (mut f0, mut f1) = (along(u0), along(u1));
+                for _ in 0..8 {
+                    if f1.abs() <= 1e-14 || f1 == f0 {
+                        break;
+                    }
+                    let u2 = u1 - f1 * (u1 - u0) / (f1 - f0);
+                    (u0, f0) = (u1, f1);
+                    u1 = u2;
+                    f1 = along(u1);
+                }
+                c.at(u1)
+            }
+            Prediction::Tangent => &from.y + &from.tangent * sigma,
+        };
+        let corrected = correct(
+            &from.problem,
+            &condition,
+            predictor,
+            &from.jacobian,
+            self.newton(),
+            self.settings.max_corrector_iterations,
+        );
+        match corrected {
+            Ok(c) => {
+                self.counts += c.counts;
+                let mesh = from.problem.as_ref().clone();
+                let mut anchor = self.anchor(&mesh, c.y, Some(&from.tangent), c.iterations)?;
+                anchor.residuals = c.residuals;
+                let turn = from.metric.dot(&from.tangent, &anchor.tangent)
+                    / from.metric.norm(&anchor.tangent);
+                if turn < MIN_TURN_COSINE {
+                    return Err(format!(
+                        "the tangent turned by {:.0} degrees",
+                        turn.acos().to_degrees()
+                    ));
+                }
+                Ok(anchor)
+            }
+            Err(f) => {
+                self.counts += f.counts;
+                Err(f.reason)
+            }
+        }
+    }
+
+    /// The point where the parameter is `value`, between `from` and `to`, predicted by
+    /// `curve` at `sigma`.
+    fn land(
+        &mut self,
+        (from, to): (&Anchor, &Anchor),
+        curve: &Hermite,
+        sigma: f64,
+        value: f64,
+    ) -> Result<Anchor, String> {
+        let near = if sigma <= 0.5 * curve.span() {
+            from
+        } else {
+            to
+        };
+        let corrected = correct(
+            &near.problem,
+            &Condition::Value { value },
+            curve.at(sigma),
+            &near.jacobian,
+            self.newton(),
+            self.settings.max_corrector_iterations,
+        );
+        match corrected {
+            Ok(c) => {
+                self.counts += c.counts;
+                let mesh = near.problem.as_ref().clone();
+                self.anchor(&mesh, c.y, Some(&from.tangent), c.iterations)
+            }
+            Err(f) => {
+                self.counts += f.counts;
+                Err(format!(
+                    "{} = {value} could not be solved: {}",
+                    self.settings.parameter, f.reason
+                ))
+            }
+        }
+    }
+
+    /// The last point before the shape touches itself, between `from` (clear) and `to` (in
+    /// contact), by bisection in the pseudo-arclength to `1e-8` of the step.
+    fn last_clear(&mut self, from: &Anchor, h: f64) -> (Anchor, f64) {
+        let (mut lo, mut hi) = (0.0, h);
+        let mut clear: Option<(Anchor, f64)> = None;
+        while hi - lo > 1e-8 * h {
+            let mid = 0.5 * (lo + hi);
+            match self.at_arclength(from, mid, Prediction::Tangent) {
+                Ok(a) => {
+                    let point = self.point(&a, PointKind::Step, mid);
+                    if self.observer.in_contact(&point) {
+                        hi = mid;
+                    } else {
+                        lo = mid;
+                        clear = Some((a, mid));
+                    }
+                }
+                Err(_) => hi = mid,
+            }
+        }
+        clear.unwrap_or_else(|| (from.clone(), 0.0))
+    }
+
+    /// Everything the step from `from` to `to` (pseudo-arclength `h` along `curve`) crosses,
+    /// in branch order.
+    fn events(&mut self, from: &Anchor, to: &Anchor, curve: &Hermite) -> Vec<(f64, Event)> {
+        let h = curve.span();
+        let last = from.y.len() - 1;
+        let (a, b) = (from.y[last], to.y[last]);
+        let crossing = |v: f64| {
+            let crossed = (a - v) * (b - v) < 0.0 || (b == v && a != v);
+            crossed.then(|| {
+                curve
+                    .crossing(last, v)
+                    .unwrap_or_else(|| h * (v - a) / (b - a))
+            })
+        };
+        let mut events: Vec<(f64, Event)> = Vec::new();
+        for &v in &self.settings.stops {
+            if let Some(sigma) = crossing(v) {
+                events.push((sigma, Event::Stop(v)));
+            }
+        }
+        if let Some(t) = self.settings.target {
+            if let Some(sigma) = crossing(t) {
+                events.push((sigma, Event::Target(t)));
+            }
+        }
+        let noise = 1e3 * from.problem.integrator.rtol;
+        for quantity in fold::turning(&from.readings, &to.readings) {
+            let slope_of = |a: &Anchor| {
+                a.readings
+                    .iter()
+                    .find(|r| r.quantity == quantity)
+                    .map_or(0.0, |r| r.slope)
+            };
+            let mut trials: Vec<(f64, Anchor)> = Vec::new();
+            let located = fold::locate(
+                |sigma| {
+                    let anchor = self.at_arclength(from, sigma, Prediction::Between(curve))?;
+                    let slope = slope_of(&anchor);
+                    trials.push((sigma, anchor));
+                    Ok::<f64, String>(slope)
+                },
+                (slope_of(from), slope_of(to)),
+                h,
+                noise,
+            );
+            // A fold that cannot be located is still reported, at the better of its ends.
+            let (sigma, anchor) = match located {
+                Ok((sigma, _)) => match trials.into_iter().find(|(s, _)| *s == sigma) {
+                    Some(trial) => trial,
+                    None => (
+                        sigma,
+                        if sigma == 0.0 {
+                            from.clone()
+                        } else {
+                            to.clone()
+                        },
+                    ),
+                },
+                Err(_) => {
+                    if slope_of(from).abs() <= slope_of(to).abs() {
+                        (0.0, from.clone())
+                    } else {
+                        (h, to.clone())
+                    }
+                }
+            };
+            events.push((sigma, Event::Fold(quantity, Box::new(anchor))));
+        }
+        events.sort_by(|x, y| x.0.total_cmp(&y.0));
+        events
+    }
+
+    /// The number of segments the point needs, if more than its mesh has.
+    fn finer_mesh(&self, anchor: &Anchor) -> Option<usize> {
+        if self.solver.segments.is_some() {
+            return None;
+        }
+        let point = anchor.problem.layout.decode(&anchor.y);
+        let tension = point
+            .params
+            .sigma
+            .max(0.5 * point.params.eta * point.params.eta);
+        let wanted = auto_segments(point.length, tension);
+        let current = anchor.problem.layout.segments;
+        (wanted > current && current < MAX_SEGMENTS)
+            .then(|| (wanted + wanted.div_ceil(4)).min(MAX_SEGMENTS))
+    }
+
+    /// The point of `anchor` on a mesh of `segments` segments.
+    fn refine(&mut self, anchor: &Anchor, segments: usize) -> Result<Anchor, String> {
+        let (mesh, y) = anchor
+            .problem
+            .refined(&anchor.y, segments)
+            .map_err(|e| e.to_string())?;
+        // The tangent's scalar entries (and the parameter) orient the new one.
+        let old = &anchor.tangent;
+        let scalars = anchor.problem.layout.unknowns.len();
+        let mut reference = DVector::zeros(y.len());
+        reference
+            .rows_mut(0, scalars)
+            .copy_from(&old.rows(0, scalars));
+        reference[y.len() - 1] = old[old.len() - 1];
+        let mut refined = self.anchor(&mesh, y, Some(&reference), anchor.iterations)?;
+        if refined.residual > self.solver.tolerance {
+            let value = refined.y[refined.y.len() - 1];
+            let corrected = correct(
+                &refined.problem,
+                &Condition::Value { value },
+                refined.y.clone(),
+                &refined.jacobian,
+                self.newton(),
+                self.settings.max_corrector_iterations,
+            )
+            .map_err(|f| f.reason)?;
+            self.counts += corrected.counts;
+            let tangent = refined.tangent.clone();
+            refined = self.anchor(&mesh, corrected.y, Some(&tangent), anchor.iterations)?;
+        }
+        Ok(refined)
+    }
+
+    fn walk(mut self, mesh: ShootingProblem, y0: DVector<f64>) -> BranchOutcome {
+        let mut current = match self.anchor(&mesh, y0, None, 0) {
+            Ok(a) => a,
+            Err(e) => return self.finish(BranchStop::SolveFailed, Some(e)),
+        };
+        let lambda0 = current.y[current.y.len() - 1];
+        if self.emit(&current, PointKind::Start, 0.0).is_break() {
+            return self.finish(BranchStop::Interrupted, None);
+        }
+        for v in self.settings.stops.clone() {
+            if v == lambda0 && self.emit(&current, PointKind::Stop(v), 0.0).is_break() {
+                return self.finish(BranchStop::Interrupted, None);
+            }
+        }
+        if self.settings.target == Some(lambda0) {
+            let flow = self.emit(&current, PointKind::Target, 0.0);
+            let stop = if flow.is_break() {
+                BranchStop::Interrupted
+            } else {
+                BranchStop::Target
+            };
+            return self.finish(stop, None);
+        }
+        let s = self.settings;
+        let mut control = StepControl::new(s.initial_step, s.min_step, s.max_step);
+        let mut steps = 0;
+        // The curve of the last step, which predicts the next one.
+        let mut last_curve: Option<Hermite> = None;
+        loop {
+            if steps >= s.max_points {
+                return self.finish(BranchStop::MaxPoints, None);
+            }
+            let h = control.step;
+            let prediction = match &last_curve {
+                Some(c) if h <= 2.0 * c.span() => Prediction::Beyond(c),
+                _ => Prediction::Tangent,
+            };
+            let next = match self.at_arclength(&current, h, prediction) {
+                Ok(next) => next,
+                Err(e) => {
+                    last_curve = None;
+                    if !control.failed() {
+                        let message = format!(
+                            "at {} = {}: {e}",
+                            s.parameter,
+                            current.y[current.y.len() - 1]
+                        );
+                        return self.finish(BranchStop::MinStep, Some(message));
+                    }
+                    continue;
+                }
+            };
+            let history = next.residuals.clone();
+            let contact = {
+                let point = self.point(&next, PointKind::Step, h);
+                self.observer.in_contact(&point)
+            };
+            let (end, end_sigma) = if contact {
+                self.last_clear(&current, h)
+            } else {
+                (next, h)
+            };
+            let curve = Hermite::new(
+                &current.y,
+                &current.tangent,
+                &end.y,
+                &end.tangent,
+                &current.metric,
+            );
+            for (sigma, event) in self.events(&current, &end, &curve) {
+                let (anchor, kind) = match event {
+                    Event::Fold(quantity, anchor) => (*anchor, PointKind::Fold(quantity)),
+                    Event::Stop(v) | Event::Target(v) => {
+                        match self.land((&current, &end), &curve, sigma, v) {
+                            Ok(a) => {
+                                let target = matches!(event, Event::Target(_));
+                                (
+                                    a,
+                                    if target {
+                                        PointKind::Target
+                                    } else {
+                                        PointKind::Stop(v)
+                                    },
+                                )
+                            }
+                            Err(e) => return self.finish(BranchStop::SolveFailed, Some(e)),
+                        }
+                    }
+                };
+                if self.emit(&anchor, kind, sigma).is_break() {
+                    return self.finish(BranchStop::Interrupted, None);
+                }
+                if kind == PointKind::Target {
+                    return self.finish(BranchStop::Target, None);
+                }
+            }
+            let kind = if contact {
+                PointKind::Contact
+            } else {
+                PointKind::Step
+            };
+            if self.emit(&end, kind, end_sigma).is_break() {
+                return self.finish(BranchStop::Interrupted, None);
+            }
+            if contact {
+                return self.finish(BranchStop::SelfContact, None);
+            }
+            self.arclength += end_sigma;
+            steps += 1;
+            control.accepted(&history);
+            last_curve = Some(curve);
+            current = end;
+            if let Some(segments) = self.finer_mesh(&current) {
+                last_curve = None;
+                match self.refine(&current, segments) {
+                    Ok(refined) => current = refined,
+                    Err(e) => {
+                        let message = format!("{segments} segments: {e}");
+                        return self.finish(BranchStop::SolveFailed, Some(message));
+                    }
+                }
+            }
+        }
+    }
+}
