@@ -22,7 +22,7 @@
 //! lands.)
 
 use crate::model::idx;
-use crate::run::{Guess, PreviousShape, Profile, Sample};
+use crate::run::{Family, Guess, PreviousShape, Profile, Run, Sample};
 use crate::scene::{Quantity, Scene};
 use crate::shooting::{ChainSpec, Layout, Point};
 use std::f64::consts::PI;
@@ -263,8 +263,8 @@ fn gauss_legendre(lo: f64, hi: f64, f: impl Fn(f64) -> f64) -> f64 {
 /// A pole force puts the shape under tension even where the start's `Sigma` is small: a
 /// tether pulled by a force `F` has `Sigma = eta^2 / 2` (radius `1 / sqrt(2 Sigma)`,
 /// `F = 2 pi kappa sqrt(2 Sigma)`), so the larger of the two is returned.
-pub fn start_length_and_tension(scene: &Scene, guess: &Guess) -> (f64, f64) {
-    let (point, _) = scalars(scene, guess);
+pub fn start_length_and_tension(run: &Run) -> (f64, f64) {
+    let (point, _) = scalars(&run.scene, run.family, &run.guess);
     let tension = point.params.sigma.max(tether_tension(point.params.eta));
     (point.length, tension)
 }
@@ -275,13 +275,16 @@ fn tether_tension(eta: f64) -> f64 {
 }
 
 /// The scalars of the starting point (guess, fixed values, defaults) and the spheroid.
-fn scalars(scene: &Scene, guess: &Guess) -> (Point, Spheroid) {
+fn scalars(scene: &Scene, family: Family, guess: &Guess) -> (Point, Spheroid) {
     // Length and height grow with the aspect ratio over oblate and prolate spheroids alike;
-    // the reduced volume peaks at the sphere, and the prolate side is taken.
+    // the reduced volume peaks at the sphere, and the family's side is taken.
     let spheroid = if let Some(l) = scene.get(Quantity::Length).or(guess.length) {
         Spheroid::matching(Spheroid::length, l, 0.05, 20.0)
     } else if let Some(nu) = scene.get(Quantity::ReducedVolume) {
-        Spheroid::matching(|s| -s.reduced_volume(), -nu, 1.0, 20.0)
+        match family {
+            Family::Prolate => Spheroid::matching(|s| -s.reduced_volume(), -nu, 1.0, 20.0),
+            Family::Oblate => Spheroid::matching(Spheroid::reduced_volume, nu, 0.05, 1.0),
+        }
     } else if let Some(h) = scene.get(Quantity::Height) {
         Spheroid::matching(Spheroid::height, h, 0.05, 20.0)
     } else {
@@ -349,14 +352,14 @@ fn scalars(scene: &Scene, guess: &Guess) -> (Point, Spheroid) {
     (point, spheroid)
 }
 
-/// The Newton starting point for `scene` on `layout`.
+/// The Newton starting point for a run on `layout`.
 pub fn starting_point(
-    scene: &Scene,
-    guess: &Guess,
+    run: &Run,
     layout: &Layout,
     shooting: &crate::shooting::ShootingProblem,
 ) -> Point {
-    let (mut point, spheroid) = scalars(scene, guess);
+    let guess = &run.guess;
+    let (mut point, spheroid) = scalars(&run.scene, run.family, guess);
     let breakpoints: Vec<f64> = (0..=layout.segments)
         .map(|i| layout.breakpoint(i))
         .collect();

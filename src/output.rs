@@ -147,6 +147,7 @@ pub fn summary(report: &SolveReport, run: &Run) -> Value {
         "converged": report.converged(),
         "stop": report.status,
         "segments": report.segments,
+        "continuation_steps": report.continuation_steps,
         "residual": finite_or_null(report.residual),
         "iterations": report.iterations,
         "rhs_evaluations": report.rhs_evaluations,

@@ -98,6 +98,19 @@ pub enum Profile {
     Previous,
 }
 
+/// Which family of shapes a run follows from the sphere: it picks the spheroid Newton starts
+/// from, and for a free vesicle the family it reaches its reduced volume along
+/// ([`crate::solve`]).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Family {
+    /// Elongated along the axis: prolate, then peanut, then a tube.
+    #[default]
+    Prolate,
+    /// Flattened: oblate, then discocyte (dimpled poles).
+    Oblate,
+}
+
 /// The config's `[guess]`: optional starting values of the scalars.
 #[derive(Clone, Debug, Default, PartialEq, Serialize)]
 pub struct Guess {
@@ -173,6 +186,8 @@ pub struct PreviousShape {
 pub struct Run {
     /// What is fixed.
     pub scene: Scene,
+    /// The family of shapes to follow.
+    pub family: Family,
     /// Where Newton starts.
     pub guess: Guess,
     /// How hard it tries.
@@ -184,6 +199,7 @@ impl Run {
     pub fn new(scene: Scene) -> Self {
         Self {
             scene,
+            family: Family::default(),
             guess: Guess::default(),
             solver: SolverSettings::default(),
         }

@@ -6,14 +6,26 @@
 //! shape) can reuse them: [`prepare`] builds the layout, the problem and Newton's start (the
 //! one place that does), [`newton`] runs the root finder, [`finish`] records the shape and
 //! writes the report.
+//!
+//! # Free vesicles follow their family
+//! A free vesicle (`reduced_volume` and `force = 0` fixed) has many stationary shapes at one
+//! reduced volume, and the spheroid start finds the one of its [`Family`] only down to some
+//! reduced volume: below `0.58` the prolate start lands on a dumbbell with inverted poles, below
+//! `0.63` the oblate start fails. Without a `[guess]`, [`solve`] therefore solves at
+//! [`family_anchor`] (or directly at the target, above it) and reaches lower targets by
+//! continuation in the reduced volume along the family ([`crate::continuation`]), stopping
+//! where the family ends by self-contact (the oblate discocyte's poles meet at `nu = 0.5027`;
+//! the prolate thins into a tube and has no such end).
 
+use crate::continuation::{self, BranchPoint, BranchStop, Observer};
 use crate::guess::{start_length_and_tension, starting_point};
 use crate::observables::{Shape, all_finite, shape};
 use crate::root::{
     self, Counts, Equations, Linearization, NewtonOutcome, NewtonSettings, Start, StartJacobian,
     StopReason,
 };
-use crate::run::{MAX_SEGMENTS, Run};
+use crate::run::{Family, MAX_SEGMENTS, Run};
+use crate::scene::{Parameter, Quantity};
 use crate::shooting::{Layout, ShootingProblem, residual};
 use nalgebra::DVector;
 use serde::Serialize;
@@ -39,6 +51,9 @@ pub enum SolveStatus {
     /// Newton converged, but the shape could not be integrated again for output (or gave a
     /// non-finite number).
     RecordFailed,
+    /// The continuation along the family from its anchor did not reach the target (the family
+    /// ended by self-contact, or a step failed).
+    FamilyNotReached,
 }
 
 impl SolveStatus {
@@ -54,6 +69,9 @@ impl SolveStatus {
                 "the pole series is not accurate to the tolerance at the pole offset"
             }
             SolveStatus::RecordFailed => "the converged shape could not be integrated for output",
+            SolveStatus::FamilyNotReached => {
+                "the continuation along the family did not reach the reduced volume"
+            }
         }
     }
 }
@@ -78,6 +96,8 @@ pub struct SolveReport {
     pub status: SolveStatus,
     /// Shooting segments per chain.
     pub segments: usize,
+    /// Continuation steps along the family before the last solve (0 for a direct solve).
+    pub continuation_steps: usize,
     /// Newton iterations.
     pub iterations: u64,
     /// `max |F_i|` at the last iterate (infinite if the start could not be integrated).
@@ -161,9 +181,9 @@ pub fn newton_settings(run: &Run) -> NewtonSettings {
 /// is handed to Newton as its first linearization; a start that cannot be integrated keeps
 /// the scales of its nodes, and Newton reports why it failed.
 pub fn prepare(run: &Run) -> Prepared {
-    let (length, tension) = start_length_and_tension(&run.scene, &run.guess);
+    let (length, tension) = start_length_and_tension(run);
     let problem = problem_for(run, run.solver.segments_for(length, tension));
-    let start = starting_point(&run.scene, &run.guess, &problem.layout, &problem);
+    let start = starting_point(run, &problem.layout, &problem);
     let x = problem.layout.encode(&start);
     prepare_at(problem, x, newton_settings(run).coarsest)
 }
@@ -285,6 +305,7 @@ pub fn finish(
     SolveReport {
         status,
         segments: problem.layout.segments,
+        continuation_steps: 0,
         iterations: outcome.iterations,
         residual: outcome.residual,
         rhs_evaluations: counts.work + record_work,
@@ -302,8 +323,146 @@ pub fn finish(
 /// Solves one shape.
 pub fn solve(run: &Run) -> SolveReport {
     let started = Instant::now();
-    let prepared = prepare(run);
-    solve_prepared(run, &prepared, started)
+    match family_target(run) {
+        Some((anchor, target)) => along_family(run, anchor, target, started),
+        None => solve_prepared(run, &prepare(run), started),
+    }
+}
+
+/// The reduced volume down to which a free vesicle of `family` is solved directly from its
+/// spheroid. The spheroid start holds the prolate family down to `nu = 0.58` (at `0.575` it
+/// lands on a dumbbell with inverted poles) and the oblate one down to `0.63` (at `0.62` it
+/// fails); the anchors keep `0.02` above those (`tests/family.rs`).
+pub fn family_anchor(family: Family) -> f64 {
+    match family {
+        Family::Prolate => 0.60,
+        Family::Oblate => 0.65,
+    }
+}
+
+/// For a free vesicle below its family's anchor, started by spindle (no `[guess]`): the
+/// anchor and the target reduced volume.
+fn family_target(run: &Run) -> Option<(f64, f64)> {
+    let nu = run.scene.get(Quantity::ReducedVolume)?;
+    let free = run.scene.get(Quantity::Force) == Some(0.0);
+    let anchor = family_anchor(run.family);
+    (free && run.guess.is_default() && nu < anchor).then_some((anchor, nu))
+}
+
+/// Whether a branch point's shape touches itself, to the run's tolerance.
+pub struct ContactWatch {
+    /// Distances up to this count as contact.
+    pub tolerance: f64,
+}
+
+impl Observer for ContactWatch {
+    fn in_contact(&mut self, point: &BranchPoint) -> bool {
+        match point.problem.record(&point.unknowns) {
+            Ok(recorded) => {
+                let shape = shape(&recorded, point.problem.layout.symmetry, self.tolerance);
+                shape.observables.self_contact
+            }
+            Err(_) => false,
+        }
+    }
+}
+
+/// Solves a free vesicle at `anchor`, then follows its family in the reduced volume to
+/// `target`, and solves the target from the point landed there.
+fn along_family(run: &Run, anchor: f64, target: f64, started: Instant) -> SolveReport {
+    let parameter = Parameter::Fixed(Quantity::ReducedVolume);
+    let anchor_run = Run {
+        scene: run
+            .scene
+            .with(parameter, anchor)
+            .expect("a free scene at the anchor"),
+        ..run.clone()
+    };
+    let first = solve_prepared(&anchor_run, &prepare(&anchor_run), started);
+    if !first.converged() {
+        let hint = format!(
+            "the {} family's start at its anchor nu = {anchor} did not converge: {}",
+            family_name(run.family),
+            first.hint.as_deref().unwrap_or("no details")
+        );
+        return SolveReport {
+            status: SolveStatus::FamilyNotReached,
+            hint: Some(hint),
+            shape: None,
+            ..first
+        };
+    }
+    let problem = problem_for(&anchor_run, first.segments);
+    let settings = continuation::Settings::towards(parameter, target);
+    let mut watch = ContactWatch {
+        tolerance: run.solver.tolerance,
+    };
+    let branch = continuation::continue_branch(
+        &problem,
+        &first.unknowns,
+        &settings,
+        &run.solver,
+        &mut watch,
+    );
+    let steps = branch.points.len().saturating_sub(1);
+    let mut counts = branch.counts;
+    counts.work += first.rhs_evaluations;
+    counts.residuals += first.residual_evaluations;
+    counts.linearizations += first.jacobian_evaluations;
+    let landed = branch
+        .points
+        .last()
+        .filter(|_| branch.stop == BranchStop::Target);
+    let Some(point) = landed else {
+        let end = branch.points.last().map_or(anchor, |p| p.parameter);
+        let why = match branch.stop {
+            BranchStop::SelfContact => format!(
+                "the {} family ends by self-contact at nu = {end:.6}: it has no shape at nu = {target}",
+                family_name(run.family)
+            ),
+            other => format!(
+                "{} at nu = {end:.6}{}",
+                other.describe(),
+                branch
+                    .message
+                    .map(|m| format!(" ({m})"))
+                    .unwrap_or_default()
+            ),
+        };
+        return SolveReport {
+            status: SolveStatus::FamilyNotReached,
+            continuation_steps: steps,
+            rhs_evaluations: counts.work,
+            residual_evaluations: counts.residuals,
+            jacobian_evaluations: counts.linearizations,
+            wall_seconds: started.elapsed().as_secs_f64(),
+            hint: Some(format!(
+                "{why}; start elsewhere with [guess], or choose another shape.family"
+            )),
+            shape: None,
+            ..first
+        };
+    };
+    // The landed point is a solution of the target scene: Newton confirms it at once.
+    let problem = problem_for(run, point.problem.layout.segments);
+    let prepared = prepare_at(
+        problem,
+        point.square_unknowns(),
+        newton_settings(run).coarsest,
+    );
+    let outcome = newton(run, &prepared);
+    counts += prepared.counts;
+    counts += outcome.counts;
+    let mut report = finish(run, &prepared.problem, outcome, counts, started);
+    report.continuation_steps = steps;
+    report
+}
+
+fn family_name(family: Family) -> &'static str {
+    match family {
+        Family::Prolate => "prolate",
+        Family::Oblate => "oblate",
+    }
 }
 
 /// Solves from a prepared problem and start (a continuation predictor, a converged shape fed
@@ -336,7 +495,7 @@ fn hint(
         .map(|f| format!(" (last failure: {f})"))
         .unwrap_or_default();
     // More segments help a shape under tension (see `auto_segments`), not the others.
-    let (_, tension) = start_length_and_tension(&run.scene, &run.guess);
+    let (_, tension) = start_length_and_tension(run);
     let more_segments = if tension > 0.0 && segments < MAX_SEGMENTS {
         format!(
             ", or raise solver.segments (now {segments}; the start's tension {tension:.4} grows errors like exp({:.1} s))",
@@ -350,6 +509,8 @@ fn hint(
         SolveStatus::RecordFailed => {
             "lower solver.tolerance or change solver.segments, and report the config if it persists".into()
         }
+        // Its hint is written where it is detected.
+        SolveStatus::FamilyNotReached => String::new(),
         SolveStatus::StartFailed => format!(
             "{}; give [guess] values closer to a solution (pole_slope, tension, pressure, length), or another profile",
             failure.unwrap_or("no details")
@@ -419,7 +580,7 @@ mod tests {
     }
 
     fn run_layout(run: &Run) -> Layout {
-        let (length, tension) = start_length_and_tension(&run.scene, &run.guess);
+        let (length, tension) = start_length_and_tension(run);
         Layout::new(&run.scene, run.solver.segments_for(length, tension))
     }
 

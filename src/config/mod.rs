@@ -201,15 +201,19 @@ impl Checker<'_> {
     /// Checks every table in turn; each checker names its own fields.
     fn check(&self, raw: RawConfig) -> Result<Run, ConfigError> {
         let c0 = self.membrane(raw.membrane.unwrap_or_default())?;
-        let symmetry = self.shape(raw.shape.unwrap_or_default())?;
+        let (symmetry, family) = self.shape(raw.shape.unwrap_or_default())?;
         let scene = self.scene(raw.fixed, c0, symmetry)?;
         let guess = self.guess(raw.guess.unwrap_or_default(), &scene)?;
-        let solver = self.solver(raw.solver.unwrap_or_default(), &scene, &guess)?;
-        Ok(Run {
+        let raw_solver = raw.solver.unwrap_or_default();
+        let solver = self.solver(&raw_solver)?;
+        let run = Run {
             scene,
+            family,
             guess,
             solver,
-        })
+        };
+        self.pole_offset_fits(&raw_solver, &run)?;
+        Ok(run)
     }
 }
 

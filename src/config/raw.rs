@@ -52,6 +52,8 @@ pub struct RawFixed {
 pub struct RawShape {
     /// `"mirror"` or `"none"`.
     pub symmetry: Option<Spanned<String>>,
+    /// `"prolate"` or `"oblate"`.
+    pub family: Option<Spanned<String>>,
 }
 
 /// `[guess]`

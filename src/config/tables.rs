@@ -3,7 +3,9 @@
 
 use super::raw::{RawFixed, RawGuess, RawMembrane, RawShape, RawSolver};
 use super::{Checker, ConfigError, any};
-use crate::run::{Guess, MAX_SEGMENTS, PreviousShape, Profile, SolverSettings, auto_segments};
+use crate::run::{
+    Family, Guess, MAX_SEGMENTS, PreviousShape, Profile, Run, SolverSettings, auto_segments,
+};
 use crate::scene::{Quantity, Scene, SceneError, Symmetry};
 use crate::series::pole::MAX_SERIES_ORDER;
 use std::path::Path;
@@ -48,15 +50,23 @@ impl Checker<'_> {
         }
     }
 
-    /// `[shape]`: the symmetry (default mirror).
-    pub(super) fn shape(&self, shape: RawShape) -> Result<Symmetry, ConfigError> {
-        Ok(self
+    /// `[shape]`: the symmetry (default mirror) and the family (default prolate).
+    pub(super) fn shape(&self, shape: RawShape) -> Result<(Symmetry, Family), ConfigError> {
+        let symmetry = self
             .choice(
                 ("shape.symmetry", "symmetry"),
                 &shape.symmetry,
                 &[("mirror", Symmetry::Mirror), ("none", Symmetry::None)],
             )?
-            .unwrap_or(Symmetry::Mirror))
+            .unwrap_or(Symmetry::Mirror);
+        let family = self
+            .choice(
+                ("shape.family", "family"),
+                &shape.family,
+                &[("prolate", Family::Prolate), ("oblate", Family::Oblate)],
+            )?
+            .unwrap_or_default();
+        Ok((symmetry, family))
     }
 
     /// `[fixed]`: exactly two quantities, checked as a [`Scene`], each error at its line.
@@ -231,12 +241,7 @@ impl Checker<'_> {
     }
 
     /// `[solver]`: tolerance, segments, iterations, series order and pole offset.
-    pub(super) fn solver(
-        &self,
-        s: RawSolver,
-        scene: &Scene,
-        guess: &Guess,
-    ) -> Result<SolverSettings, ConfigError> {
+    pub(super) fn solver(&self, s: &RawSolver) -> Result<SolverSettings, ConfigError> {
         let defaults = SolverSettings::default();
         let solver = SolverSettings {
             tolerance: self
@@ -268,35 +273,6 @@ impl Checker<'_> {
                 (x <= 0.0).then(|| format!("{x} must be positive (and at most 0.25 sqrt(2) / segments)"))
             })?,
         };
-        // Every closed shape of area 4 pi has L >= 2 sqrt 2, so the first shooting node lies at
-        // s >= sqrt(2) / segments; a fixed offset must stay well inside that first segment.
-        if let Some(s0) = solver.pole_offset {
-            let segments = solver.segments.unwrap_or_else(|| {
-                let (length, tension) = crate::guess::start_length_and_tension(scene, guess);
-                auto_segments(length, tension)
-            });
-            let bound = 0.125 * crate::conventions::MIN_LENGTH / segments as f64;
-            if s0 > bound {
-                let v = s.pole_offset.as_ref().expect("set");
-                let which = if s.segments.is_some() {
-                    format!("the first of {segments} segments")
-                } else {
-                    format!("the first of the {segments} segments chosen for this start's tension")
-                };
-                let fix = if s.segments.is_some() {
-                    "lower it or use fewer segments"
-                } else {
-                    "lower it, or set solver.segments to fewer"
-                };
-                return Err(self.invalid(
-                    self.line_of(v.span().start),
-                    "solver.pole_offset",
-                    format!(
-                        "{s0} reaches too far into {which}: it must be at most {bound:.4} (a quarter of the shortest possible first segment); {fix}",
-                    ),
-                ));
-            }
-        }
         if solver.series_order == 1 && solver.pole_offset.is_none() {
             return Err(self.invalid(
                 self.line_of_table("solver"),
@@ -305,5 +281,41 @@ impl Checker<'_> {
             ));
         }
         Ok(solver)
+    }
+
+    /// A fixed pole offset must stay well inside the first segment of the run's start.
+    pub(super) fn pole_offset_fits(&self, s: &RawSolver, run: &Run) -> Result<(), ConfigError> {
+        let Some(s0) = run.solver.pole_offset else {
+            return Ok(());
+        };
+        // Every closed shape of area 4 pi has L >= 2 sqrt 2, so the first shooting node lies at
+        // s >= sqrt(2) / segments; a fixed offset must stay well inside that first segment.
+        let segments = run.solver.segments.unwrap_or_else(|| {
+            let (length, tension) = crate::guess::start_length_and_tension(run);
+            auto_segments(length, tension)
+        });
+        let bound = 0.125 * crate::conventions::MIN_LENGTH / segments as f64;
+        if s0 <= bound {
+            return Ok(());
+        }
+        let v = s.pole_offset.as_ref().expect("set");
+        let (which, fix) = if s.segments.is_some() {
+            (
+                format!("the first of {segments} segments"),
+                "lower it or use fewer segments",
+            )
+        } else {
+            (
+                format!("the first of the {segments} segments chosen for this start's tension"),
+                "lower it, or set solver.segments to fewer",
+            )
+        };
+        Err(self.invalid(
+            self.line_of(v.span().start),
+            "solver.pole_offset",
+            format!(
+                "{s0} reaches too far into {which}: it must be at most {bound:.4} (a quarter of the shortest possible first segment); {fix}",
+            ),
+        ))
     }
 }

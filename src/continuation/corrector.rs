@@ -164,18 +164,6 @@ pub fn correct(
         jacobian: Some(StartJacobian::Nearby(condition.border(jacobian))),
     };
     let outcome = root::solve(&closed, start, settings, max_iterations);
-    if std::env::var("DEBUG_CORRECTOR").is_ok() {
-        eprintln!(
-            "corrector {:?} lin={} {:?}",
-            outcome.stop,
-            outcome.counts.linearizations,
-            outcome
-                .residual_history
-                .iter()
-                .map(|r| format!("{r:.1e}"))
-                .collect::<Vec<_>>()
-        );
-    }
     if outcome.converged() {
         Ok(Corrected {
             y: outcome.x,

@@ -419,7 +419,7 @@ mod tests {
             let run = crate::config::parse(toml, "test").unwrap_or_else(|e| panic!("{e}"));
             let problem = crate::solve::problem_for(&run, segments);
             let layout = problem.layout.clone();
-            let point = crate::guess::starting_point(&run.scene, &run.guess, &layout, &problem);
+            let point = crate::guess::starting_point(&run, &layout, &problem);
             Setup {
                 slope: point.slope,
                 params: point.params,
