@@ -92,7 +92,7 @@ fn golden(f: impl Fn(f64) -> f64, lo: f64, hi: f64) -> (f64, f64) {
     let mut c = b - g * (b - a);
     let mut d = a + g * (b - a);
     let (mut fc, mut fd) = (f(c), f(d));
-    for _ in 0..60 {
+    for _ in 0..40 {
         if fc < fd {
             b = d;
             (d, fd) = (c, fc);
@@ -154,11 +154,23 @@ fn axis_gap(nodes: &[Node]) -> Gap {
     best
 }
 
+/// The most samples the search compares pairwise; longer meridians are decimated for the
+/// search and refined at full resolution around what it finds.
+const SEARCH_SAMPLES: usize = 128;
+
+fn distance2(a: [f64; 2], b: [f64; 2]) -> f64 {
+    (a[0] - b[0]).powi(2) + (a[1] - b[1]).powi(2)
+}
+
 /// The gap between two facing parts: zero if two pieces cross; else the smallest of the two
 /// poles' distance (a double normal of every meridian: both tangents are horizontal, the chord
 /// vertical) and the discrete local minima of the sample distance that are double normals (the
 /// chord at most 60 degrees from perpendicular to both tangents, which rules out neighbours
 /// along the meridian, whose chord runs along it), each refined on the cubic pieces around it.
+///
+/// The pairwise search runs on every `stride`-th sample (at most [`SEARCH_SAMPLES`] of them);
+/// a crossing or minimum found there is looked for again among the full-resolution samples
+/// within a stride of it.
 fn facing_gap(nodes: &[Node]) -> Gap {
     let n = nodes.len();
     let (first, last) = (nodes[0], nodes[n - 1]);
@@ -172,33 +184,66 @@ fn facing_gap(nodes: &[Node]) -> Gap {
     if n < 5 {
         return best;
     }
-    if let Some((a, b)) = crossing(nodes) {
-        return Gap {
-            distance: 0.0,
-            at: GapKind::Itself {
-                s1: nodes[a].s,
-                s2: nodes[b].s,
-            },
-        };
+    let stride = n.div_ceil(SEARCH_SAMPLES);
+    let mut coarse: Vec<usize> = (0..n).step_by(stride).collect();
+    if coarse.last() != Some(&(n - 1)) {
+        coarse.push(n - 1);
     }
-    let d = |i: usize, j: usize| distance(nodes[i].p, nodes[j].p);
-    for i in 0..n {
-        for j in (i + 3)..n {
-            let here = d(i, j);
+    let c = coarse.len();
+    let window = |k: usize| {
+        let lo = coarse[k.saturating_sub(1)];
+        let hi = coarse[(k + 1).min(c - 1)];
+        lo..hi
+    };
+    // Crossings of coarse chords, confirmed among the fine pieces they cover.
+    let sampled: Vec<Node> = coarse.iter().map(|&i| nodes[i]).collect();
+    for (a, b) in crossings(&sampled) {
+        for fa in window(a).chain([coarse[a]]) {
+            for fb in window(b).chain([coarse[b]]) {
+                if fb >= fa + 2 && fb + 1 < n && fa + 1 < n && crosses(nodes, fa, fb) {
+                    return Gap {
+                        distance: 0.0,
+                        at: GapKind::Itself {
+                            s1: nodes[fa].s,
+                            s2: nodes[fb].s,
+                        },
+                    };
+                }
+            }
+        }
+    }
+    let d2 = |i: usize, j: usize| distance2(sampled[i].p, sampled[j].p);
+    for i in 0..c {
+        for j in (i + 3)..c {
+            let here = d2(i, j);
+            // A minimum along the row first (cheap), then against every valid neighbour.
+            if (j + 1 < c && d2(i, j + 1) < here) || (j > i + 3 && d2(i, j - 1) < here) {
+                continue;
+            }
             let lower_neighbour = (-1i64..=1).any(|di| {
                 (-1i64..=1).any(|dj| {
                     let (a, b) = (i as i64 + di, j as i64 + dj);
                     (di, dj) != (0, 0)
                         && a >= 0
-                        && (b as usize) < n
+                        && (b as usize) < c
                         && b > a + 2
-                        && d(a as usize, b as usize) < here
+                        && d2(a as usize, b as usize) < here
                 })
             });
-            if lower_neighbour || !facing(&nodes[i], &nodes[j]) {
+            if lower_neighbour || !facing(&sampled[i], &sampled[j]) {
                 continue;
             }
-            let refined = refine(nodes, i, j);
+            // The closest full-resolution pair near the coarse one, refined on its pieces.
+            let (mut fi, mut fj, mut closest) = (coarse[i], coarse[j], f64::INFINITY);
+            for a in window(i).chain([coarse[i]]) {
+                for b in window(j).chain([coarse[j]]) {
+                    let d = distance2(nodes[a].p, nodes[b].p);
+                    if b >= a + 3 && d < closest {
+                        (fi, fj, closest) = (a, b, d);
+                    }
+                }
+            }
+            let refined = refine(nodes, fi, fj);
             if refined.distance < best.distance {
                 best = refined;
             }
@@ -219,8 +264,8 @@ fn facing(a: &Node, b: &Node) -> bool {
     along(a.t) < 0.5 && along(b.t) < 0.5
 }
 
-/// The first two pieces, not neighbours, whose chords cross.
-fn crossing(nodes: &[Node]) -> Option<(usize, usize)> {
+/// Every two pieces, not neighbours, whose chords cross.
+fn crossings(nodes: &[Node]) -> Vec<(usize, usize)> {
     let n = nodes.len();
     let boxes: Vec<[f64; 4]> = (0..n - 1)
         .map(|k| {
@@ -233,16 +278,17 @@ fn crossing(nodes: &[Node]) -> Option<(usize, usize)> {
             ]
         })
         .collect();
+    let mut found = Vec::new();
     for a in 0..n - 1 {
         for b in (a + 2)..n - 1 {
             let (x, y) = (boxes[a], boxes[b]);
             let overlap = x[0] <= y[1] && y[0] <= x[1] && x[2] <= y[3] && y[2] <= x[3];
             if overlap && crosses(nodes, a, b) {
-                return Some((a, b));
+                found.push((a, b));
             }
         }
     }
-    None
+    found
 }
 
 /// The smallest distance between the pieces around samples `i` and `j`.
@@ -403,17 +449,13 @@ mod tests {
         assert!((g.distance - neck).abs() < 1e-5, "{} vs {neck}", g.distance);
     }
 
-    #[test]
-    fn a_meridian_that_crosses_itself_has_no_gap() {
-        // The figure eight (2 + sin(2u)/2, sin u) for u in [-pi/2, 3pi/2] passes (2, 0) twice,
-        // at u = 0 and u = pi, crossing itself there.
-        let n = 81;
-        let us: Vec<f64> = (0..n)
-            .map(|k| -PI / 2.0 + 2.0 * PI * k as f64 / (n - 1) as f64)
-            .collect();
+    /// The figure eight `(2 + sin(2u)/2, sin u)` for `u` in `[-pi/2, 3pi/2]` in `n` samples:
+    /// it passes `(2, 0)` twice, at `u = 0` and `u = pi`, crossing itself there.
+    fn figure_eight(n: usize) -> Vec<Node> {
         let mut s = 0.0;
         let mut nodes: Vec<Node> = Vec::new();
-        for (k, &u) in us.iter().enumerate() {
+        for k in 0..n {
+            let u = -PI / 2.0 + 2.0 * PI * k as f64 / (n - 1) as f64;
             let p = [2.0 + (2.0 * u).sin() / 2.0, u.sin()];
             let d = [(2.0 * u).cos(), u.cos()];
             let norm = d[0].hypot(d[1]);
@@ -426,9 +468,20 @@ mod tests {
                 t: [d[0] / norm, d[1] / norm],
             });
         }
-        assert!(crossing(&nodes).is_some());
-        assert_eq!(facing_gap(&nodes).distance, 0.0);
-        // Half of it does not cross.
-        assert!(crossing(&nodes[..n / 2]).is_none());
+        nodes
+    }
+
+    #[test]
+    fn a_meridian_that_crosses_itself_has_no_gap() {
+        // Searched at full resolution (81 samples) and decimated (801 samples, every seventh
+        // compared pairwise, the crossing confirmed among the fine pieces).
+        for n in [81, 801] {
+            let nodes = figure_eight(n);
+            assert!(!crossings(&nodes).is_empty());
+            assert_eq!(facing_gap(&nodes).distance, 0.0, "{n} samples");
+            // Half of it does not cross.
+            assert!(crossings(&nodes[..n / 2]).is_empty());
+            assert!(facing_gap(&nodes[..n / 2]).distance > 0.0);
+        }
     }
 }
