@@ -21,7 +21,7 @@ pub fn run(args: &SolveArgs) -> anyhow::Result<ExitCode> {
     };
     // A bad --out is refused before the solve, not after it.
     let prepared = match &args.out {
-        Some(dir) => output::prepare(dir)?,
+        Some(dir) => output::prepare(dir, &output::SOLVE_FILES)?,
         None => output::Prepared::default(),
     };
     let report = solve(&run);
@@ -61,9 +61,8 @@ pub fn run(args: &SolveArgs) -> anyhow::Result<ExitCode> {
         }
         if !args.json {
             text += &format!(
-                "wrote {}/summary.json and {}/contour.csv\n",
+                "wrote {}/summary.json, contour.csv and shape.svg\n",
                 dir.display(),
-                dir.display()
             );
         }
     }

@@ -1,7 +1,9 @@
-//! Everything a run writes: the JSON summary (also printed by `spindle solve --json`) and the
-//! contour CSV. Files are written whole or not at all: each goes to a temporary name in the
-//! target directory and is renamed into place once both are complete, and nothing is written
-//! for a solve that did not converge.
+//! Everything a run writes: the JSON summary (also printed by `spindle solve --json`), the
+//! contour CSV and the figures ([`plot`]). Files are written whole or not at all: each goes
+//! to a temporary name in the target directory and is renamed into place once all are
+//! complete, and nothing is written for a solve that did not converge.
+
+pub mod plot;
 
 use crate::observables::Shape;
 use crate::run::{PreviousShape, Run, Sample};
@@ -195,11 +197,14 @@ pub fn contour_csv(shape: &Shape) -> String {
     out
 }
 
-/// Makes sure `write` can put its files into `dir`: creates it if missing, refuses a path
-/// that is a file or a directory that holds a directory under an output file's name, and
-/// checks that a file can be created in it. The CLI calls it before solving, so a bad
-/// `--out` costs no solve. Returns what it created, for [`Prepared::undo`].
-pub fn prepare(dir: &Path) -> Result<Prepared, OutputError> {
+/// The files `spindle solve --out` writes.
+pub const SOLVE_FILES: [&str; 3] = ["contour.csv", "summary.json", "shape.svg"];
+
+/// Makes sure [`write_files`] can put the files `names` into `dir`: creates it if missing,
+/// refuses a path that is a file or a directory that holds a directory under an output file's
+/// name, and checks that a file can be created in it. The CLI calls it before solving, so a
+/// bad `--out` costs no solve. Returns what it created, for [`Prepared::undo`].
+pub fn prepare(dir: &Path, names: &[&str]) -> Result<Prepared, OutputError> {
     if dir.exists() && !dir.is_dir() {
         return Err(OutputError::NotADirectory(dir.to_path_buf()));
     }
@@ -218,7 +223,7 @@ pub fn prepare(dir: &Path) -> Result<Prepared, OutputError> {
         prepared.undo();
         return Err(io(dir)(e));
     }
-    for name in ["contour.csv", "summary.json"] {
+    for name in names {
         let target = dir.join(name);
         if target.is_dir() {
             return Err(OutputError::InTheWay(target));
@@ -261,27 +266,75 @@ impl Prepared {
     }
 }
 
-/// Writes `summary.json` and `contour.csv` into `dir` (created if missing), or nothing.
-///
-/// Both files are staged under temporary names first. Existing targets are then kept under a
-/// second name, the staged files renamed over them (atomically), and the second names
-/// removed; if any step fails, what was done is undone (old files restored, staged ones
-/// removed), so `dir` holds either the old pair or the new pair. A crash between the two
-/// renames can leave a new contour beside an old summary, never a missing or partial file.
+/// Writes `summary.json`, `contour.csv` and `shape.svg` of a converged solve into `dir`
+/// (created if missing), or nothing; see [`write_files`].
 pub fn write(dir: &Path, report: &SolveReport, run: &Run) -> Result<(), OutputError> {
     let shape = report.converged_shape().ok_or(OutputError::NotConverged)?;
+    let summary = serde_json::to_string_pretty(&summary(report, run)).expect("serialisable") + "\n";
+    let files = [
+        ("contour.csv".to_string(), contour_csv(shape)),
+        ("summary.json".to_string(), summary),
+        (
+            "shape.svg".to_string(),
+            plot::shape_svg(shape, &describe_scene(run)),
+        ),
+    ];
+    write_files(dir, &files)
+}
+
+/// A one-line description of a run's scene, for figure titles.
+pub fn describe_scene(run: &Run) -> String {
+    let fixed: Vec<String> = run
+        .scene
+        .fixed()
+        .iter()
+        .map(|(q, v)| format!("{q} = {v}"))
+        .collect();
+    let c0 = if run.scene.c0 == 0.0 {
+        String::new()
+    } else {
+        format!(", C0 = {}", run.scene.c0)
+    };
+    format!("{}{c0}", fixed.join(", "))
+}
+
+/// Writes `files` (names relative to `dir`, in subdirectories too) into `dir` (created if
+/// missing), all or nothing.
+///
+/// Every file is staged under a temporary name first. Existing targets are then kept under a
+/// second name, the staged files renamed over them (atomically), and the second names
+/// removed; if any step fails, what was done is undone (old files restored, staged ones
+/// removed), so `dir` holds either the old set or the new set. A crash between two renames can
+/// leave new files beside old ones, never a missing or partial file.
+pub fn write_files(dir: &Path, files: &[(String, String)]) -> Result<(), OutputError> {
     let io = |path: &Path| {
         let path = path.to_path_buf();
         move |source| OutputError::Io { path, source }
     };
-    let prepared = prepare(dir)?;
-    let summary = serde_json::to_string_pretty(&summary(report, run)).expect("serialisable") + "\n";
-    let files = [
-        ("contour.csv", contour_csv(shape)),
-        ("summary.json", summary),
-    ];
+    let names: Vec<&str> = files.iter().map(|(n, _)| n.as_str()).collect();
+    let mut prepared = prepare(dir, &names)?;
+    // Subdirectories the files go into, made like the directory itself (and undone with it).
+    for name in &names {
+        if let Some(parent) = Path::new(name)
+            .parent()
+            .filter(|p| !p.as_os_str().is_empty())
+        {
+            let sub = dir.join(parent);
+            let made: Vec<PathBuf> = sub
+                .ancestors()
+                .take_while(|a| *a != dir && !a.exists())
+                .map(Path::to_path_buf)
+                .collect();
+            if let Err(e) = std::fs::create_dir_all(&sub) {
+                prepared.created.splice(0..0, made);
+                prepared.undo();
+                return Err(io(&sub)(e));
+            }
+            prepared.created.splice(0..0, made);
+        }
+    }
     let mut tx = Transaction::new(dir);
-    for (name, text) in &files {
+    for (name, text) in files {
         let tmp = tx.temporary(name, "partial");
         if let Err(e) = std::fs::write(&tmp, text) {
             let _ = std::fs::remove_file(&tmp);
@@ -297,7 +350,7 @@ pub fn write(dir: &Path, report: &SolveReport, run: &Run) -> Result<(), OutputEr
     })
 }
 
-/// The file moves of one [`write`], undone on failure.
+/// The file moves of one [`write_files`], undone on failure.
 struct Transaction {
     dir: PathBuf,
     tag: String,
@@ -323,6 +376,7 @@ impl Transaction {
         }
     }
 
+    /// A temporary name beside `name` (in its subdirectory, if it has one).
     fn temporary(&self, name: &str, kind: &str) -> PathBuf {
         self.dir.join(format!("{name}.{kind}-{}", self.tag))
     }
@@ -585,7 +639,7 @@ mod tests {
         let tmp = TempDir::new("write");
         let dir = tmp.0.join("nested/out"); // created on demand
         write(&dir, &report, &run).expect("written");
-        assert_eq!(entries(&dir), ["contour.csv", "summary.json"]);
+        assert_eq!(entries(&dir), ["contour.csv", "shape.svg", "summary.json"]);
 
         let csv = std::fs::read_to_string(dir.join("contour.csv")).unwrap();
         let mut lines = csv.lines();
@@ -619,7 +673,7 @@ mod tests {
 
         // Writing again replaces the files in place, still without leftovers.
         write(&dir, &report, &run).expect("rewritten");
-        assert_eq!(entries(&dir), ["contour.csv", "summary.json"]);
+        assert_eq!(entries(&dir), ["contour.csv", "shape.svg", "summary.json"]);
     }
 
     #[test]
@@ -690,14 +744,14 @@ mod tests {
     fn prepare_undoes_exactly_what_it_created() {
         let tmp = TempDir::new("prepare");
         std::fs::create_dir(tmp.0.join("kept")).unwrap();
-        let prepared = prepare(&tmp.0.join("kept/a/b/c")).unwrap();
+        let prepared = prepare(&tmp.0.join("kept/a/b/c"), &SOLVE_FILES).unwrap();
         assert!(tmp.0.join("kept/a/b/c").is_dir());
         prepared.undo();
         // a, b and c are gone; kept, which was there before, is not.
         assert_eq!(entries(&tmp.0), ["kept"]);
         assert!(entries(&tmp.0.join("kept")).is_empty());
         // A directory that already existed is never removed.
-        prepare(&tmp.0.join("kept")).unwrap().undo();
+        prepare(&tmp.0.join("kept"), &SOLVE_FILES).unwrap().undo();
         assert_eq!(entries(&tmp.0), ["kept"]);
     }
 
@@ -708,7 +762,10 @@ mod tests {
         std::fs::write(tmp.0.join("contour.csv"), "old contour").unwrap();
         std::fs::write(tmp.0.join("summary.json"), "old summary").unwrap();
         write(&tmp.0, &report, &run).unwrap();
-        assert_eq!(entries(&tmp.0), ["contour.csv", "summary.json"]);
+        assert_eq!(
+            entries(&tmp.0),
+            ["contour.csv", "shape.svg", "summary.json"]
+        );
         let csv = std::fs::read_to_string(tmp.0.join("contour.csv")).unwrap();
         assert!(csv.starts_with(CONTOUR_COLUMNS));
     }

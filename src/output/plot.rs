@@ -1,0 +1,322 @@
+//! Figures as SVG text (plotters' SVG backend: no system libraries, text left to the viewer):
+//! a shape's meridian to scale, a quantity along a branch with its folds and stops, and
+//! several shapes side by side.
+
+use crate::observables::Shape;
+use plotters::prelude::*;
+
+/// One line of a line plot.
+#[derive(Clone, Debug)]
+pub struct Series {
+    /// Legend text.
+    pub label: String,
+    /// The points, in order.
+    pub points: Vec<(f64, f64)>,
+    /// Its colour, by index into [`PALETTE`].
+    pub colour: usize,
+}
+
+/// What a marker stands for.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum MarkerKind {
+    /// A fold (open circle).
+    Fold,
+    /// A stop or a labelled point (filled square).
+    Stop,
+}
+
+/// A marked point with its label.
+#[derive(Clone, Debug)]
+pub struct Marker {
+    /// The label written beside it.
+    pub label: String,
+    /// Where.
+    pub at: (f64, f64),
+    /// How it is drawn.
+    pub kind: MarkerKind,
+}
+
+/// Line colours, in order.
+pub const PALETTE: [RGBColor; 6] = [
+    RGBColor(31, 119, 180),
+    RGBColor(214, 39, 40),
+    RGBColor(44, 160, 44),
+    RGBColor(0, 0, 0),
+    RGBColor(148, 103, 189),
+    RGBColor(255, 127, 14),
+];
+
+fn colour(i: usize) -> RGBColor {
+    PALETTE[i % PALETTE.len()]
+}
+
+/// The range of `values` with a margin of 5 % (or a unit interval around a single value).
+fn padded(values: impl Iterator<Item = f64>) -> (f64, f64) {
+    let (lo, hi) = values
+        .filter(|v| v.is_finite())
+        .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), v| {
+            (a.min(v), b.max(v))
+        });
+    if !lo.is_finite() {
+        return (0.0, 1.0);
+    }
+    let span = hi - lo;
+    if span <= 1e-12 * (1.0 + lo.abs()) {
+        return (lo - 0.5, hi + 0.5);
+    }
+    (lo - 0.05 * span, hi + 0.05 * span)
+}
+
+/// Turns a plotters error into text (the SVG backend writes to a string; only degenerate
+/// ranges fail).
+fn text<E: std::fmt::Debug>(e: E) -> String {
+    format!("{e:?}")
+}
+
+/// An SVG whose drawing failed: the reason, as text.
+fn failed(title: &str, why: &str) -> String {
+    format!(
+        "<svg xmlns=\"http://www.w3.org/2000/svg\" width=\"600\" height=\"80\"><text x=\"10\" y=\"40\">{}: {}</text></svg>\n",
+        escape(title),
+        escape(why)
+    )
+}
+
+fn escape(s: &str) -> String {
+    s.replace('&', "&amp;")
+        .replace('<', "&lt;")
+        .replace('>', "&gt;")
+}
+
+/// The meridian `(r, z)` of a shape and its mirror image `(-r, z)`, to scale, with the axis
+/// dashed and the poles marked.
+pub fn shape_svg(shape: &Shape, title: &str) -> String {
+    draw_shape(shape, title).unwrap_or_else(|e| failed(title, &e))
+}
+
+/// The closed outline of a shape in the `(x, z)` plane: the meridian from the north pole to
+/// the south pole, then its mirror image back.
+fn outline(shape: &Shape) -> Vec<(f64, f64)> {
+    let h = shape.observables.height;
+    let mut points = vec![(0.0, h)];
+    points.extend(shape.contour.iter().map(|p| (p.r, p.z)));
+    points.push((0.0, 0.0));
+    points.extend(shape.contour.iter().rev().map(|p| (-p.r, p.z)));
+    points.push((0.0, h));
+    points
+}
+
+fn draw_shape(shape: &Shape, title: &str) -> Result<String, String> {
+    let points = outline(shape);
+    let (x0, x1) = padded(points.iter().map(|p| p.0));
+    let (z0, z1) = padded(points.iter().map(|p| p.1));
+    // Equal scales: the plot area is sized to the shape's aspect.
+    let width = 420u32;
+    let aspect = ((z1 - z0) / (x1 - x0)).clamp(0.2, 5.0);
+    let height = ((width as f64 - 70.0) * aspect + 90.0).round() as u32;
+    let mut svg = String::new();
+    {
+        let root = SVGBackend::with_string(&mut svg, (width, height)).into_drawing_area();
+        root.fill(&WHITE).map_err(text)?;
+        let mut chart = ChartBuilder::on(&root)
+            .caption(title, ("sans-serif", 14))
+            .margin(10)
+            .x_label_area_size(30)
+            .y_label_area_size(40)
+            .build_cartesian_2d(x0..x1, z0..z1)
+            .map_err(text)?;
+        chart
+            .configure_mesh()
+            .disable_mesh()
+            .x_desc("r")
+            .y_desc("z")
+            .draw()
+            .map_err(text)?;
+        chart
+            .draw_series(DashedLineSeries::new(
+                [(0.0, z0), (0.0, z1)],
+                6,
+                4,
+                BLACK.mix(0.5).stroke_width(1),
+            ))
+            .map_err(text)?;
+        chart
+            .draw_series(LineSeries::new(points, colour(0).stroke_width(2)))
+            .map_err(text)?;
+        let h = shape.observables.height;
+        for (label, z) in [("N", h), ("S", 0.0)] {
+            chart
+                .draw_series([Circle::new((0.0, z), 4, colour(1).filled())])
+                .map_err(text)?;
+            chart
+                .draw_series([Text::new(label, (0.0, z), ("sans-serif", 12))])
+                .map_err(text)?;
+        }
+        root.present().map_err(text)?;
+    }
+    Ok(svg)
+}
+
+/// A line plot of `series` with `markers`, labelled axes and a legend.
+pub fn line_svg(
+    title: &str,
+    (x_label, y_label): (&str, &str),
+    series: &[Series],
+    markers: &[Marker],
+) -> String {
+    draw_lines(title, (x_label, y_label), series, markers).unwrap_or_else(|e| failed(title, &e))
+}
+
+fn draw_lines(
+    title: &str,
+    (x_label, y_label): (&str, &str),
+    series: &[Series],
+    markers: &[Marker],
+) -> Result<String, String> {
+    let all = || {
+        series
+            .iter()
+            .flat_map(|s| s.points.iter().copied())
+            .chain(markers.iter().map(|m| m.at))
+    };
+    let (x0, x1) = padded(all().map(|p| p.0));
+    let (y0, y1) = padded(all().map(|p| p.1));
+    let mut svg = String::new();
+    {
+        let root = SVGBackend::with_string(&mut svg, (720, 480)).into_drawing_area();
+        root.fill(&WHITE).map_err(text)?;
+        let mut chart = ChartBuilder::on(&root)
+            .caption(title, ("sans-serif", 16))
+            .margin(12)
+            .x_label_area_size(40)
+            .y_label_area_size(60)
+            .build_cartesian_2d(x0..x1, y0..y1)
+            .map_err(text)?;
+        chart
+            .configure_mesh()
+            .x_desc(x_label)
+            .y_desc(y_label)
+            .light_line_style(BLACK.mix(0.05))
+            .draw()
+            .map_err(text)?;
+        for s in series {
+            let c = colour(s.colour);
+            chart
+                .draw_series(LineSeries::new(
+                    s.points
+                        .iter()
+                        .copied()
+                        .filter(|p| p.0.is_finite() && p.1.is_finite()),
+                    c.stroke_width(2),
+                ))
+                .map_err(text)?
+                .label(s.label.clone())
+                .legend(move |(x, y)| {
+                    PathElement::new(vec![(x, y), (x + 18, y)], c.stroke_width(2))
+                });
+        }
+        for m in markers {
+            match m.kind {
+                MarkerKind::Fold => chart
+                    .draw_series([Circle::new(m.at, 5, BLACK.stroke_width(2))])
+                    .map_err(text)?,
+                MarkerKind::Stop => chart
+                    .draw_series([Rectangle::new([m.at, m.at], BLACK.filled().stroke_width(6))])
+                    .map_err(text)?,
+            };
+            chart
+                .draw_series([Text::new(format!(" {}", m.label), m.at, ("sans-serif", 12))])
+                .map_err(text)?;
+        }
+        if series.iter().any(|s| !s.label.is_empty()) {
+            chart
+                .configure_series_labels()
+                .background_style(WHITE.mix(0.9))
+                .border_style(BLACK.mix(0.3))
+                .position(SeriesLabelPosition::UpperLeft)
+                .draw()
+                .map_err(text)?;
+        }
+        root.present().map_err(text)?;
+    }
+    Ok(svg)
+}
+
+/// Several shapes side by side, each to its own scale, labelled.
+pub fn shapes_svg(title: &str, shapes: &[(String, &Shape)], columns: usize) -> String {
+    draw_shapes(title, shapes, columns).unwrap_or_else(|e| failed(title, &e))
+}
+
+fn draw_shapes(title: &str, shapes: &[(String, &Shape)], columns: usize) -> Result<String, String> {
+    let columns = columns.max(1);
+    let rows = shapes.len().div_ceil(columns).max(1);
+    let cell = 220u32;
+    let mut svg = String::new();
+    {
+        let root =
+            SVGBackend::with_string(&mut svg, (cell * columns as u32, cell * rows as u32 + 30))
+                .into_drawing_area();
+        root.fill(&WHITE).map_err(text)?;
+        let (top, body) = root.split_vertically(30);
+        top.draw(&Text::new(title, (10, 8), ("sans-serif", 16)))
+            .map_err(text)?;
+        let cells = body.split_evenly((rows, columns));
+        for ((label, shape), area) in shapes.iter().zip(cells.iter()) {
+            let points = outline(shape);
+            // One scale for both axes: the larger extent fills the cell.
+            let (x0, x1) = padded(points.iter().map(|p| p.0));
+            let (z0, z1) = padded(points.iter().map(|p| p.1));
+            let half = 0.5 * (x1 - x0).max(z1 - z0);
+            let (xc, zc) = (0.5 * (x0 + x1), 0.5 * (z0 + z1));
+            let mut chart = ChartBuilder::on(area)
+                .caption(label, ("sans-serif", 13))
+                .margin(8)
+                .build_cartesian_2d(xc - half..xc + half, zc - half..zc + half)
+                .map_err(text)?;
+            chart
+                .draw_series(DashedLineSeries::new(
+                    [(0.0, zc - half), (0.0, zc + half)],
+                    4,
+                    3,
+                    BLACK.mix(0.4).stroke_width(1),
+                ))
+                .map_err(text)?;
+            chart
+                .draw_series(LineSeries::new(points, colour(0).stroke_width(2)))
+                .map_err(text)?;
+        }
+        root.present().map_err(text)?;
+    }
+    Ok(svg)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_line_plot_is_an_svg_with_its_labels() {
+        let series = [Series {
+            label: "energy".into(),
+            points: vec![(0.0, 1.0), (1.0, 2.0), (2.0, 1.5)],
+            colour: 0,
+        }];
+        let markers = [Marker {
+            label: "fold".into(),
+            at: (1.0, 2.0),
+            kind: MarkerKind::Fold,
+        }];
+        let svg = line_svg("a title", ("x", "y"), &series, &markers);
+        assert!(svg.starts_with("<svg"), "{}", &svg[..40.min(svg.len())]);
+        for word in ["a title", "energy", "fold"] {
+            assert!(svg.contains(word), "{word}");
+        }
+        // Degenerate data (one point, non-finite values) still gives a figure.
+        let odd = [Series {
+            label: String::new(),
+            points: vec![(1.0, f64::NAN), (1.0, 1.0)],
+            colour: 1,
+        }];
+        assert!(line_svg("odd", ("x", "y"), &odd, &[]).starts_with("<svg"));
+    }
+}
