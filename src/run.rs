@@ -3,7 +3,7 @@
 //! [`crate::guess`] turns its [`Guess`] into a starting point and [`crate::solve`] runs it.
 
 use crate::integrate::IntegratorSettings;
-use crate::scene::Scene;
+use crate::scene::{Parameter, Scene};
 use crate::series::OffsetRule;
 use serde::Serialize;
 use std::path::PathBuf;
@@ -133,6 +133,9 @@ pub struct Guess {
     /// An earlier shape to start from (its contour gives the nodes).
     #[serde(skip)]
     pub previous: Option<Arc<PreviousShape>>,
+    /// Reach the scene by continuation: solve it first with this parameter at this value
+    /// (from the rest of the guess), then follow the branch to the scene's own value.
+    pub continue_from: Option<(Parameter, f64)>,
 }
 
 impl Guess {
@@ -181,6 +184,23 @@ pub struct PreviousShape {
     pub samples: Vec<Sample>,
 }
 
+/// The config's `[branch]`: a continuation from the run's shape.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct BranchSettings {
+    /// The quantity continued in (a fixed quantity of the scene, or the spontaneous curvature).
+    pub parameter: Parameter,
+    /// One arm per value: each follows the branch from the start until the parameter reaches it.
+    pub to: Vec<f64>,
+    /// Values of the parameter to land on exactly, on every arm.
+    pub stops: Vec<f64>,
+    /// Most steps per arm.
+    pub max_points: usize,
+    /// Largest step, in the scaled pseudo-arclength.
+    pub max_step: f64,
+    /// Smallest step: an arm whose step falls below it ends there.
+    pub min_step: f64,
+}
+
 /// A complete, checked description of one solve.
 #[derive(Clone, Debug, PartialEq, Serialize)]
 pub struct Run {
@@ -192,6 +212,8 @@ pub struct Run {
     pub guess: Guess,
     /// How hard it tries.
     pub solver: SolverSettings,
+    /// A branch to follow from the shape (`spindle branch`).
+    pub branch: Option<BranchSettings>,
 }
 
 impl Run {
@@ -202,6 +224,7 @@ impl Run {
             family: Family::default(),
             guess: Guess::default(),
             solver: SolverSettings::default(),
+            branch: None,
         }
     }
 }

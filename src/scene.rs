@@ -67,9 +67,8 @@ impl fmt::Display for Quantity {
 }
 
 /// A quantity a branch can be continued in: one of the scene's fixed quantities, or the
-/// spontaneous curvature.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Serialize)]
-#[serde(rename_all = "snake_case")]
+/// spontaneous curvature. Written as its config key.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
 pub enum Parameter {
     /// One of the two fixed quantities.
     Fixed(Quantity),
@@ -92,6 +91,25 @@ impl Parameter {
             Parameter::Fixed(q) => scene.get(q),
             Parameter::SpontaneousCurvature => Some(scene.c0),
         }
+    }
+}
+
+impl Serialize for Parameter {
+    fn serialize<S: serde::Serializer>(&self, serializer: S) -> Result<S::Ok, S::Error> {
+        serializer.serialize_str(self.key())
+    }
+}
+
+impl Parameter {
+    /// The parameter with config key `key`.
+    pub fn from_key(key: &str) -> Option<Self> {
+        if key == "spontaneous_curvature" {
+            return Some(Parameter::SpontaneousCurvature);
+        }
+        Quantity::ALL
+            .into_iter()
+            .find(|q| q.key() == key)
+            .map(Parameter::Fixed)
     }
 }
 

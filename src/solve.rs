@@ -24,7 +24,7 @@ use crate::root::{
     self, Counts, Equations, Linearization, NewtonOutcome, NewtonSettings, Start, StartJacobian,
     StopReason,
 };
-use crate::run::{Family, MAX_SEGMENTS, Run};
+use crate::run::{Family, Guess, MAX_SEGMENTS, Run};
 use crate::scene::{Parameter, Quantity};
 use crate::shooting::{Layout, ShootingProblem, residual};
 use nalgebra::DVector;
@@ -51,8 +51,9 @@ pub enum SolveStatus {
     /// Newton converged, but the shape could not be integrated again for output (or gave a
     /// non-finite number).
     RecordFailed,
-    /// The continuation along the family from its anchor did not reach the target (the family
-    /// ended by self-contact, or a step failed).
+    /// The continuation that was to reach the scene (along the family from its anchor, or
+    /// from `guess.continue_from`) did not get there: the branch ended by self-contact, or a
+    /// step failed.
     FamilyNotReached,
 }
 
@@ -69,9 +70,7 @@ impl SolveStatus {
                 "the pole series is not accurate to the tolerance at the pole offset"
             }
             SolveStatus::RecordFailed => "the converged shape could not be integrated for output",
-            SolveStatus::FamilyNotReached => {
-                "the continuation along the family did not reach the reduced volume"
-            }
+            SolveStatus::FamilyNotReached => "the continuation did not reach the scene",
         }
     }
 }
@@ -323,8 +322,38 @@ pub fn finish(
 /// Solves one shape.
 pub fn solve(run: &Run) -> SolveReport {
     let started = Instant::now();
+    if let Some((parameter, from)) = run.guess.continue_from {
+        let guess = Guess {
+            continue_from: None,
+            ..run.guess.clone()
+        };
+        let start = Run {
+            scene: run
+                .scene
+                .with(parameter, from)
+                .expect("checked by the config"),
+            guess,
+            ..run.clone()
+        };
+        let what = format!("the continuation from {parameter} = {from}");
+        return by_continuation(run, &start, parameter, &what, started);
+    }
     match family_target(run) {
-        Some((anchor, target)) => along_family(run, anchor, target, started),
+        Some(anchor) => {
+            let parameter = Parameter::Fixed(Quantity::ReducedVolume);
+            let start = Run {
+                scene: run
+                    .scene
+                    .with(parameter, anchor)
+                    .expect("a free scene at the anchor"),
+                ..run.clone()
+            };
+            let what = format!(
+                "the {} family from its anchor nu = {anchor}",
+                family_name(run.family)
+            );
+            by_continuation(run, &start, parameter, &what, started)
+        }
         None => solve_prepared(run, &prepare(run), started),
     }
 }
@@ -341,12 +370,12 @@ pub fn family_anchor(family: Family) -> f64 {
 }
 
 /// For a free vesicle below its family's anchor, started by spindle (no `[guess]`): the
-/// anchor and the target reduced volume.
-fn family_target(run: &Run) -> Option<(f64, f64)> {
+/// anchor.
+fn family_target(run: &Run) -> Option<f64> {
     let nu = run.scene.get(Quantity::ReducedVolume)?;
     let free = run.scene.get(Quantity::Force) == Some(0.0);
     let anchor = family_anchor(run.family);
-    (free && run.guess.is_default() && nu < anchor).then_some((anchor, nu))
+    (free && run.guess.is_default() && nu < anchor).then_some(anchor)
 }
 
 /// Whether a branch point's shape touches itself, to the run's tolerance.
@@ -367,32 +396,31 @@ impl Observer for ContactWatch {
     }
 }
 
-/// Solves a free vesicle at `anchor`, then follows its family in the reduced volume to
-/// `target`, and solves the target from the point landed there.
-fn along_family(run: &Run, anchor: f64, target: f64, started: Instant) -> SolveReport {
-    let parameter = Parameter::Fixed(Quantity::ReducedVolume);
-    let anchor_run = Run {
-        scene: run
-            .scene
-            .with(parameter, anchor)
-            .expect("a free scene at the anchor"),
-        ..run.clone()
-    };
-    let first = solve_prepared(&anchor_run, &prepare(&anchor_run), started);
+/// Solves `start` (the run's scene with `parameter` elsewhere), follows the branch in
+/// `parameter` to the run's own value, and solves the run from the point landed there;
+/// `what` names the path in messages.
+fn by_continuation(
+    run: &Run,
+    start: &Run,
+    parameter: Parameter,
+    what: &str,
+    started: Instant,
+) -> SolveReport {
+    let target = parameter.value_in(&run.scene).expect("the scene fixes it");
+    let first = solve(start);
     if !first.converged() {
         let hint = format!(
-            "the {} family's start at its anchor nu = {anchor} did not converge: {}",
-            family_name(run.family),
+            "{what}: its start did not converge: {}",
             first.hint.as_deref().unwrap_or("no details")
         );
         return SolveReport {
-            status: SolveStatus::FamilyNotReached,
             hint: Some(hint),
             shape: None,
+            wall_seconds: started.elapsed().as_secs_f64(),
             ..first
         };
     }
-    let problem = problem_for(&anchor_run, first.segments);
+    let problem = problem_for(start, first.segments);
     let settings = continuation::Settings::towards(parameter, target);
     let mut watch = ContactWatch {
         tolerance: run.solver.tolerance,
@@ -404,7 +432,7 @@ fn along_family(run: &Run, anchor: f64, target: f64, started: Instant) -> SolveR
         &run.solver,
         &mut watch,
     );
-    let steps = branch.points.len().saturating_sub(1);
+    let steps = first.continuation_steps + branch.points.len().saturating_sub(1);
     let mut counts = branch.counts;
     counts.work += first.rhs_evaluations;
     counts.residuals += first.residual_evaluations;
@@ -414,14 +442,13 @@ fn along_family(run: &Run, anchor: f64, target: f64, started: Instant) -> SolveR
         .last()
         .filter(|_| branch.stop == BranchStop::Target);
     let Some(point) = landed else {
-        let end = branch.points.last().map_or(anchor, |p| p.parameter);
+        let end = branch.points.last().map_or(f64::NAN, |p| p.parameter);
         let why = match branch.stop {
             BranchStop::SelfContact => format!(
-                "the {} family ends by self-contact at nu = {end:.6}: it has no shape at nu = {target}",
-                family_name(run.family)
+                "{what} ends by self-contact at {parameter} = {end:.6}: it has no shape at {parameter} = {target}"
             ),
             other => format!(
-                "{} at nu = {end:.6}{}",
+                "{what} stopped at {parameter} = {end:.6}: {}{}",
                 other.describe(),
                 branch
                     .message

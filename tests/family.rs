@@ -106,7 +106,7 @@ fn the_oblate_family_is_flat_and_ends_where_its_poles_meet() {
     assert_eq!(report.status, SolveStatus::FamilyNotReached);
     let hint = report.hint.unwrap();
     assert!(
-        hint.contains("ends by self-contact at nu = 0.5026"),
+        hint.contains("ends by self-contact at reduced_volume = 0.5026"),
         "{hint}"
     );
 }

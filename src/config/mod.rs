@@ -206,11 +206,13 @@ impl Checker<'_> {
         let guess = self.guess(raw.guess.unwrap_or_default(), &scene)?;
         let raw_solver = raw.solver.unwrap_or_default();
         let solver = self.solver(&raw_solver)?;
+        let branch = self.branch(raw.branch, &scene)?;
         let run = Run {
             scene,
             family,
             guess,
             solver,
+            branch,
         };
         self.pole_offset_fits(&raw_solver, &run)?;
         Ok(run)

@@ -2,6 +2,7 @@
 //! every number kept with its location so that a later check can name the line.
 
 use serde::Deserialize;
+use std::collections::BTreeMap;
 use toml::Spanned;
 
 /// A whole config file.
@@ -18,6 +19,8 @@ pub struct RawConfig {
     pub guess: Option<RawGuess>,
     /// `[solver]`
     pub solver: Option<RawSolver>,
+    /// `[branch]`
+    pub branch: Option<RawBranch>,
 }
 
 /// `[membrane]`
@@ -76,6 +79,8 @@ pub struct RawGuess {
     pub profile: Option<Spanned<String>>,
     /// An earlier run's `--out` directory to start from.
     pub from: Option<Spanned<String>>,
+    /// `{ quantity = value }`: solve there first, then continue to the scene.
+    pub continue_from: Option<Spanned<BTreeMap<String, f64>>>,
 }
 
 /// `[solver]`
@@ -92,4 +97,42 @@ pub struct RawSolver {
     pub series_order: Option<Spanned<i64>>,
     /// Fixed pole offset.
     pub pole_offset: Option<Spanned<f64>>,
+}
+
+/// A number or a list of numbers.
+#[derive(Debug, Deserialize)]
+#[serde(untagged)]
+pub enum OneOrMany {
+    /// One number.
+    One(f64),
+    /// A list.
+    Many(Vec<f64>),
+}
+
+impl OneOrMany {
+    /// The numbers.
+    pub fn values(&self) -> Vec<f64> {
+        match self {
+            OneOrMany::One(x) => vec![*x],
+            OneOrMany::Many(v) => v.clone(),
+        }
+    }
+}
+
+/// `[branch]`
+#[derive(Debug, Default, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RawBranch {
+    /// The quantity to continue in.
+    pub parameter: Option<Spanned<String>>,
+    /// Target value(s), one arm each.
+    pub to: Option<Spanned<OneOrMany>>,
+    /// Values to land on.
+    pub stops: Option<Spanned<Vec<f64>>>,
+    /// Most steps per arm.
+    pub max_points: Option<Spanned<i64>>,
+    /// Largest step.
+    pub max_step: Option<Spanned<f64>>,
+    /// Smallest step.
+    pub min_step: Option<Spanned<f64>>,
 }

@@ -1,12 +1,13 @@
 //! One checker per table of the config: each turns its serde mirror into typed values and
 //! names its own fields, lines and fixes.
 
-use super::raw::{RawFixed, RawGuess, RawMembrane, RawShape, RawSolver};
+use super::raw::{RawBranch, RawFixed, RawGuess, RawMembrane, RawShape, RawSolver};
 use super::{Checker, ConfigError, any};
 use crate::run::{
-    Family, Guess, MAX_SEGMENTS, PreviousShape, Profile, Run, SolverSettings, auto_segments,
+    BranchSettings, Family, Guess, MAX_SEGMENTS, PreviousShape, Profile, Run, SolverSettings,
+    auto_segments,
 };
-use crate::scene::{Quantity, Scene, SceneError, Symmetry};
+use crate::scene::{Parameter, Quantity, Scene, SceneError, Symmetry};
 use crate::series::pole::MAX_SERIES_ORDER;
 use std::path::Path;
 use std::sync::Arc;
@@ -185,6 +186,7 @@ impl Checker<'_> {
             profile,
             from: previous.as_ref().and_then(|p| p.source.clone()),
             previous: previous.clone(),
+            continue_from: self.continue_from(&g.continue_from, scene)?,
         };
         // Unset scalars come from the earlier run.
         if let Some(p) = &previous {
@@ -238,6 +240,172 @@ impl Checker<'_> {
             ));
         }
         Ok(guess)
+    }
+
+    /// A parameter of `scene` named by `key` at `field`'s `line`: one of its fixed quantities
+    /// or the spontaneous curvature.
+    fn parameter_of(
+        &self,
+        (field, line): (&str, usize),
+        key: &str,
+        scene: &Scene,
+    ) -> Result<Parameter, ConfigError> {
+        let fixed: Vec<&str> = scene.fixed().iter().map(|(q, _)| q.key()).collect();
+        let list = format!("{} or spontaneous_curvature", fixed.join(", "));
+        match Parameter::from_key(key) {
+            Some(p) if p.value_in(scene).is_some() => Ok(p),
+            Some(_) => Err(self.invalid(
+                line,
+                field,
+                format!("{key} is not fixed in [fixed], so nothing can follow it: use {list}"),
+            )),
+            None => Err(self.invalid(
+                line,
+                field,
+                format!("\"{key}\" is not a quantity: use {list}"),
+            )),
+        }
+    }
+
+    /// A value `value` of `parameter` that `scene` can take, checked as a scene.
+    fn value_of(
+        &self,
+        (field, line): (&str, usize),
+        parameter: Parameter,
+        value: f64,
+        scene: &Scene,
+    ) -> Result<f64, ConfigError> {
+        if !value.is_finite() {
+            return Err(self.invalid(line, field, format!("{value} is not a finite number")));
+        }
+        scene
+            .with(parameter, value)
+            .map(|_| value)
+            .map_err(|e| self.invalid(line, field, format!("{parameter} = {value}: {e}")))
+    }
+
+    /// `guess.continue_from = { quantity = value }`.
+    fn continue_from(
+        &self,
+        raw: &Option<Spanned<std::collections::BTreeMap<String, f64>>>,
+        scene: &Scene,
+    ) -> Result<Option<(Parameter, f64)>, ConfigError> {
+        let Some(table) = raw else { return Ok(None) };
+        let line = self.line_of(table.span().start);
+        let field = "guess.continue_from";
+        let entries: Vec<(&String, &f64)> = table.get_ref().iter().collect();
+        let [(key, value)] = entries[..] else {
+            return Err(self.invalid(
+                line,
+                field,
+                "give exactly one quantity and the value to start from, e.g. continue_from = { pressure = 11.34 }",
+            ));
+        };
+        let parameter = self.parameter_of((field, line), key, scene)?;
+        let value = self.value_of((field, line), parameter, *value, scene)?;
+        if Some(value) == parameter.value_in(scene) {
+            return Err(self.invalid(
+                line,
+                field,
+                format!("{parameter} = {value} is the scene's own value: remove continue_from, or start from another value"),
+            ));
+        }
+        Ok(Some((parameter, value)))
+    }
+
+    /// `[branch]`: the parameter, its targets (one arm each, on opposite sides of the start's
+    /// value when there are two), the stops and the steps.
+    pub(super) fn branch(
+        &self,
+        raw: Option<RawBranch>,
+        scene: &Scene,
+    ) -> Result<Option<BranchSettings>, ConfigError> {
+        let Some(b) = raw else { return Ok(None) };
+        let table = self.line_of_table("branch");
+        let Some(key) = &b.parameter else {
+            return Err(self.invalid(
+                table,
+                "branch.parameter",
+                "name the quantity to follow: one of the [fixed] ones, or spontaneous_curvature",
+            ));
+        };
+        let at =
+            |field: &'static str, span: std::ops::Range<usize>| (field, self.line_of(span.start));
+        let parameter =
+            self.parameter_of(at("branch.parameter", key.span()), key.get_ref(), scene)?;
+        let start = parameter.value_in(scene).expect("checked");
+        let Some(to) = &b.to else {
+            return Err(self.invalid(
+                table,
+                "branch.to",
+                format!(
+                    "give the value of {parameter} to stop at (or two, one each way from {start})"
+                ),
+            ));
+        };
+        let where_to = at("branch.to", to.span());
+        let targets = to.get_ref().values();
+        let mut checked = Vec::new();
+        for t in &targets {
+            let t = self.value_of(where_to, parameter, *t, scene)?;
+            if t == start {
+                return Err(self.invalid(
+                    where_to.1,
+                    "branch.to",
+                    format!("{t} is the start's own {parameter}: choose a value to walk to"),
+                ));
+            }
+            checked.push(t);
+        }
+        match checked[..] {
+            [_] => {}
+            [a, b] if (a - start) * (b - start) < 0.0 => {}
+            [_, _] => {
+                return Err(self.invalid(
+                    where_to.1,
+                    "branch.to",
+                    format!("two targets walk both ways from the start ({parameter} = {start}): one must lie below it and one above"),
+                ));
+            }
+            _ => {
+                return Err(self.invalid(
+                    where_to.1,
+                    "branch.to",
+                    "give one target, or two (one each way from the start)",
+                ));
+            }
+        }
+        let mut stops = Vec::new();
+        if let Some(list) = &b.stops {
+            let where_stops = at("branch.stops", list.span());
+            for v in list.get_ref() {
+                stops.push(self.value_of(where_stops, parameter, *v, scene)?);
+            }
+        }
+        let max_points = self
+            .integer("branch.max_points", &b.max_points, |n| {
+                (!(1..=100_000).contains(&n)).then(|| format!("{n} must lie in 1..=100000"))
+            })?
+            .map_or(2000, |n| n as usize);
+        let max_step = self
+            .number("branch.max_step", &b.max_step, |x| {
+                (!(x > 0.0 && x <= 10.0)).then(|| format!("{x} must lie in (0, 10]"))
+            })?
+            .unwrap_or(crate::continuation::DEFAULT_MAX_STEP);
+        let min_step = self
+            .number("branch.min_step", &b.min_step, |x| {
+                (!(x > 0.0 && x < max_step))
+                    .then(|| format!("{x} must be positive and below branch.max_step = {max_step}"))
+            })?
+            .unwrap_or(crate::continuation::DEFAULT_MIN_STEP.min(0.5 * max_step));
+        Ok(Some(BranchSettings {
+            parameter,
+            to: checked,
+            stops,
+            max_points,
+            max_step,
+            min_step,
+        }))
     }
 
     /// `[solver]`: tolerance, segments, iterations, series order and pole offset.

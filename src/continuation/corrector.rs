@@ -140,12 +140,55 @@ pub struct Failed {
 }
 
 /// Newton's settings for a corrector at `tolerance`: chord steps while they contract to a
-/// quarter.
+/// quarter. A chord corrector converges linearly, so it stops just below the tolerance.
 pub fn settings(tolerance: f64) -> NewtonSettings {
     NewtonSettings {
         chord_contraction: 0.25,
         ..NewtonSettings::with_tolerance(tolerance)
     }
+}
+
+/// Newton's settings for a point whose values are reported (a stop, the target): a fresh
+/// Jacobian after the first step, so that the convergence ends quadratic.
+pub fn exact_settings(tolerance: f64) -> NewtonSettings {
+    NewtonSettings::with_tolerance(tolerance)
+}
+
+/// Polishes a corrected point `y` whose shooting residual `residual` and Jacobian `jacobian`
+/// were just taken there at the finest accuracy: Newton steps on the closed system towards a
+/// hundredth of `tolerance` (at most two, stopping at the integrator's noise), as the last
+/// quadratic step of a solve lands far below its tolerance. A converged residual only bounds
+/// the error by the conditioning times the tolerance; a reported point (a stop, the target)
+/// should be as good as a solve of its scene. Returns the better point and what it cost.
+pub fn polish(
+    problem: &ShootingProblem,
+    condition: &Condition,
+    y: &DVector<f64>,
+    (residual, jacobian): (&DVector<f64>, &DMatrix<f64>),
+    tolerance: f64,
+) -> (DVector<f64>, Counts) {
+    let closed = Closed { problem, condition };
+    let n = residual.len();
+    let linearization = Linearization {
+        residual: residual.clone().insert_row(n, condition.value_at(y)),
+        jacobian: condition.border(jacobian),
+    };
+    let before = linearization.residual.amax();
+    let start = Start {
+        x: y.clone(),
+        jacobian: Some(StartJacobian::AtStart(
+            linearization,
+            problem.integrator.rtol,
+        )),
+    };
+    let outcome = root::solve(
+        &closed,
+        start,
+        NewtonSettings::with_tolerance(0.01 * tolerance),
+        2,
+    );
+    let better = outcome.residual < before;
+    (if better { outcome.x } else { y.clone() }, outcome.counts)
 }
 
 /// Corrects `predictor` onto the branch of `problem` under `condition`, starting with the

@@ -219,8 +219,8 @@ struct Anchor {
     /// The problem with this point's row scales.
     problem: Arc<ShootingProblem>,
     y: DVector<f64>,
-    /// `max |F|` with those scales.
-    residual: f64,
+    /// `F(y)` with those scales.
+    residual: DVector<f64>,
     /// `dF/dy`, `n x (n + 1)`.
     jacobian: DMatrix<f64>,
     tangent: DVector<f64>,
@@ -349,7 +349,7 @@ impl<O: Observer> Walker<'_, O> {
         );
         Ok(Anchor {
             problem: Arc::new(problem),
-            residual: f.amax(),
+            residual: f,
             y,
             jacobian,
             tangent,
@@ -472,7 +472,17 @@ impl<O: Observer> Walker<'_, O> {
             Ok(c) => {
                 self.counts += c.counts;
                 let mesh = near.problem.as_ref().clone();
-                self.anchor(&mesh, c.y, Some(&from.tangent), c.iterations)
+                let landed = self.anchor(&mesh, c.y, Some(&from.tangent), c.iterations)?;
+                let condition = Condition::Value { value };
+                let (y, counts) = corrector::polish(
+                    &landed.problem,
+                    &condition,
+                    &landed.y,
+                    (&landed.residual, &landed.jacobian),
+                    self.solver.tolerance,
+                );
+                self.counts += counts;
+                self.anchor(&mesh, y, Some(&from.tangent), c.iterations)
             }
             Err(f) => {
                 self.counts += f.counts;
@@ -610,7 +620,7 @@ impl<O: Observer> Walker<'_, O> {
             .copy_from(&old.rows(0, scalars));
         reference[y.len() - 1] = old[old.len() - 1];
         let mut refined = self.anchor(&mesh, y, Some(&reference), anchor.iterations)?;
-        if refined.residual > self.solver.tolerance {
+        if refined.residual.amax() > self.solver.tolerance {
             let value = refined.y[refined.y.len() - 1];
             let corrected = correct(
                 &refined.problem,
