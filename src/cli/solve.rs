@@ -1,6 +1,6 @@
 //! `spindle solve`: one shape, printed as a summary or JSON, optionally written to a directory.
 
-use super::SolveArgs;
+use super::{SolveArgs, print};
 use anyhow::Context;
 use spindle::config;
 use spindle::output;
@@ -85,19 +85,6 @@ pub fn run(args: &SolveArgs) -> anyhow::Result<ExitCode> {
 fn iterations(n: u64, kind: &str) -> String {
     let plural = if n == 1 { "" } else { "s" };
     format!("{n} {kind}iteration{plural}")
-}
-
-/// Writes `text` to stdout. A closed pipe (`spindle solve | head -1`) is not an error: the
-/// reader has what it wanted. Any other failure (a full disk) is.
-fn print(text: &str) -> anyhow::Result<()> {
-    use std::io::Write;
-    let mut out = std::io::stdout().lock();
-    match out.write_all(text.as_bytes()).and_then(|()| out.flush()) {
-        Err(e) if e.kind() != std::io::ErrorKind::BrokenPipe => {
-            Err(e).context("cannot write to standard output")
-        }
-        _ => Ok(()),
-    }
 }
 
 fn describe(run: &Run, segments: usize) -> String {

@@ -381,6 +381,15 @@ impl<O: Observer> Walker<'_, O> {
         flow
     }
 
+    /// `Stop(value)` if `value` is a stop, else `kind`.
+    fn stop_or(&self, value: f64, kind: PointKind) -> PointKind {
+        if self.settings.stops.contains(&value) {
+            PointKind::Stop(value)
+        } else {
+            kind
+        }
+    }
+
     fn newton(&self) -> crate::root::NewtonSettings {
         corrector::settings(self.solver.tolerance)
     }
@@ -533,6 +542,9 @@ impl<O: Observer> Walker<'_, O> {
         };
         let mut events: Vec<(f64, Event)> = Vec::new();
         for &v in &self.settings.stops {
+            if Some(v) == self.settings.target {
+                continue; // landed on as the target
+            }
             if let Some(sigma) = crossing(v) {
                 events.push((sigma, Event::Stop(v)));
             }
@@ -644,22 +656,14 @@ impl<O: Observer> Walker<'_, O> {
             Err(e) => return self.finish(BranchStop::SolveFailed, Some(e)),
         };
         let lambda0 = current.y[current.y.len() - 1];
-        if self.emit(&current, PointKind::Start, 0.0).is_break() {
+        // A point is one point: landing on a stop value is reported as the stop, also at the
+        // start or the target.
+        let start_kind = self.stop_or(lambda0, PointKind::Start);
+        if self.emit(&current, start_kind, 0.0).is_break() {
             return self.finish(BranchStop::Interrupted, None);
         }
-        for v in self.settings.stops.clone() {
-            if v == lambda0 && self.emit(&current, PointKind::Stop(v), 0.0).is_break() {
-                return self.finish(BranchStop::Interrupted, None);
-            }
-        }
         if self.settings.target == Some(lambda0) {
-            let flow = self.emit(&current, PointKind::Target, 0.0);
-            let stop = if flow.is_break() {
-                BranchStop::Interrupted
-            } else {
-                BranchStop::Target
-            };
-            return self.finish(stop, None);
+            return self.finish(BranchStop::Target, None);
         }
         let s = self.settings;
         let mut control = StepControl::new(s.initial_step, s.min_step, s.max_step);
@@ -708,21 +712,16 @@ impl<O: Observer> Walker<'_, O> {
                 &current.metric,
             );
             for (sigma, event) in self.events(&current, &end, &curve) {
-                let (anchor, kind) = match event {
-                    Event::Fold(quantity, anchor) => (*anchor, PointKind::Fold(quantity)),
+                let (anchor, kind, last) = match event {
+                    Event::Fold(quantity, anchor) => (*anchor, PointKind::Fold(quantity), false),
                     Event::Stop(v) | Event::Target(v) => {
+                        let target = matches!(event, Event::Target(_));
+                        let kind = match target {
+                            true => self.stop_or(v, PointKind::Target),
+                            false => PointKind::Stop(v),
+                        };
                         match self.land((&current, &end), &curve, sigma, v) {
-                            Ok(a) => {
-                                let target = matches!(event, Event::Target(_));
-                                (
-                                    a,
-                                    if target {
-                                        PointKind::Target
-                                    } else {
-                                        PointKind::Stop(v)
-                                    },
-                                )
-                            }
+                            Ok(a) => (a, kind, target),
                             Err(e) => return self.finish(BranchStop::SolveFailed, Some(e)),
                         }
                     }
@@ -730,7 +729,7 @@ impl<O: Observer> Walker<'_, O> {
                 if self.emit(&anchor, kind, sigma).is_break() {
                     return self.finish(BranchStop::Interrupted, None);
                 }
-                if kind == PointKind::Target {
+                if last {
                     return self.finish(BranchStop::Target, None);
                 }
             }

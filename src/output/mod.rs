@@ -3,6 +3,7 @@
 //! to a temporary name in the target directory and is renamed into place once all are
 //! complete, and nothing is written for a solve that did not converge.
 
+pub mod branch;
 pub mod plot;
 
 use crate::observables::Shape;
@@ -174,7 +175,7 @@ pub fn summary(report: &SolveReport, run: &Run) -> Value {
     object
 }
 
-fn to_value<T: Serialize>(value: &T) -> Value {
+pub(crate) fn to_value<T: Serialize>(value: &T) -> Value {
     serde_json::to_value(value).unwrap_or(Value::Null)
 }
 

@@ -21,7 +21,7 @@ pub struct Series {
 pub enum MarkerKind {
     /// A fold (open circle).
     Fold,
-    /// A stop or a labelled point (filled square).
+    /// A stop or a labelled point (filled triangle).
     Stop,
 }
 
@@ -221,7 +221,7 @@ fn draw_lines(
                     .draw_series([Circle::new(m.at, 5, BLACK.stroke_width(2))])
                     .map_err(text)?,
                 MarkerKind::Stop => chart
-                    .draw_series([Rectangle::new([m.at, m.at], BLACK.filled().stroke_width(6))])
+                    .draw_series([TriangleMarker::new(m.at, 6, BLACK.filled())])
                     .map_err(text)?,
             };
             chart

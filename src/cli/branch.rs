@@ -1,0 +1,194 @@
+//! `spindle branch`: a continuation from a config's shape, printed as a table or JSON,
+//! optionally written to a directory.
+
+use super::BranchArgs;
+use super::print;
+use anyhow::{Context, bail};
+use spindle::branch::{self, BranchReport, Point};
+use spindle::config;
+use spindle::continuation::{BranchStop, PointKind};
+use spindle::output;
+use std::io::IsTerminal;
+use std::ops::ControlFlow;
+use std::process::ExitCode;
+use std::sync::Arc;
+use std::sync::atomic::{AtomicBool, Ordering};
+
+/// Exit code of a branch cut short by an interrupt (128 + SIGINT).
+const INTERRUPTED: u8 = 130;
+
+pub fn run(args: &BranchArgs) -> anyhow::Result<ExitCode> {
+    let run = config::load(&args.config)?;
+    let Some(settings) = run.branch.clone() else {
+        bail!(
+            "{} has no [branch] table: add one, e.g.\n[branch]\nparameter = \"pressure\"\nto = 98.34",
+            args.config.display()
+        );
+    };
+    let quantity = args.plot.as_deref().unwrap_or("energy");
+    if !output::branch::OBSERVABLE_COLUMNS.contains(&quantity) || quantity == "self_contact" {
+        bail!(
+            "--plot {quantity}: not a scalar of a shape; use one of {}",
+            output::branch::OBSERVABLE_COLUMNS
+                .iter()
+                .filter(|c| **c != "self_contact")
+                .copied()
+                .collect::<Vec<_>>()
+                .join(", ")
+        );
+    }
+    // A bad --out is refused before the walk, not after it.
+    let prepared = match &args.out {
+        Some(dir) => output::prepare(
+            dir,
+            &["branch.csv", "folds.csv", "branch.json", "branch.svg"],
+        )?,
+        None => output::Prepared::default(),
+    };
+    let interrupted = Arc::new(AtomicBool::new(false));
+    {
+        let flag = interrupted.clone();
+        // Without a handler (another one is set) Ctrl-C simply ends the process.
+        let _ = ctrlc::set_handler(move || flag.store(true, Ordering::SeqCst));
+    }
+    let bar = if std::io::stderr().is_terminal() {
+        indicatif::ProgressBar::new_spinner()
+    } else {
+        indicatif::ProgressBar::hidden()
+    };
+    bar.set_style(
+        indicatif::ProgressStyle::with_template("{spinner} {elapsed} {msg}")
+            .expect("a valid template"),
+    );
+    let mut count = 0usize;
+    let mut progress = |p: &Point| {
+        count += 1;
+        let o = &p.shape.observables;
+        bar.set_message(format!(
+            "arm {}: {} = {:.6} (nu = {:.4}, {} points)",
+            p.arm + 1,
+            settings.parameter,
+            p.parameter,
+            o.reduced_volume,
+            count
+        ));
+        bar.tick();
+        if interrupted.load(Ordering::SeqCst) {
+            ControlFlow::Break(())
+        } else {
+            ControlFlow::Continue(())
+        }
+    };
+    let report = branch::follow(&run, &settings, &mut progress);
+    bar.finish_and_clear();
+    let text = if args.json {
+        serde_json::to_string(&output::branch::branch_json(&report, &run))
+            .context("serialising the branch")?
+            + "\n"
+    } else {
+        summary_text(&report, &settings.parameter.to_string())
+    };
+    let code = exit_code(&report);
+    if report.stop.is_none() {
+        prepared.undo();
+        print(&text)?;
+        super::warn(&format!(
+            "the start did not converge: {}",
+            report.start.hint.as_deref().unwrap_or("no hint")
+        ));
+        return Ok(ExitCode::from(1));
+    }
+    if let Some(dir) = &args.out {
+        let contours = match args.contours {
+            Some(n) => output::branch::contour_points(&report, n),
+            None => Vec::new(),
+        };
+        let files = output::branch::files(&report, &run, &contours, quantity);
+        if let Err(e) = output::write_files(dir, &files) {
+            prepared.undo();
+            return Err(e.into());
+        }
+    }
+    print(&text)?;
+    if let Some(stop) = report.stop.filter(|s| *s != BranchStop::Target) {
+        let details: Vec<String> = report
+            .arms
+            .iter()
+            .filter(|a| a.stop != BranchStop::Target)
+            .map(|a| {
+                format!(
+                    "the arm to {} ended: {}{}",
+                    a.target,
+                    a.stop.describe(),
+                    a.message
+                        .as_ref()
+                        .map(|m| format!(" ({m})"))
+                        .unwrap_or_default()
+                )
+            })
+            .collect();
+        super::warn(&format!("{}: {}", stop.describe(), details.join("; ")));
+    }
+    Ok(ExitCode::from(code))
+}
+
+/// 0 when every arm reached its target, 3 when one ended by self-contact, 130 when
+/// interrupted, 1 for any other end (a step below the minimum, the most points, a point that
+/// could not be solved, a start that did not converge).
+fn exit_code(report: &BranchReport) -> u8 {
+    match report.stop {
+        Some(BranchStop::Target) => 0,
+        Some(BranchStop::SelfContact) => super::solve::SELF_CONTACT,
+        Some(BranchStop::Interrupted) => INTERRUPTED,
+        _ => 1,
+    }
+}
+
+fn summary_text(report: &BranchReport, parameter: &str) -> String {
+    use std::fmt::Write;
+    let mut s = String::new();
+    let steps = report
+        .points
+        .iter()
+        .filter(|p| p.kind == PointKind::Step)
+        .count();
+    let _ = writeln!(
+        s,
+        "spindle branch in {parameter}: {} points ({steps} steps), {} folds, {} stops, {:.3} s",
+        report.points.len(),
+        report.folds().count(),
+        report.stops().count(),
+        report.wall_seconds
+    );
+    let _ = writeln!(
+        s,
+        "{:<24} {:>14} {:>10} {:>10} {:>12} {:>11} {:>9} {:>10}",
+        "point", parameter, "nu", "energy", "P", "Sigma", "h", "force"
+    );
+    for p in &report.points {
+        let label = match p.kind {
+            PointKind::Step => continue,
+            PointKind::Start => "start".to_string(),
+            PointKind::Stop(_) => "stop".to_string(),
+            PointKind::Fold(q) => format!("fold in {}", q.key()),
+            PointKind::Target => "target".to_string(),
+            PointKind::Contact => "self-contact".to_string(),
+        };
+        let o = &p.shape.observables;
+        let _ = writeln!(
+            s,
+            "{label:<24} {:>14.6} {:>10.6} {:>10.6} {:>12.5} {:>11.5} {:>9.5} {:>10.5}",
+            p.parameter, o.reduced_volume, o.energy, o.pressure, o.tension, o.height, o.force
+        );
+    }
+    for a in &report.arms {
+        let _ = writeln!(
+            s,
+            "arm to {parameter} = {}: {} ({} points)",
+            a.target,
+            a.stop.describe(),
+            a.points
+        );
+    }
+    s
+}

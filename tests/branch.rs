@@ -1,0 +1,333 @@
+//! Continuation along branches: the paper's Table 1 as one walk (every row landed on and equal
+//! to its single-row solve), folds located (not bracketed), the thermodynamic identity along
+//! the branch, and the command with its files and its interrupt.
+
+mod common;
+use common::{config, root, solved};
+use nalgebra::DMatrix;
+use spindle::branch::{BranchReport, Point, follow};
+use spindle::continuation::BranchStop;
+use spindle::continuation::fold::Monitored;
+use spindle::run::Run;
+use spindle::scene::{Quantity, Scene, Symmetry};
+use spindle::shooting::Layout;
+use std::ops::ControlFlow;
+use std::process::Command;
+use std::sync::OnceLock;
+
+/// The Table 1 walk, once for all tests here.
+fn walk() -> &'static (Run, BranchReport) {
+    static WALK: OnceLock<(Run, BranchReport)> = OnceLock::new();
+    WALK.get_or_init(|| {
+        let run = config("table1-branch");
+        let settings = run.branch.clone().expect("a [branch] table");
+        let report = follow(&run, &settings, &mut |_| ControlFlow::Continue(()));
+        (run, report)
+    })
+}
+
+const ROWS: [(&str, f64); 10] = [
+    ("a", -2614.0),
+    ("b", -412.9),
+    ("c", -42.11),
+    ("d", 11.34),
+    ("e", 27.6),
+    ("f", 37.6),
+    ("g", 42.6),
+    ("h", 51.34),
+    ("i", 73.34),
+    ("j", 98.34),
+];
+
+#[test]
+fn every_row_of_table_1_comes_out_of_one_walk_as_its_single_row_solve() {
+    let (_, report) = walk();
+    assert_eq!(report.stop, Some(BranchStop::Target), "{:?}", report.arms);
+    assert_eq!(report.stops().count(), 10);
+    for (row, pressure) in ROWS {
+        let landed: Vec<&Point> = report.at_stop(pressure).collect();
+        assert_eq!(
+            landed.len(),
+            1,
+            "row {row}: the branch crosses P = {pressure} once"
+        );
+        let w = &landed[0].shape.observables;
+        let (_, single) = solved(&config(&format!("table1-{row}")));
+        for (name, a, b) in [
+            ("nu", w.reduced_volume, single.reduced_volume),
+            ("energy", w.energy, single.energy),
+            ("tension", w.tension, single.tension),
+            ("height", w.height, single.height),
+            ("force", w.force, single.force),
+            ("pole slope", w.pole_slope, single.pole_slope),
+        ] {
+            assert!(
+                (a - b).abs() <= 1e-9 * (1.0 + b.abs()),
+                "row {row}, {name}: walk {a:.12} vs solve {b:.12}"
+            );
+        }
+        assert_eq!(w.pressure, pressure);
+        assert!(!w.self_contact, "row {row}");
+    }
+    // The tether rows were walked to on finer meshes than the start's 8 segments.
+    let a = report.at_stop(-2614.0).next().unwrap();
+    assert!(a.segments > 30, "{} segments at row a", a.segments);
+}
+
+/// The `(length, nu)` square Jacobian at a branch point of the `(length, P)` walk: singular
+/// where `nu` turns along the branch (a fold in `nu` is where fixing `nu` instead of `P` no
+/// longer determines the shape).
+fn smallest_singular_ratio(p: &Point) -> f64 {
+    let o = &p.shape.observables;
+    let fixed = |q: Quantity, v: f64| {
+        Scene::new(
+            &[(Quantity::Length, o.length), (q, v)],
+            0.0,
+            Symmetry::Mirror,
+        )
+        .unwrap()
+    };
+    let by_pressure = Layout::new(&fixed(Quantity::Pressure, o.pressure), p.segments);
+    let mut point = by_pressure.decode(&p.unknowns);
+    let run = Run::new(fixed(Quantity::ReducedVolume, o.reduced_volume));
+    let problem = spindle::solve::problem_for(&run, p.segments);
+    point.target_volume = Some(o.reduced_volume);
+    let x = problem.layout.encode(&point);
+    let j: DMatrix<f64> = problem
+        .evaluate(&x, problem.integrator.rtol, true)
+        .unwrap()
+        .jacobian
+        .unwrap();
+    let sv = j.singular_values();
+    sv.min() / sv.max()
+}
+
+#[test]
+fn the_three_folds_in_nu_on_the_deflated_side_are_located() {
+    let (_, report) = walk();
+    let folds: Vec<(usize, &Point)> = report
+        .folds()
+        .filter(|(_, _, q)| *q == Monitored::ReducedVolume)
+        .map(|(i, p, _)| (i, p))
+        .collect();
+    let pressures: Vec<f64> = folds.iter().map(|(_, p)| p.parameter).collect();
+    assert_eq!(folds.len(), 3, "{pressures:?}");
+    // Where: P = 42.70 (the least nu of the branch, 0.4483), 74.62 (a local maximum, 0.8532)
+    // and 87.68 (a local minimum, 0.8011).
+    for ((_, p), (pressure, nu)) in folds.iter().zip([
+        (42.70116, 0.448299),
+        (74.62232, 0.853226),
+        (87.67549, 0.801145),
+    ]) {
+        assert!((p.parameter - pressure).abs() < 1e-4, "P = {}", p.parameter);
+        assert!((p.shape.observables.reduced_volume - nu).abs() < 1e-6);
+        assert!(p.parameter > 11.34, "on the deflated side");
+    }
+    for (i, p) in &folds {
+        // Located: dnu/ds vanishes there to the accuracy of the tangent (1e-8), four to seven
+        // orders below its value at the neighbouring points of the branch.
+        let slope = |q: &Point| q.reading(Monitored::ReducedVolume).unwrap().slope;
+        let (before, after) = (&report.points[i - 1], &report.points[i + 1]);
+        assert!(slope(p).abs() < 1e-8, "dnu/ds = {:e} at the fold", slope(p));
+        assert!(slope(before).abs().min(slope(after).abs()) > 1e-4);
+        // ... nu is extremal there ...
+        let nu = |q: &Point| q.shape.observables.reduced_volume;
+        assert!((nu(p) - nu(before)) * (nu(p) - nu(after)) > 0.0);
+        // ... and, independently of the continuation, the square system with nu fixed is
+        // singular there but not at the neighbours.
+        let at_fold = smallest_singular_ratio(p);
+        let nearby = smallest_singular_ratio(before).min(smallest_singular_ratio(after));
+        assert!(
+            at_fold < 1e-3 * nearby,
+            "sigma_min/sigma_max {at_fold:e} at the fold, {nearby:e} beside it"
+        );
+    }
+}
+
+#[test]
+fn energy_follows_the_thermodynamic_identity_along_the_branch() {
+    // At fixed area and length, neighbouring stationary shapes obey
+    // d(energy) = -(P/6) d(nu) + (force/4) d(height). At every row of the walk, the shapes at
+    // P +- 1e-3 (1 + |P| / 100) (solved from the row's own shape) check it by central
+    // differences.
+    let (run, report) = walk();
+    for (row, pressure) in ROWS {
+        let p = report.at_stop(pressure).next().unwrap();
+        let o = &p.shape.observables;
+        let at = |dp: f64| {
+            let scene = run
+                .scene
+                .with(
+                    spindle::scene::Parameter::Fixed(Quantity::Pressure),
+                    pressure + dp,
+                )
+                .unwrap();
+            let mut r = Run::new(scene);
+            r.solver.tolerance = 1e-12;
+            r.guess.previous = Some(std::sync::Arc::new(spindle::guess::previous_from_shape(
+                &p.shape, 0.0,
+            )));
+            r.guess.profile = Some(spindle::run::Profile::Previous);
+            r.guess.pole_slope = Some(o.pole_slope);
+            r.guess.eta = Some(o.eta);
+            r.guess.tension = Some(o.tension);
+            solved(&r).1
+        };
+        let d = 1e-3 * (1.0 + pressure.abs() / 100.0);
+        let (lo, hi) = (at(-d), at(d));
+        let de = hi.energy - lo.energy;
+        let predicted = -o.pressure / 6.0 * (hi.reduced_volume - lo.reduced_volume)
+            + o.force / 4.0 * (hi.height - lo.height);
+        assert!(
+            (de - predicted).abs() < 1e-6 * de.abs().max(1e-6),
+            "row {row}: dE = {de:e}, identity {predicted:e}"
+        );
+    }
+}
+
+#[test]
+fn the_free_prolate_family_runs_from_near_the_sphere_to_a_tube() {
+    let run = config("prolate-family");
+    let settings = run.branch.clone().unwrap();
+    let report = follow(&run, &settings, &mut |_| ControlFlow::Continue(()));
+    assert_eq!(report.stop, Some(BranchStop::Target));
+    // Every landed nu agrees with a direct solve of the family at it (from its spheroid, above
+    // the anchor, by the family's own continuation below).
+    for nu in [0.99, 0.9, 0.7, 0.5] {
+        let p = report.at_stop(nu).next().expect("landed");
+        let (_, direct) = solved(&common::parse(&format!(
+            "[fixed]\nreduced_volume = {nu}\nforce = 0\n"
+        )));
+        let w = &p.shape.observables;
+        assert!((w.energy - direct.energy).abs() < 1e-9 * (1.0 + direct.energy));
+        assert!((w.height - direct.height).abs() < 1e-9 * (1.0 + direct.height));
+        assert!(w.force == 0.0 && !w.self_contact);
+    }
+    // No fold in nu: the family is monotone, and the height grows all the way.
+    assert_eq!(
+        report
+            .folds()
+            .filter(|(_, _, q)| *q == Monitored::Parameter(settings.parameter))
+            .count(),
+        0
+    );
+}
+
+fn spindle(args: &[&str], dir: &std::path::Path) -> std::process::Output {
+    Command::new(env!("CARGO_BIN_EXE_spindle"))
+        .args(args)
+        .current_dir(dir)
+        .output()
+        .expect("runs")
+}
+
+#[test]
+fn the_branch_command_prints_json_and_writes_its_files() {
+    let dir = tempfile::tempdir().unwrap();
+    let config = root().join("configs/table1-branch.toml");
+    let out = spindle(
+        &[
+            "branch",
+            config.to_str().unwrap(),
+            "--json",
+            "--out",
+            "walk",
+            "--contours",
+            "5",
+        ],
+        dir.path(),
+    );
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let v: serde_json::Value = serde_json::from_slice(&out.stdout).expect("one JSON object");
+    assert_eq!(v["stop"], "target");
+    let points = v["points"].as_array().unwrap();
+    let folds = v["folds"].as_array().unwrap();
+    let stops = v["stops"].as_array().unwrap();
+    assert_eq!(stops.len(), 10);
+    assert!(folds.len() >= 3);
+    // Every point holds the scalars of `solve --json`; folds say what turns, stops where.
+    for p in points {
+        for key in [
+            "reduced_volume",
+            "energy",
+            "pressure",
+            "tension",
+            "height",
+            "force",
+            "min_gap",
+            "self_contact",
+        ] {
+            assert!(p.get(key).is_some(), "{key} missing");
+        }
+    }
+    assert!(folds.iter().all(|f| f["in"].is_string()));
+    assert!(stops.iter().all(|s| s["stop_value"].is_number()));
+    assert!(folds.iter().any(|f| f["in"] == "reduced_volume"));
+    let walk = dir.path().join("walk");
+    let csv = std::fs::read_to_string(walk.join("branch.csv")).unwrap();
+    assert_eq!(csv.lines().count(), points.len() + 1);
+    assert!(csv.starts_with("index,kind,arm,arclength,parameter,stop_value,in,segments"));
+    assert!(csv.lines().next().unwrap().contains("c1_min,c1_max"));
+    let folds_csv = std::fs::read_to_string(walk.join("folds.csv")).unwrap();
+    assert_eq!(folds_csv.lines().count(), folds.len() + 1);
+    let svg = std::fs::read_to_string(walk.join("branch.svg")).unwrap();
+    assert!(svg.starts_with("<svg") && svg.contains("fold in reduced_volume"));
+    // Five points spread along the branch and the ten stops (the ends are stops).
+    let contours = std::fs::read_dir(walk.join("contours")).unwrap().count();
+    assert!((10..=15).contains(&contours), "{contours} contours");
+}
+
+#[test]
+fn a_config_without_a_branch_is_refused() {
+    let dir = tempfile::tempdir().unwrap();
+    let config = root().join("configs/prolate-0.90.toml");
+    let out = spindle(&["branch", config.to_str().unwrap()], dir.path());
+    assert_eq!(out.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&out.stderr).contains("no [branch] table"));
+}
+
+#[test]
+fn an_interrupt_keeps_the_points_computed_so_far() {
+    // A long walk (tiny steps) is interrupted with SIGINT: it exits 130 and writes what it
+    // has, marked as interrupted.
+    let dir = tempfile::tempdir().unwrap();
+    std::fs::write(
+        dir.path().join("slow.toml"),
+        "[fixed]\nreduced_volume = 0.95\nforce = 0\n\
+         [branch]\nparameter = \"reduced_volume\"\nto = 0.3\nmax_step = 1e-4\nmax_points = 100000\n",
+    )
+    .unwrap();
+    let child = Command::new(env!("CARGO_BIN_EXE_spindle"))
+        .args(["branch", "slow.toml", "--out", "partial"])
+        .current_dir(dir.path())
+        .stdout(std::process::Stdio::null())
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .unwrap();
+    std::thread::sleep(std::time::Duration::from_millis(400));
+    let killed = Command::new("kill")
+        .args(["-INT", &child.id().to_string()])
+        .status()
+        .unwrap();
+    assert!(killed.success());
+    let out = child.wait_with_output().unwrap();
+    assert_eq!(
+        out.status.code(),
+        Some(130),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let v: serde_json::Value = serde_json::from_str(
+        &std::fs::read_to_string(dir.path().join("partial/branch.json")).unwrap(),
+    )
+    .unwrap();
+    assert_eq!(v["stop"], "interrupted");
+    let n = v["points"].as_array().unwrap().len();
+    assert!(n > 1, "{n} points kept");
+    let csv = std::fs::read_to_string(dir.path().join("partial/branch.csv")).unwrap();
+    assert_eq!(csv.lines().count(), n + 1);
+}
