@@ -2,6 +2,7 @@
 
 mod branch;
 mod solve;
+mod validate;
 
 use clap::{Parser, Subcommand};
 use std::path::PathBuf;
@@ -22,6 +23,19 @@ enum Command {
     Solve(SolveArgs),
     /// Follow a branch from a config's shape by continuation (its [branch] table).
     Branch(BranchArgs),
+    /// Check the paper's Table 1, the prolate family and the force relation in one run.
+    Validate(ValidateArgs),
+}
+
+/// Arguments of `spindle validate`.
+#[derive(Debug, clap::Args)]
+pub struct ValidateArgs {
+    /// Print one JSON object ({"checks": [...]}) on stdout instead of the table.
+    #[arg(long)]
+    pub json: bool,
+    /// Also write REPORT.md and its figures into this directory.
+    #[arg(long, value_name = "DIR")]
+    pub out: Option<PathBuf>,
 }
 
 /// Arguments of `spindle branch`.
@@ -61,6 +75,7 @@ pub fn run(cli: Cli) -> anyhow::Result<ExitCode> {
     match cli.command {
         Command::Solve(args) => solve::run(&args),
         Command::Branch(args) => branch::run(&args),
+        Command::Validate(args) => validate::run(&args),
     }
 }
 

@@ -5,6 +5,7 @@
 
 pub mod branch;
 pub mod plot;
+pub mod validate;
 
 use crate::observables::Shape;
 use crate::run::{PreviousShape, Run, Sample};

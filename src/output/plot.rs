@@ -157,6 +157,21 @@ fn draw_shape(shape: &Shape, title: &str) -> Result<String, String> {
     Ok(svg)
 }
 
+/// One chart of a figure: lines, markers, a title and axis labels.
+#[derive(Clone, Debug)]
+pub struct Panel {
+    /// The chart's title.
+    pub title: String,
+    /// The x axis label.
+    pub x_label: String,
+    /// The y axis label.
+    pub y_label: String,
+    /// The lines.
+    pub series: Vec<Series>,
+    /// The marked points.
+    pub markers: Vec<Marker>,
+}
+
 /// A line plot of `series` with `markers`, labelled axes and a legend.
 pub fn line_svg(
     title: &str,
@@ -164,15 +179,47 @@ pub fn line_svg(
     series: &[Series],
     markers: &[Marker],
 ) -> String {
-    draw_lines(title, (x_label, y_label), series, markers).unwrap_or_else(|e| failed(title, &e))
+    let panel = Panel {
+        title: title.to_string(),
+        x_label: x_label.to_string(),
+        y_label: y_label.to_string(),
+        series: series.to_vec(),
+        markers: markers.to_vec(),
+    };
+    panels_svg(&[panel])
+}
+
+/// Line plots side by side.
+pub fn panels_svg(panels: &[Panel]) -> String {
+    draw_panels(panels).unwrap_or_else(|e| failed("figure", &e))
+}
+
+fn draw_panels(panels: &[Panel]) -> Result<String, String> {
+    let mut svg = String::new();
+    {
+        let width = 720 * panels.len().max(1) as u32;
+        let root = SVGBackend::with_string(&mut svg, (width, 480)).into_drawing_area();
+        root.fill(&WHITE).map_err(text)?;
+        let areas = root.split_evenly((1, panels.len().max(1)));
+        for (panel, area) in panels.iter().zip(areas.iter()) {
+            draw_lines(area, panel)?;
+        }
+        root.present().map_err(text)?;
+    }
+    Ok(svg)
 }
 
 fn draw_lines(
-    title: &str,
-    (x_label, y_label): (&str, &str),
-    series: &[Series],
-    markers: &[Marker],
-) -> Result<String, String> {
+    area: &DrawingArea<SVGBackend<'_>, plotters::coord::Shift>,
+    panel: &Panel,
+) -> Result<(), String> {
+    let Panel {
+        title,
+        x_label,
+        y_label,
+        series,
+        markers,
+    } = panel;
     let all = || {
         series
             .iter()
@@ -181,11 +228,8 @@ fn draw_lines(
     };
     let (x0, x1) = padded(all().map(|p| p.0));
     let (y0, y1) = padded(all().map(|p| p.1));
-    let mut svg = String::new();
     {
-        let root = SVGBackend::with_string(&mut svg, (720, 480)).into_drawing_area();
-        root.fill(&WHITE).map_err(text)?;
-        let mut chart = ChartBuilder::on(&root)
+        let mut chart = ChartBuilder::on(area)
             .caption(title, ("sans-serif", 16))
             .margin(12)
             .x_label_area_size(40)
@@ -237,9 +281,8 @@ fn draw_lines(
                 .draw()
                 .map_err(text)?;
         }
-        root.present().map_err(text)?;
     }
-    Ok(svg)
+    Ok(())
 }
 
 /// Several shapes side by side, each to its own scale, labelled.

@@ -1,0 +1,87 @@
+//! `spindle validate`: the paper's results and the physics checks, as a table or JSON, and with
+//! `--out` a report with figures.
+
+use super::{ValidateArgs, print};
+use anyhow::Context;
+use spindle::output;
+use spindle::validate::{Check, validate};
+use std::io::IsTerminal;
+use std::process::ExitCode;
+
+pub fn run(args: &ValidateArgs) -> anyhow::Result<ExitCode> {
+    let prepared = match &args.out {
+        Some(dir) => output::prepare(dir, &output::validate::FILES)?,
+        None => output::Prepared::default(),
+    };
+    let bar = if std::io::stderr().is_terminal() {
+        indicatif::ProgressBar::new_spinner()
+    } else {
+        indicatif::ProgressBar::hidden()
+    };
+    bar.enable_steady_tick(std::time::Duration::from_millis(120));
+    let validation = validate(&mut |stage| bar.set_message(format!("validating: {stage}")));
+    bar.finish_and_clear();
+    if let Some(dir) = &args.out {
+        if let Err(e) = output::write_files(dir, &output::validate::files(&validation)) {
+            prepared.undo();
+            return Err(e.into());
+        }
+    }
+    let text = if args.json {
+        serde_json::to_string(&output::validate::json(&validation)).context("serialising")? + "\n"
+    } else {
+        table(&validation.checks, validation.wall_seconds)
+    };
+    print(&text)?;
+    let failed = validation.checks.iter().filter(|c| !c.pass).count();
+    if failed > 0 {
+        super::warn(&format!(
+            "{failed} of {} checks failed",
+            validation.checks.len()
+        ));
+        return Ok(ExitCode::from(1));
+    }
+    Ok(ExitCode::SUCCESS)
+}
+
+/// A number in a table cell: six significant digits, in exponent form when small or large.
+fn number(x: f64) -> String {
+    if !x.is_finite() {
+        return "-".into();
+    }
+    if x == 0.0 || (1e-3..1e6).contains(&x.abs()) {
+        format!("{x:.6}")
+    } else {
+        format!("{x:.4e}")
+    }
+}
+
+fn table(checks: &[Check], seconds: f64) -> String {
+    use std::fmt::Write;
+    let mut s = String::new();
+    let _ = writeln!(
+        s,
+        "{:<18} {:<26} {:>13} {:>15} {:>11} {:>10}  pass",
+        "case", "quantity", "paper", "computed", "difference", "tolerance"
+    );
+    for c in checks {
+        let _ = writeln!(
+            s,
+            "{:<18} {:<26} {:>13} {:>15} {:>11.2e} {:>10.1e}  {}",
+            c.case,
+            c.quantity,
+            c.paper.map_or("-".to_string(), number),
+            number(c.computed),
+            c.difference(),
+            c.tolerance,
+            if c.pass { "yes" } else { "NO" }
+        );
+    }
+    let passed = checks.iter().filter(|c| c.pass).count();
+    let _ = writeln!(
+        s,
+        "{passed} of {} checks pass ({seconds:.2} s)",
+        checks.len()
+    );
+    s
+}
