@@ -1,5 +1,5 @@
-//! Work benchmarks: whole solves from the default guess (the target: the free prolate
-//! at nu = 0.90, tolerance 1e-10, under 1 ms), a spindle from its config, and single shots.
+//! Work benchmarks: whole solves from the default guess (the free prolate at nu = 0.90,
+//! tolerance 1e-10), a spindle from its config (reached by continuation), and single shots.
 //! Run with `cargo bench --bench solve`.
 
 use criterion::{Criterion, criterion_group, criterion_main};
@@ -21,9 +21,10 @@ fn solves(c: &mut Criterion) {
     );
     let spindle_c = config::load(Path::new("configs/table1-c.toml")).expect("config");
     assert!(solve(&spindle_c).converged());
-    c.bench_function("solve Table 1 row c (spindle, config guess)", |b| {
-        b.iter(|| black_box(solve(black_box(&spindle_c))))
-    });
+    c.bench_function(
+        "solve Table 1 row c (spindle, from its config: continuation from P = 11.34)",
+        |b| b.iter(|| black_box(solve(black_box(&spindle_c)))),
+    );
 }
 
 fn kernels(c: &mut Criterion) {

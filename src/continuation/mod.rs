@@ -503,6 +503,31 @@ impl<O: Observer> Walker<'_, O> {
         }
     }
 
+    /// For a step from `from` to `to` that ends in contact: whether the contact comes before
+    /// the target (if the step crosses it), judged at the point of the step where the target
+    /// lies; beyond the target the branch ends anyway.
+    fn contact_before_target(&mut self, from: &Anchor, to: &Anchor) -> bool {
+        let Some(target) = self.settings.target else {
+            return true;
+        };
+        let last = from.y.len() - 1;
+        let (a, b) = (from.y[last], to.y[last]);
+        if (a - target) * (b - target) > 0.0 {
+            return true;
+        }
+        let curve = Hermite::new(&from.y, &from.tangent, &to.y, &to.tangent, &from.metric);
+        let Some(sigma) = curve.crossing(last, target) else {
+            return true;
+        };
+        match self.at_arclength(from, sigma, Prediction::Between(&curve)) {
+            Ok(at_target) => {
+                let point = self.point(&at_target, PointKind::Step, sigma);
+                self.observer.in_contact(&point)
+            }
+            Err(_) => true,
+        }
+    }
+
     /// The last point before the shape touches itself, between `from` (clear) and `to` (in
     /// contact), by bisection in the pseudo-arclength to `1e-8` of the step.
     fn last_clear(&mut self, from: &Anchor, h: f64) -> (Anchor, f64) {
@@ -697,7 +722,7 @@ impl<O: Observer> Walker<'_, O> {
             let history = next.residuals.clone();
             let contact = {
                 let point = self.point(&next, PointKind::Step, h);
-                self.observer.in_contact(&point)
+                self.observer.in_contact(&point) && self.contact_before_target(&current, &next)
             };
             let (end, end_sigma) = if contact {
                 self.last_clear(&current, h)

@@ -306,9 +306,9 @@ fn report(v: &Validation) -> String {
     );
     let _ = writeln!(
         s,
-        "| row | nu | E_b/(8 pi kappa) | P | Sigma | h0 | force | segments |"
+        "| row | nu | E_b/(8 pi kappa) | P | Sigma | h0 | force | segments | min_gap |"
     );
-    let _ = writeln!(s, "|---|---|---|---|---|---|---|---|");
+    let _ = writeln!(s, "|---|---|---|---|---|---|---|---|---|");
     let paper = table1::paper();
     for (row, p) in rows(&v.table1) {
         let o = &p.shape.observables;
@@ -319,7 +319,7 @@ fn report(v: &Validation) -> String {
             .1;
         let _ = writeln!(
             s,
-            "| {row} | {:.4} ({}) | {:.4} ({}) | {} ({}) | {:.4} ({}) | {:.4} ({}) | {:.4} ({}) | {} |",
+            "| {row} | {:.4} ({}) | {:.4} ({}) | {} ({}) | {:.4} ({}) | {:.4} ({}) | {:.4} ({}) | {} | {:.4} |",
             o.reduced_volume,
             cells[0],
             o.energy,
@@ -332,7 +332,8 @@ fn report(v: &Validation) -> String {
             cells[4],
             o.force,
             cells[5],
-            p.segments
+            p.segments,
+            o.min_gap
         );
     }
     let _ = writeln!(

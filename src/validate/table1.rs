@@ -96,6 +96,14 @@ pub fn checks(walk: &BranchReport) -> Vec<Check> {
             check.paper = Some(paper);
             checks.push(check);
         }
+        // The paper's shapes are vesicles: none touches itself.
+        let contact = landed.map_or(f64::NAN, |o| f64::from(u8::from(o.self_contact)));
+        checks.push(Check::new(
+            (&case, "self_contact"),
+            contact,
+            (0.0, "a shape clear of itself (1 would be contact)"),
+            0.0,
+        ));
     }
     checks
 }
