@@ -1,7 +1,8 @@
 //! The paper's Table 1 next to spindle's values. Run from the repository root:
 //!
 //! * `cargo run --release --example table1`: a markdown table (README.md, "Reproducing the
-//!   paper"), spindle's value first, the paper's printed value in parentheses;
+//!   paper"), spindle's value first, the paper's printed value in parentheses, and how many
+//!   continuation steps from row (d) each row's config took (`guess.continue_from`);
 //! * `cargo run --release --example table1 -- --differences`: the cells where spindle's
 //!   converged value lies outside the paper's printed precision (more than half a unit of its
 //!   last printed digit away), as CSV; this is `validation/table1/differences.csv`, which
@@ -36,7 +37,7 @@ fn main() {
         println!("shape,column,paper,spindle,units");
     } else {
         println!(
-            "| row | nu | E_b/(8 pi kappa) | P | Sigma | h0 | F l/(2 pi kappa) | Newton its |"
+            "| row | nu | E_b/(8 pi kappa) | P | Sigma | h0 | F l/(2 pi kappa) | continuation steps |"
         );
         println!("|---|---|---|---|---|---|---|---|");
     }
@@ -74,7 +75,11 @@ fn main() {
                 .zip(&f[1..])
                 .map(|(x, paper)| format!("{x:.4} ({paper})"))
                 .collect();
-            println!("| {row} | {} | {} |", cells.join(" | "), report.iterations);
+            println!(
+                "| {row} | {} | {} |",
+                cells.join(" | "),
+                report.continuation_steps
+            );
         }
     }
     if !differences {
