@@ -194,11 +194,11 @@ pub fn branch_svg(report: &BranchReport, quantity: &str, title: &str) -> String 
         if arm == 0 && report.arms.len() > 1 {
             points.reverse();
         }
-        series.push(Series {
-            label: format!("to {} = {}", report.parameter, a.target),
+        series.push(Series::new(
+            &format!("to {} = {}", report.parameter, a.target),
             points,
-            colour: arm,
-        });
+            arm,
+        ));
     }
     let mut markers = Vec::new();
     for (_, p, q) in report.folds() {

@@ -16,6 +16,17 @@ pub struct Series {
     pub colour: usize,
 }
 
+impl Series {
+    /// A line labelled `label` through `points`, in colour `colour` of [`PALETTE`].
+    pub fn new(label: &str, points: Vec<(f64, f64)>, colour: usize) -> Self {
+        Self {
+            label: label.to_string(),
+            points,
+            colour,
+        }
+    }
+}
+
 /// What a marker stands for.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum MarkerKind {

@@ -74,21 +74,17 @@ fn energy_diagram(v: &Validation) -> String {
         )
     };
     let series = vec![
-        Series {
-            label: "fixed length, inflated (P falling: spindle, tethers)".into(),
-            points: curve(&arm(&v.table1, 0), nu_e),
-            colour: 2,
-        },
-        Series {
-            label: "fixed length, deflated (P rising: lobes)".into(),
-            points: curve(&arm(&v.table1, 1), nu_e),
-            colour: 1,
-        },
-        Series {
-            label: "free prolate family".into(),
-            points: curve(&arm(&v.family, 0), nu_e),
-            colour: 3,
-        },
+        Series::new(
+            "fixed length, inflated (P falling: spindle, tethers)",
+            curve(&arm(&v.table1, 0), nu_e),
+            2,
+        ),
+        Series::new(
+            "fixed length, deflated (P rising: lobes)",
+            curve(&arm(&v.table1, 1), nu_e),
+            1,
+        ),
+        Series::new("free prolate family", curve(&arm(&v.family, 0), nu_e), 3),
     ];
     let mut markers: Vec<Marker> = rows(&v.table1)
         .into_iter()
@@ -131,29 +127,13 @@ fn pressure_tension(v: &Validation) -> String {
     };
     let panel = |title: &str, points: Vec<&Point>, family: bool| {
         let mut series = vec![
-            Series {
-                label: "P / 2".into(),
-                points: curve(&points, half_p),
-                colour: 0,
-            },
-            Series {
-                label: "Sigma".into(),
-                points: curve(&points, sigma),
-                colour: 1,
-            },
+            Series::new("P / 2", curve(&points, half_p), 0),
+            Series::new("Sigma", curve(&points, sigma), 1),
         ];
         if family {
             let free = arm(&v.family, 0);
-            series.push(Series {
-                label: "P / 2, free prolate".into(),
-                points: curve(&free, half_p),
-                colour: 4,
-            });
-            series.push(Series {
-                label: "Sigma, free prolate".into(),
-                points: curve(&free, sigma),
-                colour: 5,
-            });
+            series.push(Series::new("P / 2, free prolate", curve(&free, half_p), 4));
+            series.push(Series::new("Sigma, free prolate", curve(&free, sigma), 5));
         }
         let markers = rows(&v.table1)
             .into_iter()
@@ -230,21 +210,13 @@ fn tether(v: &Validation) -> String {
         "The tether law: how the force approaches sqrt(2 Sigma)",
         ("tension Sigma", "1 - force / sqrt(2 Sigma)"),
         &[
-            Series {
-                label: "spindle".into(),
-                points: curve(&points, deviation),
-                colour: 0,
-            },
-            Series {
-                label: "tube with pressure".into(),
-                points: curve(&points, tube),
-                colour: 1,
-            },
-            Series {
-                label: "-P / (4 Sigma sqrt(2 Sigma))".into(),
-                points: curve(&points, first_order),
-                colour: 2,
-            },
+            Series::new("spindle", curve(&points, deviation), 0),
+            Series::new("tube with pressure", curve(&points, tube), 1),
+            Series::new(
+                "-P / (4 Sigma sqrt(2 Sigma))",
+                curve(&points, first_order),
+                2,
+            ),
         ],
         &[],
     )

@@ -169,6 +169,29 @@ impl DampedNewton {
             .max(finest)
     }
 
+    /// One evaluation through argmin's problem (counted under `name`), its work added and
+    /// its failure kept.
+    fn evaluated<E: Equations, T>(
+        &mut self,
+        problem: &mut Problem<E>,
+        name: &'static str,
+        evaluate: impl FnOnce(&E) -> Result<(T, u64), String>,
+    ) -> Option<T> {
+        let outcome = problem
+            .problem(name, |e| Ok(evaluate(e)))
+            .expect("the closure never errs");
+        match outcome {
+            Ok((value, work)) => {
+                self.counts.work += work;
+                Some(value)
+            }
+            Err(message) => {
+                self.last_failure = Some(message);
+                None
+            }
+        }
+    }
+
     fn residual_at<E: Equations>(
         &mut self,
         problem: &mut Problem<E>,
@@ -176,17 +199,7 @@ impl DampedNewton {
         accuracy: f64,
     ) -> Option<DVector<f64>> {
         self.counts.residuals += 1;
-        let outcome = problem.problem("residual", |e| Ok(e.residual(x, accuracy)));
-        match outcome.expect("the closure never errs") {
-            Ok((r, work)) => {
-                self.counts.work += work;
-                Some(r)
-            }
-            Err(message) => {
-                self.last_failure = Some(message);
-                None
-            }
-        }
+        self.evaluated(problem, "residual", |e| e.residual(x, accuracy))
     }
 
     fn linearize_at<E: Equations>(
@@ -196,17 +209,7 @@ impl DampedNewton {
         accuracy: f64,
     ) -> Option<Linearization> {
         self.counts.linearizations += 1;
-        let outcome = problem.problem("jacobian", |e| Ok(e.linearize(x, accuracy)));
-        match outcome.expect("the closure never errs") {
-            Ok((lin, work)) => {
-                self.counts.work += work;
-                Some(lin)
-            }
-            Err(message) => {
-                self.last_failure = Some(message);
-                None
-            }
-        }
+        self.evaluated(problem, "jacobian", |e| e.linearize(x, accuracy))
     }
 
     fn finest<E: Equations>(problem: &mut Problem<E>) -> f64 {

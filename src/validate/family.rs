@@ -11,16 +11,15 @@
 use super::Check;
 use crate::branch::BranchReport;
 use crate::observables::Observables;
-use crate::solve::solve;
 
 /// The reduced volumes checked, as `prolate-<nu>` cases.
 pub const CASES: [f64; 9] = [0.9999, 0.99, 0.95, 0.90, 0.85, 0.80, 0.75, 0.70, 0.65];
 
 /// The free vesicle at `nu`, solved at a tolerance of `1e-12` from spindle's start.
 fn solved(nu: f64) -> Option<Observables> {
-    let text = format!("[fixed]\nreduced_volume = {nu}\nforce = 0\n[solver]\ntolerance = 1e-12\n");
-    let run = crate::config::parse(&text, "validate").ok()?;
-    solve(&run).converged_shape().map(|s| s.observables.clone())
+    super::solved(&format!(
+        "[fixed]\nreduced_volume = {nu}\nforce = 0\n[solver]\ntolerance = 1e-12\n"
+    ))
 }
 
 /// The case name of `nu` (`prolate-0.90`, `prolate-0.9999`).

@@ -82,12 +82,7 @@ pub fn checks(table1_run: &Run, walk: &BranchReport, tether: &BranchReport) -> V
         let p: f64 = cells[2].parse().expect("a printed pressure");
         let case = format!("force-{row}");
         let Some(point) = walk.at_stop(p).next() else {
-            checks.push(Check::new(
-                (&case, "pole_fit"),
-                f64::NAN,
-                (0.0, "no shape"),
-                0.0,
-            ));
+            checks.push(Check::missing(&case, "pole_fit"));
             continue;
         };
         let o = &point.shape.observables;
@@ -130,10 +125,7 @@ pub fn checks(table1_run: &Run, walk: &BranchReport, tether: &BranchReport) -> V
         let case = format!("force-height-{h:.2}");
         let text =
             format!("[fixed]\nreduced_volume = 0.9\nheight = {h}\n[solver]\ntolerance = 1e-12\n");
-        let solved = |t: &str| {
-            let run = crate::config::parse(t, "validate").ok()?;
-            solve(&run).converged_shape().map(|s| s.observables.clone())
-        };
+        let solved = super::solved;
         let mid = solved(&text);
         let d = 1e-4;
         let derivative = match (
@@ -158,12 +150,7 @@ pub fn checks(table1_run: &Run, walk: &BranchReport, tether: &BranchReport) -> V
     for p in [-2614.0, -5000.0, -10000.0] {
         let case = format!("tether-{}", -p);
         let Some(point) = tether.at_stop(p).next() else {
-            checks.push(Check::new(
-                (&case, "tube_law"),
-                f64::NAN,
-                (0.0, "no shape"),
-                0.0,
-            ));
+            checks.push(Check::missing(&case, "tube_law"));
             continue;
         };
         let o = &point.shape.observables;

@@ -74,6 +74,19 @@ impl Check {
     pub fn difference(&self) -> f64 {
         self.computed - self.reference
     }
+
+    /// A failed check of a case whose shape is missing (its walk did not get there).
+    pub fn missing(case: &str, quantity: &str) -> Self {
+        Check::new((case, quantity), f64::NAN, (0.0, "no shape"), 0.0)
+    }
+}
+
+/// The observables of the config `text`, solved as `spindle solve` would.
+pub fn solved(text: &str) -> Option<crate::observables::Observables> {
+    let run = crate::config::parse(text, "validate").ok()?;
+    crate::solve::solve(&run)
+        .converged_shape()
+        .map(|s| s.observables.clone())
 }
 
 /// A walk that validation rests on, from an embedded config.
