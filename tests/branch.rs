@@ -331,3 +331,31 @@ fn an_interrupt_keeps_the_points_computed_so_far() {
     let csv = std::fs::read_to_string(dir.path().join("partial/branch.csv")).unwrap();
     assert_eq!(csv.lines().count(), n + 1);
 }
+
+#[test]
+fn a_branch_in_the_spontaneous_curvature_lands_on_the_direct_solve() {
+    // C0 has no variational column (its Jacobian column is a central difference): the walk
+    // from C0 = 0 both ways lands on the free vesicle with C0 = 1 of its config.
+    let run = common::parse(
+        "[fixed]\nreduced_volume = 0.9\nforce = 0\n\
+         [branch]\nparameter = \"spontaneous_curvature\"\nto = [-1.5, 1.5]\nstops = [-1, 1]\n",
+    );
+    let settings = run.branch.clone().unwrap();
+    let report = follow(&run, &settings, &mut |_| ControlFlow::Continue(()));
+    assert_eq!(report.stop, Some(BranchStop::Target));
+    let walked = &report
+        .at_stop(1.0)
+        .next()
+        .expect("landed")
+        .shape
+        .observables;
+    let (_, direct) = solved(&config("spontaneous-curvature"));
+    for (name, a, b) in [
+        ("energy", walked.energy, direct.energy),
+        ("pressure", walked.pressure, direct.pressure),
+        ("tension", walked.tension, direct.tension),
+        ("height", walked.height, direct.height),
+    ] {
+        assert!((a - b).abs() < 1e-9 * (1.0 + b.abs()), "{name}: {a} vs {b}");
+    }
+}

@@ -281,7 +281,7 @@ impl Checker<'_> {
         scene
             .with(parameter, value)
             .map(|_| value)
-            .map_err(|e| self.invalid(line, field, format!("{parameter} = {value}: {e}")))
+            .map_err(|e| self.invalid(line, field, e.to_string()))
     }
 
     /// `guess.continue_from = { quantity = value }`.
