@@ -5,11 +5,11 @@
 
 use crate::continuation::fold::{Monitored, Reading};
 use crate::continuation::{self, BranchPoint, BranchStop, Observer, PointKind};
-use crate::observables::{Shape, shape};
+use crate::observables::Shape;
 use crate::root::Counts;
 use crate::run::{BranchSettings, Run};
 use crate::scene::Parameter;
-use crate::solve::{SolveReport, solve};
+use crate::solve::{ContactWatch, SolveReport, solve};
 use nalgebra::DVector;
 use std::ops::ControlFlow;
 use std::time::Instant;
@@ -71,8 +71,9 @@ pub struct BranchReport {
     pub points: Vec<Point>,
     /// The arms in the order of `[branch] to`.
     pub arms: Vec<Arm>,
-    /// Why the branch ended: [`BranchStop::Target`] if every arm reached its target, else the
-    /// first other reason (`None` if the start could not be solved).
+    /// Why the branch ended (`None` if the start could not be solved): an interrupt if there
+    /// was one, else self-contact if an arm ended so, else the first arm's other reason for
+    /// not reaching its target, else [`BranchStop::Target`].
     pub stop: Option<BranchStop>,
     /// Wall-clock time.
     pub wall_seconds: f64,
@@ -101,6 +102,24 @@ impl BranchReport {
             })
     }
 
+    /// The points of arm `i` in the order of its own walk, from the start (which the first arm
+    /// owns) outwards.
+    pub fn arm(&self, i: usize) -> Vec<&Point> {
+        let mut first: Vec<&Point> = self.points.iter().filter(|p| p.arm == 0).collect();
+        if first.first().is_some_and(|p| p.arclength < 0.0) {
+            // The first of two arms runs backwards in branch order.
+            first.reverse();
+        }
+        if i == 0 {
+            return first;
+        }
+        let start = first.first().filter(|p| p.arclength == 0.0).copied();
+        start
+            .into_iter()
+            .chain(self.points.iter().filter(|p| p.arm == i))
+            .collect()
+    }
+
     /// Every point that landed on `value` (each crossing of it), in branch order.
     pub fn at_stop(&self, value: f64) -> impl Iterator<Item = &Point> {
         self.stops().filter(move |s| s.2 == value).map(|s| s.1)
@@ -109,40 +128,22 @@ impl BranchReport {
 
 /// Records the shape of every point an arm passes, and tells the walk where shapes touch.
 struct Recorder<'a> {
-    tolerance: f64,
+    watch: ContactWatch,
     arm: usize,
     sign: f64,
     points: Vec<Point>,
     progress: &'a mut dyn FnMut(&Point) -> ControlFlow<()>,
-    /// The last shape recorded, by its unknowns (a point is asked about contact, then
-    /// accepted).
-    last: Option<(DVector<f64>, Shape)>,
-}
-
-impl Recorder<'_> {
-    fn shape_of(&mut self, point: &BranchPoint) -> Option<Shape> {
-        if let Some((x, s)) = &self.last {
-            if *x == point.unknowns {
-                return Some(s.clone());
-            }
-        }
-        let recorded = point.problem.record(&point.unknowns).ok()?;
-        let s = shape(&recorded, point.problem.layout.symmetry, self.tolerance);
-        self.last = Some((point.unknowns.clone(), s.clone()));
-        Some(s)
-    }
 }
 
 impl Observer for Recorder<'_> {
     fn in_contact(&mut self, point: &BranchPoint) -> bool {
-        self.shape_of(point)
-            .is_some_and(|s| s.observables.self_contact)
+        self.watch.in_contact(point)
     }
 
     fn accepted(&mut self, point: &BranchPoint) -> ControlFlow<()> {
         // A point's shape was integrated at every step already; it fails to record only if the
         // integrator fails at the finest accuracy, and is then left out.
-        let Some(shape) = self.shape_of(point) else {
+        let Some(shape) = self.watch.shape_of(point) else {
             return ControlFlow::Continue(());
         };
         let recorded = Point {
@@ -198,12 +199,11 @@ pub fn follow(
             ..continuation::Settings::towards(settings.parameter, target)
         };
         let mut recorder = Recorder {
-            tolerance: run.solver.tolerance,
+            watch: ContactWatch::new(run.solver.tolerance),
             arm,
             sign: if two_arms && arm == 0 { -1.0 } else { 1.0 },
             points: Vec::new(),
             progress: &mut *progress,
-            last: None,
         };
         let outcome = continuation::continue_branch(
             &problem,
@@ -213,9 +213,9 @@ pub fn follow(
             &mut recorder,
         );
         let mut points = recorder.points;
-        if arm > 0 {
-            // The start (and a stop at its value) belongs to the first arm.
-            points.retain(|p| p.arclength != 0.0);
+        if arm > 0 && points.first().is_some_and(|p| p.arclength == 0.0) {
+            // The start (a stop, if it sits on one) belongs to the first arm.
+            points.remove(0);
         }
         report.arms.push(Arm {
             target,
@@ -238,14 +238,39 @@ pub fn follow(
             report.points.extend(points);
         }
     }
-    report.stop = Some(
-        report
-            .arms
-            .iter()
-            .map(|a| a.stop)
-            .find(|s| *s != BranchStop::Target)
-            .unwrap_or(BranchStop::Target),
-    );
+    report.stop = Some(overall(report.arms.iter().map(|a| a.stop)));
     report.wall_seconds = started.elapsed().as_secs_f64();
     report
+}
+
+/// How a branch ended, from how its arms did: an interrupt first (the user stopped it), then
+/// self-contact (the branch has no further physical shapes), then the first other failure.
+fn overall(stops: impl Iterator<Item = BranchStop> + Clone) -> BranchStop {
+    let any = |s: BranchStop| stops.clone().any(|t| t == s);
+    if any(BranchStop::Interrupted) {
+        BranchStop::Interrupted
+    } else if any(BranchStop::SelfContact) {
+        BranchStop::SelfContact
+    } else {
+        stops
+            .clone()
+            .find(|s| *s != BranchStop::Target)
+            .unwrap_or(BranchStop::Target)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn an_interrupt_outranks_self_contact_which_outranks_other_ends() {
+        use BranchStop::*;
+        let of = |s: &[BranchStop]| overall(s.iter().copied());
+        assert_eq!(of(&[Target, Target]), Target);
+        assert_eq!(of(&[MinStep, SelfContact]), SelfContact);
+        assert_eq!(of(&[SelfContact, Interrupted]), Interrupted);
+        assert_eq!(of(&[Target, MaxPoints]), MaxPoints);
+        assert_eq!(of(&[SolveFailed, MinStep]), SolveFailed);
+    }
 }

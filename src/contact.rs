@@ -16,9 +16,10 @@
 //!
 //! Between its samples (one per integration step, with the tangent `(cos psi, -sin psi)`) the
 //! meridian is taken as the cubic Hermite curve through them, so the gap is resolved far below
-//! the sample spacing. The search compares every pair of samples (`O(N^2)` distances, a fraction
-//! of a millisecond for the few hundred samples of a shape) and refines each discrete local
-//! minimum on the cubic pieces around it.
+//! the sample spacing. The search compares every pair of samples (`O(N^2)` distances), on a
+//! meridian decimated to at most 128 of them when it has more (a fraction of a millisecond), and
+//! refines each discrete local minimum, and each crossing, among the full-resolution samples and
+//! cubic pieces around it.
 
 use crate::observables::ContourPoint;
 use serde::Serialize;
@@ -165,8 +166,8 @@ fn distance2(a: [f64; 2], b: [f64; 2]) -> f64 {
 /// The gap between two facing parts: zero if two pieces cross; else the smallest of the two
 /// poles' distance (a double normal of every meridian: both tangents are horizontal, the chord
 /// vertical) and the discrete local minima of the sample distance that are double normals (the
-/// chord at most 60 degrees from perpendicular to both tangents, which rules out neighbours
-/// along the meridian, whose chord runs along it), each refined on the cubic pieces around it.
+/// chord within 30 degrees of perpendicular to both tangents, which rules out neighbours along
+/// the meridian, whose chord runs along it), each refined on the cubic pieces around it.
 ///
 /// The pairwise search runs on every `stride`-th sample (at most [`SEARCH_SAMPLES`] of them);
 /// a crossing or minimum found there is looked for again among the full-resolution samples
@@ -252,8 +253,8 @@ fn facing_gap(nodes: &[Node]) -> Gap {
     best
 }
 
-/// Whether the chord between two samples is within 60 degrees of perpendicular to both
-/// tangents.
+/// Whether the chord between two samples is within 30 degrees of perpendicular to both
+/// tangents (more than 60 degrees from each).
 fn facing(a: &Node, b: &Node) -> bool {
     let c = [b.p[0] - a.p[0], b.p[1] - a.p[1]];
     let length = c[0].hypot(c[1]);

@@ -13,7 +13,7 @@
 //! `1e-8` or better on the other rows (`spindle validate`).
 
 use crate::integrate::{IntegratorSettings, ShotError, shoot};
-use crate::model::{Parameters, State, idx, mean_curvature};
+use crate::model::{Parameters, State, mean_curvature};
 use crate::series::{OffsetRule, pole_start_value};
 use nalgebra::{DMatrix, DVector};
 
@@ -142,11 +142,6 @@ pub fn pole_of(o: &crate::observables::Observables, c0: f64, south: bool) -> (f6
             c0,
         },
     )
-}
-
-/// `r` at a sample, for checks.
-pub fn radius(state: &State) -> f64 {
-    state[idx::R]
 }
 
 #[cfg(test)]

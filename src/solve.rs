@@ -219,24 +219,10 @@ pub fn prepare_at(problem: ShootingProblem, x: DVector<f64>, accuracy: f64) -> P
     counts.work += integrated.rhs_evaluations;
     let scales = residual::component_scales(&integrated.point, &integrated.chains);
     let problem = problem.with_scales(scales);
-    let linearization = if problem.has_difference_columns() {
-        counts.linearizations += 1;
-        match problem.evaluate(&x, accuracy, true) {
-            Ok(e) => {
-                counts.work += e.rhs_evaluations;
-                Linearization {
-                    residual: e.residual,
-                    jacobian: e.jacobian.expect("asked for"),
-                }
-            }
-            Err(_) => return unusable(problem, x, counts),
-        }
-    } else {
-        let (residual, jacobian) = problem.assemble(&integrated);
-        Linearization {
-            residual,
-            jacobian: jacobian.expect("integrated with derivatives"),
-        }
+    let (residual, jacobian) = problem.assemble(&integrated);
+    let linearization = Linearization {
+        residual,
+        jacobian: jacobian.expect("integrated with derivatives"),
     };
     let start = Start {
         x,
@@ -378,21 +364,43 @@ fn family_target(run: &Run) -> Option<f64> {
     (free && run.guess.is_default() && nu < anchor).then_some(anchor)
 }
 
-/// Whether a branch point's shape touches itself, to the run's tolerance.
+/// Whether a branch point's shape touches itself, to the run's tolerance. The last shape is
+/// kept (a point is asked about contact, then accepted, and may be recorded).
 pub struct ContactWatch {
     /// Distances up to this count as contact.
-    pub tolerance: f64,
+    tolerance: f64,
+    /// The last shape, by the unknowns it was recorded from.
+    last: Option<(DVector<f64>, Shape)>,
+}
+
+impl ContactWatch {
+    /// A watch with contact at distances up to `tolerance`.
+    pub fn new(tolerance: f64) -> Self {
+        Self {
+            tolerance,
+            last: None,
+        }
+    }
+
+    /// The shape of a branch point (`None` if it cannot be recorded: the integrator failed at
+    /// the finest accuracy).
+    pub fn shape_of(&mut self, point: &BranchPoint) -> Option<Shape> {
+        if let Some((x, s)) = &self.last {
+            if *x == point.unknowns {
+                return Some(s.clone());
+            }
+        }
+        let recorded = point.problem.record(&point.unknowns).ok()?;
+        let s = shape(&recorded, point.problem.layout.symmetry, self.tolerance);
+        self.last = Some((point.unknowns.clone(), s.clone()));
+        Some(s)
+    }
 }
 
 impl Observer for ContactWatch {
     fn in_contact(&mut self, point: &BranchPoint) -> bool {
-        match point.problem.record(&point.unknowns) {
-            Ok(recorded) => {
-                let shape = shape(&recorded, point.problem.layout.symmetry, self.tolerance);
-                shape.observables.self_contact
-            }
-            Err(_) => false,
-        }
+        self.shape_of(point)
+            .is_some_and(|s| s.observables.self_contact)
     }
 }
 
@@ -422,9 +430,7 @@ fn by_continuation(
     }
     let problem = problem_for(start, first.segments);
     let settings = continuation::Settings::towards(parameter, target);
-    let mut watch = ContactWatch {
-        tolerance: run.solver.tolerance,
-    };
+    let mut watch = ContactWatch::new(run.solver.tolerance);
     let branch = continuation::continue_branch(
         &problem,
         &first.unknowns,
@@ -432,7 +438,12 @@ fn by_continuation(
         &run.solver,
         &mut watch,
     );
-    let steps = first.continuation_steps + branch.points.len().saturating_sub(1);
+    let steps = first.continuation_steps
+        + branch
+            .points
+            .iter()
+            .filter(|p| p.kind == continuation::PointKind::Step)
+            .count();
     let mut counts = branch.counts;
     counts.work += first.rhs_evaluations;
     counts.residuals += first.residual_evaluations;
@@ -467,6 +478,11 @@ fn by_continuation(
                 "{why}; start elsewhere with [guess], or choose another shape.family"
             )),
             shape: None,
+            // The run's own scene was never solved: no iterations, no residual of it.
+            iterations: 0,
+            residual: f64::INFINITY,
+            dampings: Vec::new(),
+            residual_history: Vec::new(),
             ..first
         };
     };

@@ -359,3 +359,120 @@ fn a_branch_in_the_spontaneous_curvature_lands_on_the_direct_solve() {
         assert!((a - b).abs() < 1e-9 * (1.0 + b.abs()), "{name}: {a} vs {b}");
     }
 }
+
+/// `dq/dparameter` from the readings at each interior point of the first arm, against the
+/// central difference of its neighbours: the slopes the fold location relies on are those of
+/// the branch (relative error within `tol`, where the branch is not flat).
+fn readings_follow_the_branch(run: &Run, quantity: Monitored, parameter: Monitored, tol: f64) {
+    let settings = run.branch.clone().unwrap();
+    let report = follow(run, &settings, &mut |_| ControlFlow::Continue(()));
+    let arm: Vec<&Point> = report.points.iter().filter(|p| p.arm <= 1).collect();
+    assert!(arm.len() >= 5, "{} points", arm.len());
+    let value = |p: &Point, m: Monitored| p.reading(m).unwrap().value;
+    let slope = |p: &Point, m: Monitored| p.reading(m).unwrap().slope;
+    let mut compared = 0;
+    for w in arm.windows(3) {
+        let dp = value(w[2], parameter) - value(w[0], parameter);
+        let difference = (value(w[2], quantity) - value(w[0], quantity)) / dp;
+        let reading = slope(w[1], quantity) / slope(w[1], parameter);
+        if difference.abs() > 1e-3 {
+            compared += 1;
+            assert!(
+                (reading - difference).abs() < tol * difference.abs(),
+                "{}: reading {reading:e} vs difference {difference:e} at {}",
+                quantity.key(),
+                w[1].parameter
+            );
+        }
+    }
+    assert!(compared >= 3, "{compared} slopes compared");
+}
+
+#[test]
+fn the_height_slope_along_a_spontaneous_curvature_branch_is_that_of_the_branch() {
+    // C0 enters the Jacobian through a difference column; the height reading must still be
+    // the derivative along the branch.
+    let run = common::parse(
+        "[fixed]\nreduced_volume = 0.9\nforce = 0\n\
+         [branch]\nparameter = \"spontaneous_curvature\"\nto = 1.0\nmax_step = 0.05\n",
+    );
+    let c0 = Monitored::Parameter(spindle::scene::Parameter::SpontaneousCurvature);
+    readings_follow_the_branch(&run, Monitored::Height, c0, 1e-2);
+}
+
+#[test]
+fn the_height_slope_along_a_force_branch_is_that_of_the_branch() {
+    let run = common::parse(
+        "[fixed]\nreduced_volume = 0.9\nforce = 0\n\
+         [branch]\nparameter = \"force\"\nto = 2.0\nmax_step = 0.05\n",
+    );
+    let force = Monitored::Parameter(spindle::scene::Parameter::Fixed(Quantity::Force));
+    readings_follow_the_branch(&run, Monitored::Height, force, 1e-2);
+}
+
+#[test]
+fn each_arm_runs_from_the_shared_start_outwards() {
+    let (_, report) = walk();
+    assert_eq!(report.arms.len(), 2);
+    let (first, second) = (report.arm(0), report.arm(1));
+    assert_eq!(first.len() + second.len() - 1, report.points.len());
+    for arm in [&first, &second] {
+        assert_eq!(arm[0].arclength, 0.0, "an arm starts at the start");
+        assert!(
+            arm.windows(2)
+                .all(|w| w[1].arclength.abs() > w[0].arclength.abs())
+        );
+    }
+    assert!(first[1..].iter().all(|p| p.arclength < 0.0));
+    assert!(second[1..].iter().all(|p| p.arclength > 0.0));
+}
+
+#[test]
+fn a_stop_crossed_twice_in_one_step_where_the_parameter_folds_is_landed_on_twice() {
+    // Along the fixed-length branch, nu has a maximum 0.8532264 near row (i). A branch in nu
+    // from row (i) crosses 0.8532259 on its way up and again on its way down, both within
+    // one step of the walk: both crossings are stops, on either side of the fold.
+    let dir = tempfile::tempdir().unwrap();
+    let row_i = root().join("configs/table1-i.toml");
+    let out = spindle(
+        &["solve", row_i.to_str().unwrap(), "--out", "row-i"],
+        dir.path(),
+    );
+    assert!(out.status.success());
+    let config = dir.path().join("nu.toml");
+    std::fs::write(
+        &config,
+        "[fixed]\nlength = 3.619846757804\nreduced_volume = 0.8525\n\
+         [shape]\nsymmetry = \"mirror\"\n[guess]\nfrom = \"row-i\"\n\
+         [branch]\nparameter = \"reduced_volume\"\nto = 0.86\nstops = [0.8532259]\n\
+         max_points = 6\n",
+    )
+    .unwrap();
+    let run = spindle::config::load(&config).unwrap();
+    let report = follow(&run, run.branch.as_ref().unwrap(), &mut |_| {
+        ControlFlow::Continue(())
+    });
+    let nu_fold = Monitored::Parameter(spindle::scene::Parameter::Fixed(Quantity::ReducedVolume));
+    let kinds: Vec<String> = report
+        .points
+        .iter()
+        .map(|p| format!("{:?}", p.kind))
+        .collect();
+    let i = report
+        .points
+        .iter()
+        .position(|p| p.kind == spindle::continuation::PointKind::Fold(nu_fold))
+        .unwrap_or_else(|| panic!("no fold in nu: {kinds:?}"));
+    let stop = spindle::continuation::PointKind::Stop(0.8532259);
+    let (before, fold, after) = (
+        &report.points[i - 1],
+        &report.points[i],
+        &report.points[i + 1],
+    );
+    assert!(before.kind == stop && after.kind == stop, "{kinds:?}");
+    let pressure = |p: &Point| p.shape.observables.pressure;
+    assert!(pressure(before) < pressure(fold) && pressure(fold) < pressure(after));
+    for p in [before, after] {
+        assert!((p.shape.observables.reduced_volume - 0.8532259).abs() < 1e-9);
+    }
+}

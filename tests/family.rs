@@ -104,6 +104,8 @@ fn the_oblate_family_is_flat_and_ends_where_its_poles_meet() {
     // Below nu = 0.5027 the poles have met: no oblate shape, and the report says where.
     let report = solve(&parse(&free(0.45, "oblate", "")));
     assert_eq!(report.status, SolveStatus::FamilyNotReached);
+    assert_eq!(report.iterations, 0, "the scene itself was not solved");
+    assert!(report.residual.is_infinite() && report.residual_history.is_empty());
     let hint = report.hint.unwrap();
     assert!(
         hint.contains("ends by self-contact at reduced_volume = 0.5026"),

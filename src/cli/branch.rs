@@ -8,6 +8,7 @@ use spindle::branch::{self, BranchReport, Point};
 use spindle::config;
 use spindle::continuation::{BranchStop, PointKind};
 use spindle::output;
+use spindle::scene::Quantity;
 use std::io::IsTerminal;
 use std::ops::ControlFlow;
 use std::process::ExitCode;
@@ -20,9 +21,17 @@ const INTERRUPTED: u8 = 130;
 pub fn run(args: &BranchArgs) -> anyhow::Result<ExitCode> {
     let run = config::load(&args.config)?;
     let Some(settings) = run.branch.clone() else {
+        // Suggest the first quantity the config fixes, walked a tenth of the way from its value.
+        let (quantity, value) = Quantity::ALL
+            .into_iter()
+            .find_map(|q| Some((q, run.scene.get(q)?)))
+            .unwrap_or((Quantity::Pressure, 0.0));
+        let to = if value == 0.0 { 1.0 } else { 0.9 * value };
         bail!(
-            "{} has no [branch] table: add one, e.g.\n[branch]\nparameter = \"pressure\"\nto = 98.34",
-            args.config.display()
+            "{} has no [branch] table: add one that walks a quantity the config fixes, e.g.\n\
+             [branch]\nparameter = \"{}\"   # fixed at {value} in [fixed]\nto = {to}",
+            args.config.display(),
+            quantity.key()
         );
     };
     let quantity = args.plot.as_deref().unwrap_or("energy");

@@ -69,13 +69,10 @@ pub fn run(args: &SolveArgs) -> anyhow::Result<ExitCode> {
     print(&text)?;
     let shape = report.converged_shape().expect("converged");
     if shape.observables.self_contact {
-        use std::io::Write;
-        let _ = writeln!(
-            std::io::stderr(),
-            "spindle: warning: the converged shape touches itself (min_gap = {:.3e}, within the tolerance {:.0e}): it solves the shape equations but is not a vesicle",
-            shape.observables.min_gap,
-            run.solver.tolerance
-        );
+        super::warn(&format!(
+            "the converged shape touches itself (min_gap = {:.3e}, within the tolerance {:.0e}): it solves the shape equations but is not a vesicle",
+            shape.observables.min_gap, run.solver.tolerance
+        ));
         return Ok(ExitCode::from(SELF_CONTACT));
     }
     Ok(ExitCode::SUCCESS)

@@ -4,6 +4,7 @@
 use super::{ValidateArgs, print};
 use anyhow::Context;
 use spindle::output;
+use spindle::output::validate::{difference, number};
 use spindle::validate::{Check, validate};
 use std::io::IsTerminal;
 use std::process::ExitCode;
@@ -45,17 +46,6 @@ pub fn run(args: &ValidateArgs) -> anyhow::Result<ExitCode> {
 }
 
 /// A number in a table cell: six significant digits, in exponent form when small or large.
-fn number(x: f64) -> String {
-    if !x.is_finite() {
-        return "-".into();
-    }
-    if x == 0.0 || (1e-3..1e6).contains(&x.abs()) {
-        format!("{x:.6}")
-    } else {
-        format!("{x:.4e}")
-    }
-}
-
 fn table(checks: &[Check], seconds: f64) -> String {
     use std::fmt::Write;
     let mut s = String::new();
@@ -67,12 +57,12 @@ fn table(checks: &[Check], seconds: f64) -> String {
     for c in checks {
         let _ = writeln!(
             s,
-            "{:<18} {:<26} {:>13} {:>15} {:>11.2e} {:>10.1e}  {}",
+            "{:<18} {:<26} {:>13} {:>15} {:>11} {:>10.1e}  {}",
             c.case,
             c.quantity,
             c.paper.map_or("-".to_string(), number),
             number(c.computed),
-            c.difference(),
+            difference(c.difference()),
             c.tolerance,
             if c.pass { "yes" } else { "NO" }
         );

@@ -12,7 +12,7 @@
 //! at round-off.
 
 use crate::scene::{Parameter, Quantity};
-use crate::shooting::{Chain, Constraint, Layout, Unknown, residual};
+use crate::shooting::{Constraint, Integrated, Layout, ShootingProblem, Unknown};
 use nalgebra::DVector;
 use serde::Serialize;
 
@@ -70,15 +70,16 @@ pub struct Reading {
     pub slope: f64,
 }
 
-/// Reads `watched` at the point `y` of `layout`, from its integrated `chains` (with
-/// derivatives) and unit `tangent`.
+/// Reads `watched` at a point of `problem` from its chains integrated with derivatives and
+/// its unit `tangent`.
 pub fn read(
-    layout: &Layout,
-    y: &DVector<f64>,
-    chains: &[Chain],
+    problem: &ShootingProblem,
+    integrated: &Integrated,
     tangent: &DVector<f64>,
     watched: &[Monitored],
 ) -> Vec<Reading> {
+    let layout = &problem.layout;
+    let y = layout.encode(&integrated.point);
     let last = y.len() - 1;
     watched
         .iter()
@@ -97,7 +98,7 @@ pub fn read(
                     } else {
                         Constraint::Height
                     };
-                    let (value, gradient) = residual::measure(layout, chains, measure, true);
+                    let (value, gradient) = problem.measure(integrated, measure);
                     let gradient = gradient.expect("chains with derivatives");
                     (value, gradient.dot(tangent))
                 }
@@ -112,12 +113,13 @@ pub fn read(
 }
 
 /// The quantities whose slope changes sign from `before` to `after` (readings of the same
-/// watched list).
+/// watched list), or vanishes exactly at `after` (a fold on the point itself, which the next
+/// step, starting from a zero slope, would not see).
 pub fn turning(before: &[Reading], after: &[Reading]) -> Vec<Monitored> {
     before
         .iter()
         .zip(after)
-        .filter(|(a, b)| a.slope * b.slope < 0.0)
+        .filter(|(a, b)| a.slope * b.slope < 0.0 || (b.slope == 0.0 && a.slope != 0.0))
         .map(|(a, _)| a.quantity)
         .collect()
 }
@@ -132,6 +134,9 @@ pub fn locate<E>(
     h: f64,
     noise: f64,
 ) -> Result<(f64, f64), E> {
+    if gh == 0.0 {
+        return Ok((h, 0.0));
+    }
     let (mut a, mut fa) = (0.0, g0);
     let (mut b, mut fb) = (h, gh);
     let scale = g0.abs().max(gh.abs());
@@ -204,6 +209,12 @@ mod tests {
     }
 
     #[test]
+    fn a_slope_zero_at_the_end_is_a_fold_at_the_end() {
+        let (sigma, width) = locate(|_| Err::<f64, ()>(()), (1.0, 0.0), 0.3, 0.0).unwrap();
+        assert_eq!((sigma, width), (0.3, 0.0));
+    }
+
+    #[test]
     fn an_error_ends_the_search() {
         let result = locate(|_| Err::<f64, &str>("no"), (1.0, -1.0), 1.0, 0.0);
         assert_eq!(result, Err("no"));
@@ -226,7 +237,13 @@ mod tests {
             r(Monitored::Height, -0.3),
             r(Monitored::Force, 0.0),
         ];
-        assert_eq!(turning(&before, &after), [Monitored::ReducedVolume]);
+        // A slope that falls to zero exactly at the end is a fold there; one that starts at
+        // zero was counted by the step before.
+        assert_eq!(
+            turning(&before, &after),
+            [Monitored::ReducedVolume, Monitored::Force]
+        );
+        assert_eq!(turning(&after, &before), [Monitored::ReducedVolume]);
         assert_eq!(
             Monitored::Parameter(Parameter::SpontaneousCurvature).key(),
             "spontaneous_curvature"

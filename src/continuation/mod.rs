@@ -62,10 +62,9 @@ const MIN_TURN_COSINE: f64 = 0.5;
 pub struct Settings {
     /// The parameter.
     pub parameter: Parameter,
-    /// Stop once the parameter reaches this value (landing on it exactly).
-    pub target: Option<f64>,
-    /// Without a target: `+1` to start with the parameter increasing, `-1` decreasing.
-    pub direction: f64,
+    /// Stop once the parameter reaches this value (landing on it exactly); the branch starts
+    /// towards it.
+    pub target: f64,
     /// Values of the parameter to land on exactly, each time the branch crosses them.
     pub stops: Vec<f64>,
     /// Most steps.
@@ -85,8 +84,7 @@ impl Settings {
     pub fn towards(parameter: Parameter, target: f64) -> Self {
         Self {
             parameter,
-            target: Some(target),
-            direction: 1.0,
+            target,
             stops: Vec::new(),
             max_points: 2000,
             max_step: DEFAULT_MAX_STEP,
@@ -242,6 +240,17 @@ enum Prediction<'a> {
     Beyond(&'a Hermite),
 }
 
+/// How a new point's tangent is oriented.
+#[derive(Clone, Copy)]
+enum Along<'a> {
+    /// The parameter moves towards the target (the start of a branch).
+    Direction,
+    /// Along a tangent of the same point (carried from another mesh).
+    Tangent(&'a DVector<f64>),
+    /// Along the tangent of the point before, whose secant is the fallback.
+    After(&'a Anchor),
+}
+
 /// Something located between two points of a step.
 #[derive(Clone, Debug)]
 enum Event {
@@ -278,10 +287,7 @@ pub fn continue_branch<O: Observer>(
         );
     };
     walker.watched = fold::monitored(&layout, settings.parameter);
-    walker.sign = match settings.target {
-        Some(t) if t != lambda0 => (t - lambda0).signum(),
-        _ => settings.direction.signum(),
-    };
+    walker.sign = if settings.target < lambda0 { -1.0 } else { 1.0 };
     let mesh = ShootingProblem::new(layout, start.offset, start.integrator);
     let y0 = x0.clone().insert_row(x0.len(), lambda0);
     walker.walk(mesh, y0)
@@ -310,13 +316,14 @@ impl<O: Observer> Walker<'_, O> {
         }
     }
 
-    /// The point `y` on the mesh `mesh`, linearized: its row scales, Jacobian, tangent (along
-    /// `previous`, or along the branch's direction) and readings.
+    /// The point `y` on the mesh `mesh`, linearized: its row scales, Jacobian, tangent
+    /// (oriented `along`) and readings. Where the Jacobian has no one-dimensional null space (a
+    /// branch point), the secant from the point before stands in for the tangent.
     fn anchor(
         &mut self,
         mesh: &ShootingProblem,
         y: DVector<f64>,
-        previous: Option<&DVector<f64>>,
+        along: Along,
         iterations: u64,
     ) -> Result<Anchor, String> {
         let finest = mesh.integrator.rtol;
@@ -328,25 +335,17 @@ impl<O: Observer> Walker<'_, O> {
         let scales = residual::component_scales(&integrated.point, &integrated.chains);
         let problem = mesh.clone().with_scales(scales);
         let (f, jacobian) = problem.assemble(&integrated);
-        let mut jacobian = jacobian.expect("integrated with derivatives");
-        if problem.has_difference_columns() {
-            let e = problem
-                .evaluate(&y, finest, true)
-                .map_err(|e| e.to_string())?;
-            self.counts.linearizations += 1;
-            self.counts.work += e.rhs_evaluations;
-            jacobian = e.jacobian.expect("asked for");
-        }
+        let jacobian = jacobian.expect("integrated with derivatives");
         let metric = Metric::at(&problem, &y);
+        let (previous, before) = match along {
+            Along::Direction => (None, None),
+            Along::Tangent(t) => (Some(t), None),
+            Along::After(a) => (Some(&a.tangent), Some(&a.y)),
+        };
         let tangent = predictor::tangent(&jacobian, &metric, previous, self.sign)
+            .or_else(|| before.and_then(|b| predictor::secant(b, &y, &metric)))
             .ok_or_else(|| "the branch has no tangent here (a branch point?)".to_string())?;
-        let readings = fold::read(
-            &problem.layout,
-            &y,
-            &integrated.chains,
-            &tangent,
-            &self.watched,
-        );
+        let readings = fold::read(&problem, &integrated, &tangent, &self.watched);
         Ok(Anchor {
             problem: Arc::new(problem),
             residual: f,
@@ -436,7 +435,7 @@ impl<O: Observer> Walker<'_, O> {
             Ok(c) => {
                 self.counts += c.counts;
                 let mesh = from.problem.as_ref().clone();
-                let mut anchor = self.anchor(&mesh, c.y, Some(&from.tangent), c.iterations)?;
+                let mut anchor = self.anchor(&mesh, c.y, Along::After(from), c.iterations)?;
                 anchor.residuals = c.residuals;
                 let turn = from.metric.dot(&from.tangent, &anchor.tangent)
                     / from.metric.norm(&anchor.tangent);
@@ -474,14 +473,14 @@ impl<O: Observer> Walker<'_, O> {
             &Condition::Value { value },
             curve.at(sigma),
             &near.jacobian,
-            self.newton(),
+            corrector::exact_settings(self.solver.tolerance),
             self.settings.max_corrector_iterations,
         );
         match corrected {
             Ok(c) => {
                 self.counts += c.counts;
                 let mesh = near.problem.as_ref().clone();
-                let landed = self.anchor(&mesh, c.y, Some(&from.tangent), c.iterations)?;
+                let landed = self.anchor(&mesh, c.y, Along::After(from), c.iterations)?;
                 let condition = Condition::Value { value };
                 let (y, counts) = corrector::polish(
                     &landed.problem,
@@ -491,7 +490,11 @@ impl<O: Observer> Walker<'_, O> {
                     self.solver.tolerance,
                 );
                 self.counts += counts;
-                self.anchor(&mesh, y, Some(&from.tangent), c.iterations)
+                if y == landed.y {
+                    return Ok(landed);
+                }
+                // The reported point's readings and residual are those of the polished one.
+                self.anchor(&mesh, y, Along::After(from), c.iterations)
             }
             Err(f) => {
                 self.counts += f.counts;
@@ -507,9 +510,7 @@ impl<O: Observer> Walker<'_, O> {
     /// the target (if the step crosses it), judged at the point of the step where the target
     /// lies; beyond the target the branch ends anyway.
     fn contact_before_target(&mut self, from: &Anchor, to: &Anchor) -> bool {
-        let Some(target) = self.settings.target else {
-            return true;
-        };
+        let target = self.settings.target;
         let last = from.y.len() - 1;
         let (a, b) = (from.y[last], to.y[last]);
         if (a - target) * (b - target) > 0.0 {
@@ -552,33 +553,47 @@ impl<O: Observer> Walker<'_, O> {
     }
 
     /// Everything the step from `from` to `to` (pseudo-arclength `h` along `curve`) crosses,
-    /// in branch order.
+    /// in branch order: the folds first, then the stops and the target on each piece between
+    /// the parameter's own folds (where it turns, a value can be crossed twice in one step).
     fn events(&mut self, from: &Anchor, to: &Anchor, curve: &Hermite) -> Vec<(f64, Event)> {
-        let h = curve.span();
+        let mut events = self.folds(from, to, curve);
         let last = from.y.len() - 1;
-        let (a, b) = (from.y[last], to.y[last]);
-        let crossing = |v: f64| {
-            let crossed = (a - v) * (b - v) < 0.0 || (b == v && a != v);
-            crossed.then(|| {
-                curve
-                    .crossing(last, v)
-                    .unwrap_or_else(|| h * (v - a) / (b - a))
+        let mut pieces = vec![(0.0, from.y[last])];
+        for (sigma, event) in &events {
+            if let Event::Fold(Monitored::Parameter(_), anchor) = event {
+                pieces.push((*sigma, anchor.y[last]));
+            }
+        }
+        pieces.push((curve.span(), to.y[last]));
+        let crossings = |v: f64| {
+            pieces.windows(2).filter_map(move |w| {
+                let ((s0, a), (s1, b)) = (w[0], w[1]);
+                let crossed = (a - v) * (b - v) < 0.0 || (b == v && a != v);
+                crossed.then(|| {
+                    curve
+                        .crossing_in(last, v, (s0, s1))
+                        .unwrap_or_else(|| s0 + (s1 - s0) * (v - a) / (b - a))
+                })
             })
         };
-        let mut events: Vec<(f64, Event)> = Vec::new();
+        let mut crossed: Vec<(f64, Event)> = Vec::new();
         for &v in &self.settings.stops {
-            if Some(v) == self.settings.target {
-                continue; // landed on as the target
-            }
-            if let Some(sigma) = crossing(v) {
-                events.push((sigma, Event::Stop(v)));
+            if v != self.settings.target {
+                // (the target is landed on as the target)
+                crossed.extend(crossings(v).map(|sigma| (sigma, Event::Stop(v))));
             }
         }
-        if let Some(t) = self.settings.target {
-            if let Some(sigma) = crossing(t) {
-                events.push((sigma, Event::Target(t)));
-            }
-        }
+        let t = self.settings.target;
+        crossed.extend(crossings(t).map(|sigma| (sigma, Event::Target(t))));
+        events.extend(crossed);
+        events.sort_by(|x, y| x.0.total_cmp(&y.0));
+        events
+    }
+
+    /// The folds of the watched quantities in the step from `from` to `to`, each located.
+    fn folds(&mut self, from: &Anchor, to: &Anchor, curve: &Hermite) -> Vec<(f64, Event)> {
+        let h = curve.span();
+        let mut events = Vec::new();
         let noise = 1e3 * from.problem.integrator.rtol;
         for quantity in fold::turning(&from.readings, &to.readings) {
             let slope_of = |a: &Anchor| {
@@ -622,7 +637,6 @@ impl<O: Observer> Walker<'_, O> {
             };
             events.push((sigma, Event::Fold(quantity, Box::new(anchor))));
         }
-        events.sort_by(|x, y| x.0.total_cmp(&y.0));
         events
     }
 
@@ -648,15 +662,15 @@ impl<O: Observer> Walker<'_, O> {
             .problem
             .refined(&anchor.y, segments)
             .map_err(|e| e.to_string())?;
-        // The tangent's scalar entries (and the parameter) orient the new one.
-        let old = &anchor.tangent;
-        let scalars = anchor.problem.layout.unknowns.len();
-        let mut reference = DVector::zeros(y.len());
-        reference
-            .rows_mut(0, scalars)
-            .copy_from(&old.rows(0, scalars));
-        reference[y.len() - 1] = old[old.len() - 1];
-        let mut refined = self.anchor(&mesh, y, Some(&reference), anchor.iterations)?;
+        // The old tangent carried onto the new mesh orients the new one: the refined point a
+        // small way along it, less the refined point.
+        let eps = 1e-6;
+        let (_, ahead) = anchor
+            .problem
+            .refined(&(&anchor.y + &anchor.tangent * eps), segments)
+            .map_err(|e| e.to_string())?;
+        let reference = (ahead - &y) / eps;
+        let mut refined = self.anchor(&mesh, y, Along::Tangent(&reference), anchor.iterations)?;
         if refined.residual.amax() > self.solver.tolerance {
             let value = refined.y[refined.y.len() - 1];
             let corrected = correct(
@@ -670,13 +684,18 @@ impl<O: Observer> Walker<'_, O> {
             .map_err(|f| f.reason)?;
             self.counts += corrected.counts;
             let tangent = refined.tangent.clone();
-            refined = self.anchor(&mesh, corrected.y, Some(&tangent), anchor.iterations)?;
+            refined = self.anchor(
+                &mesh,
+                corrected.y,
+                Along::Tangent(&tangent),
+                anchor.iterations,
+            )?;
         }
         Ok(refined)
     }
 
     fn walk(mut self, mesh: ShootingProblem, y0: DVector<f64>) -> BranchOutcome {
-        let mut current = match self.anchor(&mesh, y0, None, 0) {
+        let mut current = match self.anchor(&mesh, y0, Along::Direction, 0) {
             Ok(a) => a,
             Err(e) => return self.finish(BranchStop::SolveFailed, Some(e)),
         };
@@ -687,7 +706,7 @@ impl<O: Observer> Walker<'_, O> {
         if self.emit(&current, start_kind, 0.0).is_break() {
             return self.finish(BranchStop::Interrupted, None);
         }
-        if self.settings.target == Some(lambda0) {
+        if self.settings.target == lambda0 {
             return self.finish(BranchStop::Target, None);
         }
         let s = self.settings;

@@ -198,15 +198,20 @@ impl Hermite {
     /// The `sigma` in `[0, h]` where entry `i` of the curve equals `value`, if it crosses it
     /// there (the first such, by bisection on a sign change of the cubic).
     pub fn crossing(&self, i: usize, value: f64) -> Option<f64> {
+        self.crossing_in(i, value, (0.0, self.h))
+    }
+
+    /// [`Self::crossing`] on the part `[from, to]` of the curve.
+    pub fn crossing_in(&self, i: usize, value: f64, (from, to): (f64, f64)) -> Option<f64> {
         let f = |sigma: f64| self.at(sigma)[i] - value;
         let samples = 16;
-        let mut lo = 0.0;
+        let mut lo = from;
         let mut f_lo = f(lo);
         if f_lo == 0.0 {
-            return Some(0.0);
+            return Some(from);
         }
         for k in 1..=samples {
-            let hi = self.h * k as f64 / samples as f64;
+            let hi = from + (to - from) * k as f64 / samples as f64;
             let f_hi = f(hi);
             if f_hi == 0.0 {
                 return Some(hi);

@@ -169,15 +169,11 @@ pub fn folds_csv(report: &BranchReport) -> String {
     points_csv(report.folds().map(|(i, p, _)| (i, p)))
 }
 
-/// A scalar of a point by its JSON name.
-pub fn scalar(p: &Point, name: &str) -> Option<f64> {
-    match name {
-        "parameter" => Some(p.parameter),
-        "arclength" => Some(p.arclength),
-        _ => to_value(&p.shape.observables)
-            .get(name)
-            .and_then(Value::as_f64),
-    }
+/// An observable of a point by its JSON name (one of [`OBSERVABLE_COLUMNS`]).
+fn scalar(p: &Point, name: &str) -> Option<f64> {
+    to_value(&p.shape.observables)
+        .get(name)
+        .and_then(Value::as_f64)
 }
 
 /// `quantity` against the parameter along the branch, folds and stops marked.
@@ -185,15 +181,7 @@ pub fn branch_svg(report: &BranchReport, quantity: &str, title: &str) -> String 
     let xy = |p: &Point| Some((p.parameter, scalar(p, quantity)?));
     let mut series = Vec::new();
     for (arm, a) in report.arms.iter().enumerate() {
-        let mut points: Vec<(f64, f64)> = report
-            .points
-            .iter()
-            .filter(|p| p.arm == arm || p.kind == PointKind::Start)
-            .filter_map(xy)
-            .collect();
-        if arm == 0 && report.arms.len() > 1 {
-            points.reverse();
-        }
+        let points: Vec<(f64, f64)> = report.arm(arm).into_iter().filter_map(xy).collect();
         series.push(Series::new(
             &format!("to {} = {}", report.parameter, a.target),
             points,
@@ -226,6 +214,7 @@ pub fn branch_svg(report: &BranchReport, quantity: &str, title: &str) -> String 
 /// index), and every stop.
 pub fn contour_points(report: &BranchReport, n: usize) -> Vec<usize> {
     let len = report.points.len();
+    let n = n.min(len);
     let mut chosen: Vec<usize> = match (n, len) {
         (_, 0) | (0, _) => Vec::new(),
         (1, _) => vec![0],

@@ -4,7 +4,6 @@
 
 use super::plot::{self, Marker, MarkerKind, Panel, Series};
 use crate::branch::{BranchReport, Point};
-use crate::continuation::PointKind;
 use crate::continuation::fold::Monitored;
 use crate::validate::{Check, Validation, force, table1};
 use serde_json::{Value, json};
@@ -40,17 +39,6 @@ pub fn files(v: &Validation) -> Vec<(String, String)> {
     ]
 }
 
-/// The points of one arm in the order of its own walk (from the start outwards).
-fn arm(report: &BranchReport, arm: usize) -> Vec<&Point> {
-    let mut points: Vec<&Point> = report
-        .points
-        .iter()
-        .filter(|p| p.arm == arm || p.kind == PointKind::Start || p.arclength == 0.0)
-        .collect();
-    points.sort_by(|a, b| a.arclength.abs().total_cmp(&b.arclength.abs()));
-    points
-}
-
 fn curve(points: &[&Point], f: impl Fn(&Point) -> (f64, f64)) -> Vec<(f64, f64)> {
     points.iter().map(|p| f(p)).collect()
 }
@@ -76,15 +64,15 @@ fn energy_diagram(v: &Validation) -> String {
     let series = vec![
         Series::new(
             "fixed length, inflated (P falling: spindle, tethers)",
-            curve(&arm(&v.table1, 0), nu_e),
+            curve(&v.table1.arm(0), nu_e),
             2,
         ),
         Series::new(
             "fixed length, deflated (P rising: lobes)",
-            curve(&arm(&v.table1, 1), nu_e),
+            curve(&v.table1.arm(1), nu_e),
             1,
         ),
-        Series::new("free prolate family", curve(&arm(&v.family, 0), nu_e), 3),
+        Series::new("free prolate family", curve(&v.family.arm(0), nu_e), 3),
     ];
     let mut markers: Vec<Marker> = rows(&v.table1)
         .into_iter()
@@ -131,7 +119,7 @@ fn pressure_tension(v: &Validation) -> String {
             Series::new("Sigma", curve(&points, sigma), 1),
         ];
         if family {
-            let free = arm(&v.family, 0);
+            let free = v.family.arm(0);
             series.push(Series::new("P / 2, free prolate", curve(&free, half_p), 4));
             series.push(Series::new("Sigma, free prolate", curve(&free, sigma), 5));
         }
@@ -157,12 +145,12 @@ fn pressure_tension(v: &Validation) -> String {
     plot::panels_svg(&[
         panel(
             "Fixed length, inflated: pressure and tension",
-            arm(&v.table1, 0),
+            v.table1.arm(0),
             false,
         ),
         panel(
             "Fixed length, deflated, and the free prolate family",
-            arm(&v.table1, 1),
+            v.table1.arm(1),
             true,
         ),
     ])
@@ -183,7 +171,9 @@ fn shapes(v: &Validation) -> String {
 }
 
 fn tether(v: &Validation) -> String {
-    let points: Vec<&Point> = arm(&v.tether, 0)
+    let points: Vec<&Point> = v
+        .tether
+        .arm(0)
         .into_iter()
         .filter(|p| p.shape.observables.tension > 100.0)
         .collect();
@@ -222,7 +212,18 @@ fn tether(v: &Validation) -> String {
     )
 }
 
-fn number(x: f64) -> String {
+/// A difference for the tables (`-` where the shape is missing).
+pub fn difference(x: f64) -> String {
+    if x.is_finite() {
+        format!("{x:.2e}")
+    } else {
+        "-".into()
+    }
+}
+
+/// A number for the tables: six decimals in a readable range, else four significant digits;
+/// `-` for a missing (non-finite) value.
+pub fn number(x: f64) -> String {
     if !x.is_finite() {
         "-".into()
     } else if x == 0.0 || (1e-3..1e6).contains(&x.abs()) {
@@ -241,14 +242,14 @@ fn check_table(out: &mut String, checks: &[&Check]) {
     for c in checks {
         let _ = writeln!(
             out,
-            "| {} | {} | {} | {} | {} ({}) | {:.2e} | {:.1e} | {} |",
+            "| {} | {} | {} | {} | {} ({}) | {} | {:.1e} | {} |",
             c.case,
             c.quantity,
             c.paper.map_or("".to_string(), number),
             number(c.computed),
             number(c.reference),
             c.against,
-            c.difference(),
+            difference(c.difference()),
             c.tolerance,
             if c.pass { "yes" } else { "**no**" }
         );

@@ -114,8 +114,6 @@ pub struct NewtonOutcome {
     pub last_failure: Option<String>,
     /// Evaluations made.
     pub counts: Counts,
-    /// The Jacobian at the last iterate, if one was computed there at the finest accuracy.
-    pub jacobian: Option<DMatrix<f64>>,
 }
 
 impl NewtonOutcome {
@@ -150,7 +148,6 @@ pub fn solve<E: Equations>(
                 (None, _) => StopReason::MaxIterations,
             };
             let x = state.take_param().unwrap_or(x0);
-            let jacobian = solver.take_fresh_jacobian(state.take_jacobian());
             let iterations = solver.dampings.len() as u64;
             NewtonOutcome {
                 stop,
@@ -160,7 +157,6 @@ pub fn solve<E: Equations>(
                 residual_history: std::mem::take(&mut solver.residuals),
                 last_failure: solver.last_failure.take(),
                 counts: solver.counts,
-                jacobian,
                 x,
             }
         }
@@ -174,7 +170,6 @@ pub fn solve<E: Equations>(
             residual_history: Vec::new(),
             last_failure: Some(e.to_string()),
             counts: Counts::default(),
-            jacobian: None,
         },
     }
 }

@@ -114,10 +114,8 @@ pub struct DampedNewton {
     pub counts: Counts,
     /// `max |F_i|` at the current iterate.
     cost: f64,
-    /// Whether the Jacobian in the state was computed at the current iterate, and whether at
-    /// the finest accuracy.
+    /// Whether the Jacobian in the state was computed at the current iterate.
     fresh: bool,
-    fresh_at_finest: bool,
     /// Whether the start's residual was evaluated at the finest accuracy.
     start_is_finest: bool,
 }
@@ -135,7 +133,6 @@ impl DampedNewton {
             counts: Counts::default(),
             cost: f64::INFINITY,
             fresh: false,
-            fresh_at_finest: false,
             start_is_finest: false,
         }
     }
@@ -149,11 +146,6 @@ impl DampedNewton {
     /// `max |F_i|` at the last iterate (infinite before the start was evaluated).
     pub fn last_residual(&self) -> f64 {
         self.cost
-    }
-
-    /// The state's Jacobian if it was computed at the last iterate at the finest accuracy.
-    pub fn take_fresh_jacobian(&self, jacobian: Option<DMatrix<f64>>) -> Option<DMatrix<f64>> {
-        jacobian.filter(|_| self.fresh && self.fresh_at_finest)
     }
 
     fn halt(&mut self, state: NewtonState, reason: StopReason) -> NewtonState {
@@ -250,7 +242,6 @@ impl DampedNewton {
         };
         self.start_is_finest = accuracy <= finest || max_norm(&lin.residual) <= near;
         self.fresh = true;
-        self.fresh_at_finest = self.start_is_finest;
         Some((lin.residual, lin.jacobian))
     }
 
@@ -357,7 +348,6 @@ impl<E: Equations> Solver<E, NewtonState> for DampedNewton {
                     if let Some(lin) = self.linearize_at(problem, &x, accuracy) {
                         (residual, jacobian) = (lin.residual, lin.jacobian);
                         self.fresh = true;
-                        self.fresh_at_finest = accuracy <= finest;
                         continue;
                     }
                 }
@@ -389,7 +379,6 @@ impl<E: Equations> Solver<E, NewtonState> for DampedNewton {
                         },
                     };
                     self.fresh = fresh;
-                    self.fresh_at_finest = fresh && accuracy <= finest;
                     let kv = argmin::kv!("damping" => damping; "residual" => trial_cost;);
                     return Ok((
                         state
@@ -414,7 +403,6 @@ impl<E: Equations> Solver<E, NewtonState> for DampedNewton {
                 Some(lin) => {
                     (residual, jacobian) = (lin.residual, lin.jacobian);
                     self.fresh = true;
-                    self.fresh_at_finest = accuracy <= finest;
                 }
                 None => {
                     let state = keep(state, residual, jacobian);
@@ -567,11 +555,7 @@ mod tests {
             50,
         );
         assert!(outcome.converged());
-        assert_eq!(circle.jacobians.get(), 0);
-        assert!(
-            outcome.jacobian.is_none(),
-            "no Jacobian was taken at the root"
-        );
+        assert_eq!(circle.jacobians.get(), 0, "no Jacobian was taken");
         // A useless Jacobian (the wrong sign): its step fails, a fresh one replaces it.
         let circle = Circle::default();
         let outcome = solve(
@@ -600,18 +584,9 @@ mod tests {
     }
 
     #[test]
-    fn the_jacobian_at_the_solution_is_returned_when_it_was_taken_there() {
-        // Far from the root every step takes its Jacobian with the residual; the last one,
-        // near the root, is residual-only: no Jacobian at the solution.
-        let outcome = solve(
-            &Circle::default(),
-            Start::at(DVector::from_vec(vec![2.0, 0.3])),
-            NewtonSettings::with_tolerance(1e-13),
-            50,
-        );
-        assert!(outcome.converged() && outcome.jacobian.is_none());
-        // A start at the root, handed in with its linearization: converged at once, and that
-        // Jacobian is the one at the solution.
+    fn a_start_at_the_root_with_its_linearization_costs_nothing() {
+        // A start at the root, handed in with its linearization: converged at once, without
+        // evaluating anything.
         let x = root();
         let lin = Linearization {
             residual: f(&x),
@@ -629,6 +604,6 @@ mod tests {
         assert!(outcome.converged());
         assert_eq!(outcome.iterations, 0);
         assert_eq!(outcome.counts.linearizations, 0);
-        assert_eq!(outcome.jacobian, Some(j(&x)));
+        assert_eq!(outcome.counts.residuals, 0);
     }
 }

@@ -45,8 +45,26 @@ pub struct Integrated {
     pub point: Point,
     /// The chains, with segment derivatives if they were asked for.
     pub chains: Vec<Chain>,
-    /// Right-hand-side evaluations spent.
+    /// With derivatives, for each [`Column::Difference`] column: the chains at the points a
+    /// step `h` either side, from which its column is differenced.
+    pub sides: Vec<Side>,
+    /// Right-hand-side evaluations spent (the sides included).
     pub rhs_evaluations: u64,
+}
+
+/// The chains a step either side of a point along one unknown (a difference column).
+#[derive(Clone, Debug)]
+pub struct Side {
+    /// The unknown's column.
+    pub column: usize,
+    /// The step.
+    pub step: f64,
+    /// The chains at `x + step e_column`.
+    pub plus: Vec<Chain>,
+    /// The chains at `x - step e_column`.
+    pub minus: Vec<Chain>,
+    /// The points there.
+    pub points: (Point, Point),
 }
 
 /// A full evaluation: residual, optional Jacobian, and the chains behind them.
@@ -173,8 +191,30 @@ impl ShootingProblem {
         Ok(point)
     }
 
+    /// The chains at `point` to `accuracy`, with the segment derivatives if asked.
+    fn chains(
+        &self,
+        point: &Point,
+        accuracy: f64,
+        with_derivatives: bool,
+    ) -> Result<Vec<Chain>, ShootingError> {
+        let integrator = self.integrator_at(accuracy);
+        let south = point.south_params();
+        Ok(self
+            .specs(point, &south, &integrator)
+            .iter()
+            .zip(&point.nodes)
+            .map(|(spec, nodes)| spec.evaluate(nodes, with_derivatives))
+            .collect::<Result<Vec<_>, _>>()?)
+    }
+
     /// Integrates the chains at `x` to `accuracy`, with the segment derivatives if
-    /// `with_derivatives`.
+    /// `with_derivatives` (and then the [`Side`]s of the difference columns).
+    ///
+    /// A difference column's step is `accuracy^(1/3) (1 + |x_j|)`, which balances the
+    /// truncation error of the central difference (`h^2`) against the integrator's
+    /// (`accuracy / h`): the column is good to about `accuracy^(2/3)`, enough for a tangent and
+    /// a Newton step.
     pub fn integrate(
         &self,
         x: &DVector<f64>,
@@ -182,44 +222,86 @@ impl ShootingProblem {
         with_derivatives: bool,
     ) -> Result<Integrated, ShootingError> {
         let point = self.check(x)?;
-        let integrator = self.integrator_at(accuracy);
-        let south = point.south_params();
-        let chains = self
-            .specs(&point, &south, &integrator)
-            .iter()
-            .zip(&point.nodes)
-            .map(|(spec, nodes)| spec.evaluate(nodes, with_derivatives))
-            .collect::<Result<Vec<_>, _>>()?;
-        let rhs_evaluations = chains.iter().map(|c| c.rhs_evaluations).sum();
+        let chains = self.chains(&point, accuracy, with_derivatives)?;
+        let count = |chains: &[Chain]| chains.iter().map(|c| c.rhs_evaluations).sum::<u64>();
+        let mut rhs_evaluations = count(&chains);
+        let mut sides = Vec::new();
+        if with_derivatives {
+            let accuracy = accuracy.max(self.integrator.rtol);
+            for (column, unknown) in self.layout.scalar_columns() {
+                if unknown.column() != Column::Difference {
+                    continue;
+                }
+                let step = accuracy.cbrt() * (1.0 + x[column].abs());
+                let beside = |sign: f64| -> Result<(Point, Vec<Chain>), ShootingError> {
+                    let mut moved = x.clone();
+                    moved[column] += sign * step;
+                    let p = self.check(&moved)?;
+                    let c = self.chains(&p, accuracy, false)?;
+                    Ok((p, c))
+                };
+                let ((p_plus, plus), (p_minus, minus)) = (beside(1.0)?, beside(-1.0)?);
+                rhs_evaluations += count(&plus) + count(&minus);
+                sides.push(Side {
+                    column,
+                    step,
+                    plus,
+                    minus,
+                    points: (p_plus, p_minus),
+                });
+            }
+        }
         Ok(Integrated {
             point,
             chains,
+            sides,
             rhs_evaluations,
         })
     }
 
-    /// Whether some Jacobian column is a difference ([`Column::Difference`]), which
-    /// [`Self::assemble`] leaves zero.
-    pub fn has_difference_columns(&self) -> bool {
-        self.layout
-            .scalar_columns()
-            .any(|(_, u)| u.column() == Column::Difference)
-    }
-
     /// The residual built from integrated chains, and the Jacobian if they carry derivatives
-    /// (without the [`Column::Difference`] columns, which only [`Self::evaluate`] fills).
+    /// (its [`Column::Difference`] columns from the [`Side`]s).
     pub fn assemble(&self, integrated: &Integrated) -> (DVector<f64>, Option<DMatrix<f64>>) {
         let with_jacobian = integrated
             .chains
             .iter()
             .all(|c| c.segments.iter().all(|s| s.derivative.is_some()));
-        residual::assemble(
-            &self.layout,
-            &integrated.point,
-            &integrated.chains,
-            &self.scales,
-            with_jacobian,
-        )
+        let rows = |point: &Point, chains: &[Chain], with_jacobian: bool| {
+            residual::assemble(&self.layout, point, chains, &self.scales, with_jacobian)
+        };
+        let (residual, mut jacobian) = rows(&integrated.point, &integrated.chains, with_jacobian);
+        if let Some(j) = jacobian.as_mut() {
+            for side in &integrated.sides {
+                let (plus, _) = rows(&side.points.0, &side.plus, false);
+                let (minus, _) = rows(&side.points.1, &side.minus, false);
+                j.set_column(side.column, &((plus - minus) / (2.0 * side.step)));
+            }
+        }
+        (residual, jacobian)
+    }
+
+    /// The reduced volume or height of the shape (what a [`Constraint`] measures) from
+    /// integrated chains, with its gradient with respect to the unknowns if they carry
+    /// derivatives (its difference columns from the [`Side`]s).
+    pub fn measure(
+        &self,
+        integrated: &Integrated,
+        which: Constraint,
+    ) -> (f64, Option<DVector<f64>>) {
+        let with_gradient = integrated
+            .chains
+            .iter()
+            .all(|c| c.segments.iter().all(|s| s.derivative.is_some()));
+        let (value, mut gradient) =
+            residual::measure(&self.layout, &integrated.chains, which, with_gradient);
+        if let Some(g) = gradient.as_mut() {
+            for side in &integrated.sides {
+                let (plus, _) = residual::measure(&self.layout, &side.plus, which, false);
+                let (minus, _) = residual::measure(&self.layout, &side.minus, which, false);
+                g[side.column] = (plus - minus) / (2.0 * side.step);
+            }
+        }
+        (value, gradient)
     }
 
     /// The residual at `x` computed to `accuracy`, and its Jacobian if `with_jacobian`.
@@ -230,48 +312,13 @@ impl ShootingProblem {
         with_jacobian: bool,
     ) -> Result<Evaluation, ShootingError> {
         let integrated = self.integrate(x, accuracy, with_jacobian)?;
-        let (residual, mut jacobian) = self.assemble(&integrated);
-        let mut rhs_evaluations = integrated.rhs_evaluations;
-        if let Some(j) = jacobian.as_mut() {
-            rhs_evaluations += self.difference_columns(x, accuracy, j)?;
-        }
+        let (residual, jacobian) = self.assemble(&integrated);
         Ok(Evaluation {
             residual,
             jacobian,
+            rhs_evaluations: integrated.rhs_evaluations,
             chains: integrated.chains,
-            rhs_evaluations,
         })
-    }
-
-    /// Fills the [`Column::Difference`] columns of `jacobian` by central differences of the
-    /// residual at `accuracy`, with the step `accuracy^(1/3) (1 + |x_j|)` that balances the
-    /// truncation error (`h^2`) against the integrator's (`accuracy / h`): the column is
-    /// good to about `accuracy^(2/3)`, enough for a tangent and a Newton step. Returns the
-    /// work spent.
-    fn difference_columns(
-        &self,
-        x: &DVector<f64>,
-        accuracy: f64,
-        jacobian: &mut DMatrix<f64>,
-    ) -> Result<u64, ShootingError> {
-        let accuracy = accuracy.max(self.integrator.rtol);
-        let mut work = 0;
-        for (col, unknown) in self.layout.scalar_columns() {
-            if unknown.column() != Column::Difference {
-                continue;
-            }
-            let h = accuracy.cbrt() * (1.0 + x[col].abs());
-            let mut side = |sign: f64| -> Result<DVector<f64>, ShootingError> {
-                let mut moved = x.clone();
-                moved[col] += sign * h;
-                let integrated = self.integrate(&moved, accuracy, false)?;
-                work += integrated.rhs_evaluations;
-                Ok(self.assemble(&integrated).0)
-            };
-            let (plus, minus) = (side(1.0)?, side(-1.0)?);
-            jacobian.set_column(col, &((plus - minus) / (2.0 * h)));
-        }
-        Ok(work)
     }
 
     /// The dynamic states of chain `chain` of the shape at `x` at the scaled arclengths `at`

@@ -38,9 +38,8 @@ pub fn checks(family: &BranchReport) -> Vec<Check> {
     for nu in CASES {
         let case = case(nu);
         let walked = family
-            .points
-            .iter()
-            .find(|p| p.parameter == nu)
+            .at_stop(nu)
+            .next()
             .map(|p| p.shape.observables.clone());
         let get = |f: fn(&Observables) -> f64| walked.as_ref().map_or(f64::NAN, f);
         let direct = solved(nu);
