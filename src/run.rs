@@ -139,6 +139,32 @@ pub struct Guess {
 }
 
 impl Guess {
+    /// A start from an earlier shape: its contour gives the nodes, its scalars the starting
+    /// values of the unknowns (what the scene fixes keeps the scene's value).
+    pub fn from_previous(previous: Arc<PreviousShape>) -> Self {
+        let mut guess = Guess {
+            profile: Some(Profile::Previous),
+            from: previous.source.clone(),
+            previous: Some(previous),
+            ..Guess::default()
+        };
+        guess.fill_from_previous();
+        guess
+    }
+
+    /// Sets every scalar not given to the earlier shape's ([`Self::previous`]), if there is one.
+    pub fn fill_from_previous(&mut self) {
+        let Some(p) = &self.previous else {
+            return;
+        };
+        self.pole_slope = self.pole_slope.or(Some(p.pole_slope));
+        self.pole_slope_south = self.pole_slope_south.or(p.pole_slope_south);
+        self.eta = self.eta.or(Some(p.eta));
+        self.tension = self.tension.or(Some(p.tension));
+        self.pressure = self.pressure.or(Some(p.pressure));
+        self.length = self.length.or(Some(p.length));
+    }
+
     /// Whether the run gives any starting value at all (else the start is spindle's own).
     pub fn is_default(&self) -> bool {
         *self == Guess::default()

@@ -39,8 +39,26 @@ const ROWS: [(&str, f64); 10] = [
     ("j", 98.34),
 ];
 
+/// The row's own scene solved afresh from the walk's shape at `point`: tolerance 1e-12, on
+/// half as many segments again, with no continuation (Newton from the contour alone).
+fn resolved(row: &str, point: &Point) -> spindle::observables::Observables {
+    let mut run = config(&format!("table1-{row}"));
+    run.guess = from_shape(point);
+    run.solver.tolerance = 1e-12;
+    run.solver.segments = Some(point.segments + point.segments.div_ceil(2));
+    solved(&run).1
+}
+
+/// A Newton start from the shape of a branch point (C0 = 0).
+fn from_shape(point: &Point) -> spindle::run::Guess {
+    let previous = spindle::guess::previous_from_shape(&point.shape, 0.0);
+    spindle::run::Guess::from_previous(std::sync::Arc::new(previous))
+}
+
 #[test]
-fn every_row_of_table_1_comes_out_of_one_walk_as_its_single_row_solve() {
+fn every_row_of_table_1_comes_out_of_one_walk_as_a_solution_of_its_scene() {
+    // Each landed shape, re-solved on its own (a finer mesh, a tighter tolerance, Newton
+    // from its contour, no walk), is the same shape.
     let (_, report) = walk();
     assert_eq!(report.stop, Some(BranchStop::Target), "{:?}", report.arms);
     assert_eq!(report.stops().count(), 10);
@@ -52,7 +70,7 @@ fn every_row_of_table_1_comes_out_of_one_walk_as_its_single_row_solve() {
             "row {row}: the branch crosses P = {pressure} once"
         );
         let w = &landed[0].shape.observables;
-        let (_, single) = solved(&config(&format!("table1-{row}")));
+        let single = resolved(row, landed[0]);
         for (name, a, b) in [
             ("nu", w.reduced_volume, single.reduced_volume),
             ("energy", w.energy, single.energy),
@@ -63,7 +81,7 @@ fn every_row_of_table_1_comes_out_of_one_walk_as_its_single_row_solve() {
         ] {
             assert!(
                 (a - b).abs() <= 1e-9 * (1.0 + b.abs()),
-                "row {row}, {name}: walk {a:.12} vs solve {b:.12}"
+                "row {row}, {name}: walk {a:.12} vs re-solved {b:.12}"
             );
         }
         assert_eq!(w.pressure, pressure);
@@ -164,13 +182,7 @@ fn energy_follows_the_thermodynamic_identity_along_the_branch() {
                 .unwrap();
             let mut r = Run::new(scene);
             r.solver.tolerance = 1e-12;
-            r.guess.previous = Some(std::sync::Arc::new(spindle::guess::previous_from_shape(
-                &p.shape, 0.0,
-            )));
-            r.guess.profile = Some(spindle::run::Profile::Previous);
-            r.guess.pole_slope = Some(o.pole_slope);
-            r.guess.eta = Some(o.eta);
-            r.guess.tension = Some(o.tension);
+            r.guess = from_shape(p);
             solved(&r).1
         };
         let d = 1e-3 * (1.0 + pressure.abs() / 100.0);

@@ -188,19 +188,10 @@ impl Checker<'_> {
             previous: previous.clone(),
             continue_from: self.continue_from(&g.continue_from, scene)?,
         };
-        // Unset scalars come from the earlier run.
-        if let Some(p) = &previous {
-            guess.pole_slope = guess.pole_slope.or(Some(p.pole_slope));
-            if scene.symmetry == Symmetry::None {
-                guess.pole_slope_south = guess
-                    .pole_slope_south
-                    .or(p.pole_slope_south)
-                    .or(Some(p.pole_slope));
-            }
-            guess.eta = guess.eta.or(Some(p.eta));
-            guess.tension = guess.tension.or(Some(p.tension));
-            guess.pressure = guess.pressure.or(Some(p.pressure));
-            guess.length = guess.length.or(Some(p.length));
+        // Unset scalars come from the earlier run (a mirror-symmetric one has one pole slope).
+        guess.fill_from_previous();
+        if previous.is_some() && scene.symmetry == Symmetry::None {
+            guess.pole_slope_south = guess.pole_slope_south.or(guess.pole_slope);
         }
         // A guess for a fixed quantity would be silently ignored: refuse it instead.
         for (field, raw_value, fixed) in [

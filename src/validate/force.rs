@@ -20,7 +20,7 @@
 use super::Check;
 use crate::branch::{BranchReport, Point};
 use crate::observables::Observables;
-use crate::run::{Profile, Run};
+use crate::run::{Guess, Run};
 use crate::scene::{Parameter, Quantity};
 use crate::solve::solve;
 use std::sync::Arc;
@@ -54,23 +54,10 @@ fn neighbour(run: &Run, point: &Point, parameter: Parameter, delta: f64) -> Opti
     let value = parameter.value_in(&run.scene)?;
     let mut r = Run::new(run.scene.with(parameter, value + delta).ok()?);
     r.solver.tolerance = 1e-12;
-    let o = &point.shape.observables;
-    r.guess.previous = Some(Arc::new(crate::guess::previous_from_shape(
+    r.guess = Guess::from_previous(Arc::new(crate::guess::previous_from_shape(
         &point.shape,
         run.scene.c0,
     )));
-    r.guess.profile = Some(Profile::Previous);
-    r.guess.pole_slope = Some(o.pole_slope);
-    for (q, slot, v) in [
-        (Quantity::Force, &mut r.guess.eta, o.eta),
-        (Quantity::Tension, &mut r.guess.tension, o.tension),
-        (Quantity::Pressure, &mut r.guess.pressure, o.pressure),
-        (Quantity::Length, &mut r.guess.length, o.length),
-    ] {
-        if r.scene.get(q).is_none() {
-            *slot = Some(v);
-        }
-    }
     solve(&r).converged_shape().map(|s| s.observables.clone())
 }
 
