@@ -70,6 +70,14 @@ fn every_row_of_table_1_comes_out_of_one_walk_as_a_solution_of_its_scene() {
             "row {row}: the branch crosses P = {pressure} once"
         );
         let w = &landed[0].shape.observables;
+        // The row's own config (`spindle solve configs/table1-<row>.toml`), which walks there
+        // from row (d) too, gives the same shape.
+        let (_, config_solve) = solved(&config(&format!("table1-{row}")));
+        assert!(
+            (w.energy - config_solve.energy).abs() <= 1e-9 * (1.0 + config_solve.energy.abs())
+                && (w.force - config_solve.force).abs() <= 1e-9 * (1.0 + config_solve.force.abs()),
+            "row {row}: walk and config solve differ"
+        );
         let single = resolved(row, landed[0]);
         for (name, a, b) in [
             ("nu", w.reduced_volume, single.reduced_volume),
