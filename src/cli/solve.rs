@@ -6,7 +6,7 @@ use spindle::config;
 use spindle::output;
 use spindle::run::Run;
 use spindle::scene::{Quantity, Symmetry};
-use spindle::solve::{SolveReport, solve};
+use spindle::solve::{SolveReport, SolveStatus, solve};
 use std::process::ExitCode;
 
 /// Exit code of a solve that did not converge.
@@ -34,7 +34,12 @@ pub fn run(args: &SolveArgs) -> anyhow::Result<ExitCode> {
     if !report.converged() {
         prepared.undo(); // nothing is written for an unconverged solve
         print(&text)?;
-        let status = if report.residual.is_finite() {
+        let status = if report.status == SolveStatus::FamilyNotReached {
+            format!(
+                "no shape after {} continuation steps",
+                report.continuation_steps
+            )
+        } else if report.residual.is_finite() {
             format!(
                 "residual {:.3e} after {}",
                 report.residual,
@@ -134,15 +139,30 @@ fn summary_text(report: &SolveReport, run: &Run, default: bool) -> String {
     } else {
         format!("NOT converged ({})", report.status.describe())
     };
-    let residual = if report.residual.is_finite() {
-        format!("residual {:.2e}", report.residual)
+    let work = if report.status == SolveStatus::FamilyNotReached {
+        // The scene itself was never solved: only the walk towards it counts.
+        format!("{} continuation steps", report.continuation_steps)
+    } else if report.residual.is_finite() {
+        format!(
+            "{}, residual {:.2e}",
+            iterations(report.iterations, "Newton "),
+            report.residual
+        )
     } else {
-        "no residual".to_string()
+        format!("{}, no residual", iterations(report.iterations, "Newton "))
+    };
+    let reached = report.continuation_steps > 0 && report.status != SolveStatus::FamilyNotReached;
+    let work = if reached {
+        format!(
+            "{} continuation steps, then {work}",
+            report.continuation_steps
+        )
+    } else {
+        work
     };
     let _ = writeln!(
         s,
-        "{verdict}: {}, {residual}, {} rhs evaluations, {:.3} ms",
-        iterations(report.iterations, "Newton "),
+        "{verdict}: {work}, {} rhs evaluations, {:.3} ms",
         report.rhs_evaluations,
         report.wall_seconds * 1e3
     );
