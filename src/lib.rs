@@ -55,6 +55,7 @@ pub mod config;
 pub mod contact;
 pub mod continuation;
 pub mod conventions;
+pub mod display;
 pub mod guess;
 pub mod integrate;
 pub mod model;

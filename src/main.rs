@@ -18,7 +18,7 @@ fn main() -> ExitCode {
             for cause in e.chain().skip(1) {
                 let _ = writeln!(err, "  caused by: {cause}");
             }
-            ExitCode::from(2)
+            ExitCode::from(cli::exit::INPUT)
         }
     }
 }

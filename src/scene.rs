@@ -47,6 +47,21 @@ impl Quantity {
         Quantity::Tension,
     ];
 
+    /// The largest magnitude spindle accepts for the quantity. These are limits of the
+    /// arithmetic, not of the physics: a force of `1e4` pulls a tether of radius `1e-4` (of
+    /// the vesicle's size, `l_c`) under a tension `5e7`, and the pressure that balances such
+    /// a tension is of order `1e12`; far beyond what the largest mesh resolves, but the pole
+    /// series and the integrator still compute in double precision. Larger values are refused
+    /// as input, not attempted.
+    pub fn limit(self) -> f64 {
+        match self {
+            Quantity::ReducedVolume => 1.0,
+            Quantity::Force | Quantity::Length | Quantity::Height => 1e4,
+            Quantity::Tension => 1e8,
+            Quantity::Pressure => 1e12,
+        }
+    }
+
     /// The config key.
     pub fn key(self) -> &'static str {
         match self {
@@ -139,6 +154,10 @@ impl Symmetry {
     }
 }
 
+/// The largest magnitude of the spontaneous curvature spindle accepts (a radius of curvature
+/// of `1e-4`, as for [`Quantity::limit`]).
+pub const C0_LIMIT: f64 = 1e4;
+
 /// A rejected scene, with the field to change.
 #[derive(Clone, Debug, PartialEq, thiserror::Error)]
 pub enum SceneError {
@@ -153,7 +172,7 @@ pub enum SceneError {
         given: String,
     },
     /// A value that is not a finite number.
-    #[error("{field} = {value} is not a finite number")]
+    #[error("{field} = {shown} is not a finite number", shown = crate::display::show(*value))]
     NotFinite {
         /// The offending field.
         field: String,
@@ -165,8 +184,20 @@ pub enum SceneError {
         "reduced_volume = {0} is impossible: it must lie in (0, 1] (1 is the sphere, smaller is more deflated)"
     )]
     ReducedVolume(f64),
+    /// A magnitude beyond [`Quantity::limit`] (or [`C0_LIMIT`]).
+    #[error(
+        "{field} = {shown} is out of range: spindle accepts magnitudes up to {limit} (see README, input limits)", shown = crate::display::show(*value), limit = crate::display::show(*limit)
+    )]
+    OutOfRange {
+        /// The offending field.
+        field: String,
+        /// Its value.
+        value: f64,
+        /// The largest magnitude accepted.
+        limit: f64,
+    },
     /// A non-positive length or height.
-    #[error("{field} = {value} must be positive")]
+    #[error("{field} = {shown} must be positive", shown = crate::display::show(*value))]
     NotPositive {
         /// The offending field.
         field: &'static str,
@@ -218,11 +249,19 @@ impl Scene {
                 },
             });
         }
-        for (q, v) in &fixed {
+        for (q, v) in &mut fixed {
             if !v.is_finite() {
                 return Err(SceneError::NotFinite {
                     field: format!("fixed.{q}"),
                     value: *v,
+                });
+            }
+            *v += 0.0; // -0.0 is 0
+            if v.abs() > q.limit() && *q != Quantity::ReducedVolume {
+                return Err(SceneError::OutOfRange {
+                    field: format!("fixed.{q}"),
+                    value: *v,
+                    limit: q.limit(),
                 });
             }
         }
@@ -232,24 +271,32 @@ impl Scene {
                 value: c0,
             });
         }
+        let c0 = c0 + 0.0;
+        if c0.abs() > C0_LIMIT {
+            return Err(SceneError::OutOfRange {
+                field: "membrane.spontaneous_curvature".into(),
+                value: c0,
+                limit: C0_LIMIT,
+            });
+        }
         let scene = Scene {
             fixed,
             c0,
             symmetry,
         };
-        if let Some(nu) = scene.get(Quantity::ReducedVolume) {
-            if !(nu > 0.0 && nu <= 1.0) {
-                return Err(SceneError::ReducedVolume(nu));
-            }
+        if let Some(nu) = scene.get(Quantity::ReducedVolume)
+            && !(nu > 0.0 && nu <= 1.0)
+        {
+            return Err(SceneError::ReducedVolume(nu));
         }
         for q in [Quantity::Length, Quantity::Height] {
-            if let Some(v) = scene.get(q) {
-                if v <= 0.0 {
-                    return Err(SceneError::NotPositive {
-                        field: q.key(),
-                        value: v,
-                    });
-                }
+            if let Some(v) = scene.get(q)
+                && v <= 0.0
+            {
+                return Err(SceneError::NotPositive {
+                    field: q.key(),
+                    value: v,
+                });
             }
         }
         if let Some(length) = scene.get(Quantity::Length) {
@@ -257,12 +304,12 @@ impl Scene {
                 return Err(SceneError::TooShort(length));
             }
             // |z_s| = |sin psi| <= 1 along the meridian, and = 1 throughout only on a segment.
-            if let Some(height) = scene.get(Quantity::Height) {
-                if height >= length {
-                    return Err(SceneError::Impossible(format!(
-                        "height = {height} is not below length = {length}: the pole-to-pole distance of a closed shape is shorter than its meridian; lower height or raise length"
-                    )));
-                }
+            if let Some(height) = scene.get(Quantity::Height)
+                && height >= length
+            {
+                return Err(SceneError::Impossible(format!(
+                    "height = {height} is not below length = {length}: the pole-to-pole distance of a closed shape is shorter than its meridian; lower height or raise length"
+                )));
             }
         }
         scene.check_sphere()?;

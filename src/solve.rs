@@ -385,10 +385,10 @@ impl ContactWatch {
     /// The shape of a branch point (`None` if it cannot be recorded: the integrator failed at
     /// the finest accuracy).
     pub fn shape_of(&mut self, point: &BranchPoint) -> Option<Shape> {
-        if let Some((x, s)) = &self.last {
-            if *x == point.unknowns {
-                return Some(s.clone());
-            }
+        if let Some((x, s)) = &self.last
+            && *x == point.unknowns
+        {
+            return Some(s.clone());
         }
         let recorded = point.problem.record(&point.unknowns).ok()?;
         let s = shape(&recorded, point.problem.layout.symmetry, self.tolerance);
@@ -583,9 +583,11 @@ mod tests {
 
     #[test]
     fn a_start_whose_pole_series_diverges_fails_at_once() {
-        // A pole force of 1e6 from the default start: the series is meaningless at every
-        // offset, and the solve stops before integrating from it.
-        let run = parse("[fixed]\nreduced_volume = 0.9\nforce = 1e6\n", "test").unwrap();
+        // A pole slope of 1e9 (beyond what a config accepts, but a library caller or a Newton
+        // trial point can ask for it): the series is meaningless at every offset, and the
+        // solve stops before integrating from it.
+        let mut run = parse("[fixed]\nreduced_volume = 0.9\nforce = 10\n", "test").unwrap();
+        run.guess.pole_slope = Some(1e9);
         let report = solve(&run);
         assert_eq!(report.status, SolveStatus::StartFailed);
         let hint = report.hint.unwrap();

@@ -1,7 +1,9 @@
 #!/usr/bin/env bash
 # Rebuilds configs/guesses/, the Newton start that configs/asymmetric.toml takes from an
-# earlier run (guess.from): an up-down asymmetric shape at C0 = 1.4, itself reached from a
-# spheroid with unequal pole slopes at C0 = 1.5 on four segments, then continued to C0 = 1.4.
+# earlier run (guess.from): an up-down asymmetric shape at C0 = 1.4, reached on eight segments
+# from nodes made by single shooting from the north pole (guess.profile = "shooting") with a
+# dimpled north pole (slope -0.5) and a pointed south one (slope 2.5). The spheroid profile
+# would lead Newton to the symmetric prolate of the same nu and C0 instead.
 # (The Table 1 rows need no stored start: they start by continuation, guess.continue_from.)
 # Usage: validation/make_guesses.sh   (from anywhere; takes a few seconds)
 set -euo pipefail
@@ -14,21 +16,6 @@ trap 'rm -rf "$work"' EXIT
 
 cat > "$work/asym.toml" <<TOML
 [membrane]
-spontaneous_curvature = 1.5
-[fixed]
-reduced_volume = 0.90
-force = 0.0
-[shape]
-symmetry = "none"
-[guess]
-pole_slope = 0.5
-pole_slope_south = 4.0
-[solver]
-segments = 4
-TOML
-$spindle solve "$work/asym.toml" --out "$work/asym15" > /dev/null
-cat > "$work/asym.toml" <<TOML
-[membrane]
 spontaneous_curvature = 1.4
 [fixed]
 reduced_volume = 0.90
@@ -36,7 +23,11 @@ force = 0.0
 [shape]
 symmetry = "none"
 [guess]
-from = "$work/asym15"
+pole_slope = -0.5
+pole_slope_south = 2.5
+profile = "shooting"
+[solver]
+segments = 8
 TOML
 $spindle solve "$work/asym.toml" --out "$work/asym14" > /dev/null
 rm -rf configs/guesses/asymmetric-start && cp -r "$work/asym14" configs/guesses/asymmetric-start

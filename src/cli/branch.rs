@@ -1,8 +1,7 @@
 //! `spindle branch`: a continuation from a config's shape, printed as a table or JSON,
 //! optionally written to a directory.
 
-use super::BranchArgs;
-use super::print;
+use super::{BranchArgs, deliver, exit, signals};
 use anyhow::{Context, bail};
 use spindle::branch::{self, BranchReport, Point};
 use spindle::config;
@@ -12,11 +11,6 @@ use spindle::scene::Quantity;
 use std::io::IsTerminal;
 use std::ops::ControlFlow;
 use std::process::ExitCode;
-use std::sync::Arc;
-use std::sync::atomic::{AtomicBool, Ordering};
-
-/// Exit code of a branch cut short by an interrupt (128 + SIGINT).
-const INTERRUPTED: u8 = 130;
 
 pub fn run(args: &BranchArgs) -> anyhow::Result<ExitCode> {
     let run = config::load(&args.config)?;
@@ -48,18 +42,11 @@ pub fn run(args: &BranchArgs) -> anyhow::Result<ExitCode> {
     }
     // A bad --out is refused before the walk, not after it.
     let prepared = match &args.out {
-        Some(dir) => output::prepare(
-            dir,
-            &["branch.csv", "folds.csv", "branch.json", "branch.svg"],
-        )?,
+        Some(dir) => output::prepare(dir, &output::branch::FILES)?,
         None => output::Prepared::default(),
     };
-    let interrupted = Arc::new(AtomicBool::new(false));
-    {
-        let flag = interrupted.clone();
-        // Without a handler (another one is set) Ctrl-C simply ends the process.
-        let _ = ctrlc::set_handler(move || flag.store(true, Ordering::SeqCst));
-    }
+    // A signal ends the walk at the next point; what was computed is written.
+    signals::install(signals::Mode::Finish, prepared);
     let bar = if std::io::stderr().is_terminal() {
         indicatif::ProgressBar::new_spinner()
     } else {
@@ -82,7 +69,7 @@ pub fn run(args: &BranchArgs) -> anyhow::Result<ExitCode> {
             count
         ));
         bar.tick();
-        if interrupted.load(Ordering::SeqCst) {
+        if signals::received().is_some() {
             ControlFlow::Break(())
         } else {
             ControlFlow::Continue(())
@@ -99,13 +86,13 @@ pub fn run(args: &BranchArgs) -> anyhow::Result<ExitCode> {
     };
     let code = exit_code(&report);
     if report.stop.is_none() {
-        prepared.undo();
-        print(&text)?;
+        signals::nothing_to_write();
+        let code = deliver(&text, code, false)?;
         super::warn(&format!(
             "the start did not converge: {}",
             report.start.hint.as_deref().unwrap_or("no hint")
         ));
-        return Ok(ExitCode::from(1));
+        return Ok(code);
     }
     if let Some(dir) = &args.out {
         let contours = match args.contours {
@@ -113,12 +100,11 @@ pub fn run(args: &BranchArgs) -> anyhow::Result<ExitCode> {
             None => Vec::new(),
         };
         let files = output::branch::files(&report, &run, &contours, quantity);
-        if let Err(e) = output::write_files(dir, &files) {
-            prepared.undo();
-            return Err(e.into());
-        }
+        signals::writing(|| output::write_set(dir, &files))?;
+    } else {
+        signals::nothing_to_write();
     }
-    print(&text)?;
+    let delivered = deliver(&text, code, args.out.is_some())?;
     if let Some(stop) = report.stop.filter(|s| *s != BranchStop::Target) {
         let details: Vec<String> = report
             .arms
@@ -138,18 +124,18 @@ pub fn run(args: &BranchArgs) -> anyhow::Result<ExitCode> {
             .collect();
         super::warn(&format!("{}: {}", stop.describe(), details.join("; ")));
     }
-    Ok(ExitCode::from(code))
+    Ok(delivered)
 }
 
-/// 0 when every arm reached its target, 3 when one ended by self-contact, 130 when
-/// interrupted, 1 for any other end (a step below the minimum, the most points, a point that
-/// could not be solved, a start that did not converge).
+/// 0 when every arm reached its target, 3 when one ended by self-contact, `128 + signal`
+/// (130, 143) when stopped by one, 1 for any other end (a step below the minimum, the most
+/// points, a point that could not be solved, a start that did not converge).
 fn exit_code(report: &BranchReport) -> u8 {
     match report.stop {
-        Some(BranchStop::Target) => 0,
-        Some(BranchStop::SelfContact) => super::solve::SELF_CONTACT,
-        Some(BranchStop::Interrupted) => INTERRUPTED,
-        _ => 1,
+        Some(BranchStop::Target) => exit::OK,
+        Some(BranchStop::SelfContact) => exit::SELF_CONTACT,
+        Some(BranchStop::Interrupted) => signals::exit_code().unwrap_or(130),
+        _ => exit::NUMERICS,
     }
 }
 

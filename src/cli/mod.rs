@@ -1,6 +1,7 @@
 //! Argument definitions and dispatch. Each subcommand lives in its own file.
 
 mod branch;
+mod signals;
 mod solve;
 mod validate;
 
@@ -79,6 +80,37 @@ pub fn run(cli: Cli) -> anyhow::Result<ExitCode> {
     }
 }
 
+/// The exit codes. The rule: the code says what happened to the computation (0, 1, 3, or
+/// `128 + signal` when stopped), unless the input was unusable or the result could not be
+/// delivered at all (2). A result that reached its files is delivered even if stdout fails
+/// (that is warned about); a result that failed keeps its code whatever happens to stdout.
+pub mod exit {
+    /// Converged; every arm of a branch reached its target; every check passed.
+    pub const OK: u8 = 0;
+    /// The numerics did not get there: not converged, an arm that ended before its target,
+    /// a failed check.
+    pub const NUMERICS: u8 = 1;
+    /// Unusable input (config, arguments, `guess.from`, `--out`), or a result that could not
+    /// be delivered (its files not written, or stdout failing when it was the only output).
+    pub const INPUT: u8 = 2;
+    /// Converged to a shape that touches itself.
+    pub const SELF_CONTACT: u8 = 3;
+}
+
+/// Prints the result `text` and returns `code`, by the rule of [`exit`]: a failure to print
+/// is an error (exit 2) only for a successful result that went nowhere else (`in_files`
+/// false); otherwise it is warned about and `code` stands.
+fn deliver(text: &str, code: u8, in_files: bool) -> anyhow::Result<ExitCode> {
+    match print(text) {
+        Ok(()) => Ok(ExitCode::from(code)),
+        Err(e) if in_files || code != exit::OK => {
+            warn(&format!("{e:#}"));
+            Ok(ExitCode::from(code))
+        }
+        Err(e) => Err(e),
+    }
+}
+
 /// Writes `text` to stdout. A closed pipe (`spindle solve | head -1`) is not an error: the
 /// reader has what it wanted. Any other failure (a full disk) is.
 fn print(text: &str) -> anyhow::Result<()> {
@@ -94,7 +126,12 @@ fn print(text: &str) -> anyhow::Result<()> {
 }
 
 /// A warning on stderr, written so that a closed stderr is no panic.
-fn warn(message: &str) {
+fn warn(text: &str) {
+    message(&format!("warning: {text}"));
+}
+
+/// A line on stderr after `spindle: `, written so that a closed stderr is no panic.
+fn message(text: &str) {
     use std::io::Write;
-    let _ = writeln!(std::io::stderr(), "spindle: warning: {message}");
+    let _ = writeln!(std::io::stderr(), "spindle: {text}");
 }

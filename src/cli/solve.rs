@@ -1,6 +1,6 @@
 //! `spindle solve`: one shape, printed as a summary or JSON, optionally written to a directory.
 
-use super::{SolveArgs, print};
+use super::{SolveArgs, deliver, exit, signals};
 use anyhow::Context;
 use spindle::config;
 use spindle::output;
@@ -8,11 +8,6 @@ use spindle::run::Run;
 use spindle::scene::{Quantity, Symmetry};
 use spindle::solve::{SolveReport, SolveStatus, solve};
 use std::process::ExitCode;
-
-/// Exit code of a solve that did not converge.
-const NOT_CONVERGED: u8 = 1;
-/// Exit code of a solve that converged to a shape that touches itself.
-pub const SELF_CONTACT: u8 = 3;
 
 pub fn run(args: &SolveArgs) -> anyhow::Result<ExitCode> {
     let run = match &args.config {
@@ -24,6 +19,7 @@ pub fn run(args: &SolveArgs) -> anyhow::Result<ExitCode> {
         Some(dir) => output::prepare(dir, &output::SOLVE_FILES)?,
         None => output::Prepared::default(),
     };
+    signals::install(signals::Mode::Exit, prepared);
     let report = solve(&run);
     let mut text = if args.json {
         serde_json::to_string(&output::summary(&report, &run)).context("serialising the summary")?
@@ -32,8 +28,8 @@ pub fn run(args: &SolveArgs) -> anyhow::Result<ExitCode> {
         summary_text(&report, &run, args.config.is_none())
     };
     if !report.converged() {
-        prepared.undo(); // nothing is written for an unconverged solve
-        print(&text)?;
+        signals::nothing_to_write(); // nothing is written for an unconverged solve
+        let code = deliver(&text, exit::NUMERICS, false)?;
         let status = if report.status == SolveStatus::FamilyNotReached {
             format!(
                 "no shape after {} continuation steps",
@@ -48,39 +44,37 @@ pub fn run(args: &SolveArgs) -> anyhow::Result<ExitCode> {
         } else {
             "no residual".to_string()
         };
-        {
-            // Written, not `eprintln!`ed: a closed stderr must not turn this into a panic.
-            use std::io::Write;
-            let _ = writeln!(
-                std::io::stderr(),
-                "spindle: not converged ({status}): {}",
-                report.hint.as_deref().unwrap_or("no hint")
-            );
-        }
-        return Ok(ExitCode::from(NOT_CONVERGED));
+        super::message(&format!(
+            "not converged ({status}): {}",
+            report.hint.as_deref().unwrap_or("no hint")
+        ));
+        return Ok(code);
     }
+    let shape = report.converged_shape().expect("converged");
+    let code = if shape.observables.self_contact {
+        exit::SELF_CONTACT
+    } else {
+        exit::OK
+    };
     if let Some(dir) = &args.out {
-        if let Err(e) = output::write(dir, &report, &run) {
-            prepared.undo();
-            return Err(e.into());
-        }
+        signals::writing(|| output::write(dir, &report, &run))?;
         if !args.json {
             text += &format!(
                 "wrote {}/summary.json, contour.csv and shape.svg\n",
                 dir.display(),
             );
         }
+    } else {
+        signals::nothing_to_write();
     }
-    print(&text)?;
-    let shape = report.converged_shape().expect("converged");
-    if shape.observables.self_contact {
+    let delivered = deliver(&text, code, args.out.is_some())?;
+    if code == exit::SELF_CONTACT {
         super::warn(&format!(
             "the converged shape touches itself (min_gap = {:.3e}, within the tolerance {:.0e}): it solves the shape equations but is not a vesicle",
             shape.observables.min_gap, run.solver.tolerance
         ));
-        return Ok(ExitCode::from(SELF_CONTACT));
     }
-    Ok(ExitCode::SUCCESS)
+    Ok(delivered)
 }
 
 /// "1 Newton iteration", "4 Newton iterations" (with `kind = "Newton "`).

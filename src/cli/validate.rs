@@ -1,7 +1,7 @@
 //! `spindle validate`: the paper's results and the physics checks, as a table or JSON, and with
 //! `--out` a report with figures.
 
-use super::{ValidateArgs, print};
+use super::{ValidateArgs, deliver, exit, signals};
 use anyhow::Context;
 use spindle::output;
 use spindle::output::validate::{difference, number};
@@ -14,6 +14,7 @@ pub fn run(args: &ValidateArgs) -> anyhow::Result<ExitCode> {
         Some(dir) => output::prepare(dir, &output::validate::FILES)?,
         None => output::Prepared::default(),
     };
+    signals::install(signals::Mode::Exit, prepared);
     let bar = if std::io::stderr().is_terminal() {
         indicatif::ProgressBar::new_spinner()
     } else {
@@ -22,27 +23,27 @@ pub fn run(args: &ValidateArgs) -> anyhow::Result<ExitCode> {
     bar.enable_steady_tick(std::time::Duration::from_millis(120));
     let validation = validate(&mut |stage| bar.set_message(format!("validating: {stage}")));
     bar.finish_and_clear();
-    if let Some(dir) = &args.out {
-        if let Err(e) = output::write_files(dir, &output::validate::files(&validation)) {
-            prepared.undo();
-            return Err(e.into());
+    match &args.out {
+        Some(dir) => {
+            signals::writing(|| output::write_set(dir, &output::validate::files(&validation)))?
         }
+        None => signals::nothing_to_write(),
     }
     let text = if args.json {
         serde_json::to_string(&output::validate::json(&validation)).context("serialising")? + "\n"
     } else {
         table(&validation.checks, validation.wall_seconds)
     };
-    print(&text)?;
     let failed = validation.checks.iter().filter(|c| !c.pass).count();
+    let code = if failed > 0 { exit::NUMERICS } else { exit::OK };
+    let delivered = deliver(&text, code, args.out.is_some())?;
     if failed > 0 {
         super::warn(&format!(
             "{failed} of {} checks failed",
             validation.checks.len()
         ));
-        return Ok(ExitCode::from(1));
     }
-    Ok(ExitCode::SUCCESS)
+    Ok(delivered)
 }
 
 /// A number in a table cell: six significant digits, in exponent form when small or large.

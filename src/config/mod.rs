@@ -29,6 +29,7 @@
 pub mod raw;
 mod tables;
 
+use crate::display::show;
 use crate::run::Run;
 use raw::RawConfig;
 use std::path::Path;
@@ -38,13 +39,12 @@ use toml::Spanned;
 #[derive(Debug, thiserror::Error)]
 pub enum ConfigError {
     /// The file could not be read.
-    #[error("cannot read {path}")]
+    #[error("cannot read {path}: {error}")]
     Read {
         /// The path given.
         path: String,
-        /// The I/O error.
-        #[source]
-        source: std::io::Error,
+        /// The I/O error (in the message, so that no chain repeats it).
+        error: std::io::Error,
     },
     /// Not valid TOML, or an unknown key, or a value of the wrong type.
     #[error("{origin}: {message}")]
@@ -68,11 +68,18 @@ pub enum ConfigError {
     },
 }
 
-/// Reads and checks a config file.
+/// Reads and checks a config file (at most [`crate::output::files::MAX_INPUT_BYTES`]).
 pub fn load(path: &Path) -> Result<Run, ConfigError> {
-    let text = std::fs::read_to_string(path).map_err(|source| ConfigError::Read {
+    let read = |error| ConfigError::Read {
         path: path.display().to_string(),
-        source,
+        error,
+    };
+    let bytes = crate::output::files::read_capped(path).map_err(read)?;
+    let text = String::from_utf8(bytes).map_err(|_| {
+        read(std::io::Error::new(
+            std::io::ErrorKind::InvalidData,
+            "not UTF-8 text (a TOML config is text)",
+        ))
     })?;
     Checker {
         text: &text,
@@ -123,20 +130,79 @@ struct Checker<'a> {
 
 impl Checker<'_> {
     fn check_text(&self) -> Result<Run, ConfigError> {
-        let raw: RawConfig = toml::from_str(self.text).map_err(|e| {
-            let line = e.span().map_or(1, |span| self.line_of(span.start));
-            let mut message = e.to_string().trim_end().to_string();
-            if e.message().starts_with("invalid type") {
-                message.push_str(
-                    "\n(numbers are written without quotes, e.g. reduced_volume = 0.9; words in quotes, e.g. symmetry = \"none\")",
-                );
-            }
-            ConfigError::Syntax {
-                origin: format!("{}:{line}", self.origin),
-                message,
-            }
-        })?;
+        // Two passes: the document as TOML values, to refuse what serde would take in silence
+        // (an array where a table belongs sets fields by position) and what it would name in
+        // Rust terms (a date); then the typed mirror.
+        let document = toml::de::DeTable::parse(self.text).map_err(|e| self.syntax(&e))?;
+        self.check_kinds(document.get_ref())?;
+        let raw: RawConfig = toml::from_str(self.text).map_err(|e| self.syntax(&e))?;
         self.check(raw)
+    }
+
+    /// A TOML or serde error as a message in the config's terms, with its line and a short
+    /// excerpt of it (never the whole of a huge line).
+    fn syntax(&self, e: &toml::de::Error) -> ConfigError {
+        let start = e.span().map_or(0, |s| s.start.min(self.text.len()));
+        let line = self.line_of(start);
+        let line_start = self.text[..start].rfind('\n').map_or(0, |i| i + 1);
+        let column = self.text[line_start..start].chars().count() + 1;
+        let text = self.text[line_start..].lines().next().unwrap_or("");
+        let mut message = format!(
+            "line {line}, column {column}: {}\n  | {}",
+            friendly(e.message()),
+            crate::display::excerpt(text.trim_end())
+        );
+        if e.message().starts_with("invalid type") {
+            message.push_str(
+                "\n(numbers are written without quotes, e.g. reduced_volume = 0.9; words in quotes, e.g. symmetry = \"none\")",
+            );
+        }
+        ConfigError::Syntax {
+            origin: format!("{}:{line}", self.origin),
+            message,
+        }
+    }
+
+    /// The kinds of the document's values: each table of the config a table, and no date or
+    /// time anywhere.
+    fn check_kinds(&self, document: &toml::de::DeTable<'_>) -> Result<(), ConfigError> {
+        use toml::de::DeValue;
+        for (key, value) in document {
+            let name = key.get_ref().as_ref();
+            let line = self.line_of(key.span().start);
+            if TABLES.contains(&name) && !matches!(value.get_ref(), DeValue::Table(_)) {
+                return Err(self.invalid(
+                    line,
+                    &crate::display::excerpt(name),
+                    format!(
+                        "is {}, not a table: write [{name}] on a line of its own, with one key = value per line below it",
+                        kind(value.get_ref())
+                    ),
+                ));
+            }
+            self.no_dates(name, value)?;
+        }
+        Ok(())
+    }
+
+    fn no_dates(
+        &self,
+        path: &str,
+        value: &Spanned<toml::de::DeValue<'_>>,
+    ) -> Result<(), ConfigError> {
+        use toml::de::DeValue;
+        match value.get_ref() {
+            DeValue::Datetime(_) => Err(self.invalid(
+                self.line_of(value.span().start),
+                &crate::display::excerpt(path),
+                "is a date or time, which no setting takes: write a number (e.g. 0.9) or a word in quotes",
+            )),
+            DeValue::Table(t) => t.iter().try_for_each(|(k, v)| {
+                self.no_dates(&format!("{path}.{}", k.get_ref().as_ref()), v)
+            }),
+            DeValue::Array(a) => a.iter().try_for_each(|v| self.no_dates(path, v)),
+            _ => Ok(()),
+        }
     }
 
     fn line_of(&self, offset: usize) -> usize {
@@ -161,7 +227,7 @@ impl Checker<'_> {
             origin: self.origin.to_string(),
             line,
             field: field.to_string(),
-            message: message.into(),
+            message: crate::display::shorten_quotes(&message.into()),
         }
     }
 
@@ -174,9 +240,9 @@ impl Checker<'_> {
     ) -> Result<Option<f64>, ConfigError> {
         let Some(v) = value else { return Ok(None) };
         let line = self.line_of(v.span().start);
-        let x = *v.get_ref();
+        let x = *v.get_ref() + 0.0; // -0.0 is 0
         if !x.is_finite() {
-            return Err(self.invalid(line, field, format!("{x} is not a finite number")));
+            return Err(self.invalid(line, field, format!("{} is not a finite number", show(x))));
         }
         match check(x) {
             Some(message) => Err(self.invalid(line, field, message)),
@@ -217,6 +283,52 @@ impl Checker<'_> {
         self.pole_offset_fits(&raw_solver, &run)?;
         Ok(run)
     }
+}
+
+/// The tables of a config.
+const TABLES: [&str; 6] = ["membrane", "fixed", "shape", "guess", "solver", "branch"];
+
+/// What a TOML value is, in words.
+fn kind(value: &toml::de::DeValue<'_>) -> &'static str {
+    use toml::de::DeValue;
+    match value {
+        DeValue::String(_) => "a string",
+        DeValue::Integer(_) | DeValue::Float(_) => "a number",
+        DeValue::Boolean(_) => "a boolean",
+        DeValue::Datetime(_) => "a date",
+        DeValue::Array(_) => "an array",
+        DeValue::Table(_) => "a table",
+    }
+}
+
+/// A serde message in the config's terms: no Rust type names, and quoted input cut short.
+fn friendly(message: &str) -> String {
+    let mut m = message.to_string();
+    for (from, to) in [
+        ("expected f64", "expected a number"),
+        ("expected i64", "expected a whole number"),
+        ("expected a string", "expected a word in quotes"),
+        ("expected a sequence", "expected a list such as [1, 2]"),
+        (
+            "expected a map",
+            "expected a table such as { pressure = 11.34 }",
+        ),
+        (
+            "data did not match any variant of untagged enum OneOrMany",
+            "expected a number or a list of numbers, such as 98.34 or [-2614, 98.34]",
+        ),
+    ] {
+        m = m.replace(from, to);
+    }
+    // `struct RawSolver` and the like.
+    while let Some(i) = m.find("struct Raw") {
+        let name = i + "struct ".len();
+        let end = m[name..]
+            .find(|c: char| !c.is_alphanumeric())
+            .map_or(m.len(), |j| name + j);
+        m.replace_range(i..end, "a table");
+    }
+    crate::display::shorten_quotes(&m)
 }
 
 /// Accepts any finite number.

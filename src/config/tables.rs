@@ -3,6 +3,7 @@
 
 use super::raw::{RawBranch, RawFixed, RawGuess, RawMembrane, RawShape, RawSolver};
 use super::{Checker, ConfigError, any};
+use crate::display::show;
 use crate::run::{
     BranchSettings, Family, Guess, MAX_SEGMENTS, PreviousShape, Profile, Run, SolverSettings,
     auto_segments,
@@ -12,6 +13,26 @@ use crate::series::pole::MAX_SERIES_ORDER;
 use std::path::Path;
 use std::sync::Arc;
 use toml::Spanned;
+
+/// The largest magnitude of a guessed pole slope (the curvature at a pole: `1e6`, far beyond a
+/// tether at the largest force, [`Quantity::limit`]).
+const MAX_POLE_SLOPE: f64 = 1e6;
+
+/// The smallest fixed pole offset.
+pub const MIN_POLE_OFFSET: f64 = 1e-12;
+
+/// A check that a magnitude is at most `limit`.
+fn within(limit: f64) -> impl Fn(f64) -> Option<String> {
+    move |x| {
+        (x.abs() > limit).then(|| {
+            format!(
+                "{} is out of range: spindle accepts magnitudes up to {} (see README, input limits)",
+                show(x),
+                show(limit)
+            )
+        })
+    }
+}
 
 impl Checker<'_> {
     /// `[membrane]`: the spontaneous curvature (default 0).
@@ -114,6 +135,13 @@ impl Checker<'_> {
                     (fixed_line, "fixed".to_string())
                 }
                 SceneError::NotFinite { field, .. } => (fixed_line, field.clone()),
+                SceneError::OutOfRange { field, .. } => {
+                    let line = Quantity::ALL
+                        .into_iter()
+                        .find(|q| field.strip_prefix("fixed.") == Some(q.key()))
+                        .map_or_else(|| self.line_of_table("membrane"), line_of);
+                    (line, field.clone())
+                }
                 SceneError::ReducedVolume(_) => (
                     line_of(Quantity::ReducedVolume),
                     "fixed.reduced_volume".into(),
@@ -140,6 +168,13 @@ impl Checker<'_> {
         from: &Option<Spanned<String>>,
     ) -> Result<Option<Arc<PreviousShape>>, ConfigError> {
         let Some(dir) = from else { return Ok(None) };
+        if dir.get_ref().trim().is_empty() {
+            return Err(self.invalid(
+                self.line_of(dir.span().start),
+                "guess.from",
+                "is empty; give the --out directory of an earlier `spindle solve` (relative to this config), or remove the line",
+            ));
+        }
         let path = Path::new(dir.get_ref());
         let path = match self.base {
             Some(base) if path.is_relative() => base.join(path),
@@ -157,7 +192,7 @@ impl Checker<'_> {
 
     /// `[guess]`: starting values, none of them for a quantity the scene fixes.
     pub(super) fn guess(&self, g: RawGuess, scene: &Scene) -> Result<Guess, ConfigError> {
-        let positive = |x: f64| (x <= 0.0).then(|| format!("{x} must be positive"));
+        let positive = |x: f64| (x <= 0.0).then(|| format!("{} must be positive", show(x)));
         let profile = self.choice(
             ("guess.profile", "profile"),
             &g.profile,
@@ -177,12 +212,26 @@ impl Checker<'_> {
             ));
         }
         let mut guess = Guess {
-            pole_slope: self.number("guess.pole_slope", &g.pole_slope, any)?,
-            pole_slope_south: self.number("guess.pole_slope_south", &g.pole_slope_south, any)?,
-            eta: self.number("guess.eta", &g.eta, any)?,
-            tension: self.number("guess.tension", &g.tension, any)?,
-            pressure: self.number("guess.pressure", &g.pressure, any)?,
-            length: self.number("guess.length", &g.length, positive)?,
+            pole_slope: self.number("guess.pole_slope", &g.pole_slope, within(MAX_POLE_SLOPE))?,
+            pole_slope_south: self.number(
+                "guess.pole_slope_south",
+                &g.pole_slope_south,
+                within(MAX_POLE_SLOPE),
+            )?,
+            eta: self.number("guess.eta", &g.eta, within(Quantity::Force.limit()))?,
+            tension: self.number(
+                "guess.tension",
+                &g.tension,
+                within(Quantity::Tension.limit()),
+            )?,
+            pressure: self.number(
+                "guess.pressure",
+                &g.pressure,
+                within(Quantity::Pressure.limit()),
+            )?,
+            length: self.number("guess.length", &g.length, |x| {
+                positive(x).or_else(|| within(Quantity::Length.limit())(x))
+            })?,
             profile,
             from: previous.as_ref().and_then(|p| p.source.clone()),
             previous: previous.clone(),
@@ -210,9 +259,10 @@ impl Checker<'_> {
                 ));
             }
         }
-        if let Some(v) = &g.length {
-            if *v.get_ref() <= crate::conventions::MIN_LENGTH {
-                return Err(self.invalid(
+        if let Some(v) = &g.length
+            && *v.get_ref() <= crate::conventions::MIN_LENGTH
+        {
+            return Err(self.invalid(
                     self.line_of(v.span().start),
                     "guess.length",
                     format!(
@@ -220,7 +270,6 @@ impl Checker<'_> {
                         v.get_ref()
                     ),
                 ));
-            }
         }
         if guess.pole_slope_south.is_some() && scene.symmetry == Symmetry::Mirror {
             let v = g.pole_slope_south.as_ref().expect("checked");
@@ -267,7 +316,11 @@ impl Checker<'_> {
         scene: &Scene,
     ) -> Result<f64, ConfigError> {
         if !value.is_finite() {
-            return Err(self.invalid(line, field, format!("{value} is not a finite number")));
+            return Err(self.invalid(
+                line,
+                field,
+                format!("{} is not a finite number", show(value)),
+            ));
         }
         scene
             .with(parameter, value)
@@ -298,7 +351,7 @@ impl Checker<'_> {
             return Err(self.invalid(
                 line,
                 field,
-                format!("{parameter} = {value} is the scene's own value: remove continue_from, or start from another value"),
+                format!("{parameter} = {} is the scene's own value: remove continue_from, or start from another value", show(value)),
             ));
         }
         Ok(Some((parameter, value)))
@@ -343,7 +396,10 @@ impl Checker<'_> {
                 return Err(self.invalid(
                     where_to.1,
                     "branch.to",
-                    format!("{t} is the start's own {parameter}: choose a value to walk to"),
+                    format!(
+                        "{} is the start's own {parameter}: choose a value to walk to",
+                        show(t)
+                    ),
                 ));
             }
             checked.push(t);
@@ -380,13 +436,18 @@ impl Checker<'_> {
             .map_or(2000, |n| n as usize);
         let max_step = self
             .number("branch.max_step", &b.max_step, |x| {
-                (!(x > 0.0 && x <= 10.0)).then(|| format!("{x} must lie in (0, 10]"))
+                (!(x > 0.0 && x <= 10.0)).then(|| format!("{} must lie in (0, 10]", show(x)))
             })?
             .unwrap_or(crate::continuation::DEFAULT_MAX_STEP);
         let min_step = self
             .number("branch.min_step", &b.min_step, |x| {
-                (!(x > 0.0 && x < max_step))
-                    .then(|| format!("{x} must be positive and below branch.max_step = {max_step}"))
+                (!(x > 0.0 && x < max_step)).then(|| {
+                    format!(
+                        "{} must be positive and below branch.max_step = {}",
+                        show(x),
+                        show(max_step)
+                    )
+                })
             })?
             .unwrap_or(crate::continuation::DEFAULT_MIN_STEP.min(0.5 * max_step));
         Ok(Some(BranchSettings {
@@ -406,7 +467,7 @@ impl Checker<'_> {
             tolerance: self
                 .number("solver.tolerance", &s.tolerance, |x| {
                     (!(1e-13..=1e-3).contains(&x)).then(|| {
-                        format!("{x} is outside [1e-13, 1e-3]: double precision cannot resolve a smaller residual, and a larger one is not a shape")
+                        format!("{} is outside [1e-13, 1e-3]: double precision cannot resolve a smaller residual, and a larger one is not a shape", show(x))
                     })
                 })?
                 .unwrap_or(defaults.tolerance),
@@ -429,7 +490,14 @@ impl Checker<'_> {
                 })?
                 .map_or(defaults.series_order, |n| n as usize),
             pole_offset: self.number("solver.pole_offset", &s.pole_offset, |x| {
-                (x <= 0.0).then(|| format!("{x} must be positive (and at most 0.25 sqrt(2) / segments)"))
+                (x < MIN_POLE_OFFSET).then(|| {
+                    format!(
+                        "{} is below {}: the integrator's first step from the pole would underflow; use a pole offset of at least {} (and at most 0.25 sqrt(2) / segments)",
+                        show(x),
+                        show(MIN_POLE_OFFSET),
+                        show(MIN_POLE_OFFSET)
+                    )
+                })
             })?,
         };
         if solver.series_order == 1 && solver.pole_offset.is_none() {

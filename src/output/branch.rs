@@ -2,7 +2,7 @@
 //! a figure of a quantity against the parameter, and contours of chosen points.
 
 use super::plot::{self, Marker, MarkerKind, Series};
-use super::{contour_csv, to_value};
+use super::{FileSet, contour_csv, to_value};
 use crate::branch::{BranchReport, Point};
 use crate::continuation::PointKind;
 use crate::run::Run;
@@ -228,25 +228,21 @@ pub fn contour_points(report: &BranchReport, n: usize) -> Vec<usize> {
     chosen
 }
 
-/// Every file of `--out DIR`: the branch, its folds, the figure, the JSON object, and the
-/// contours of `contours` (indices into the points) under `contours/`.
-pub fn files(
-    report: &BranchReport,
-    run: &Run,
-    contours: &[usize],
-    quantity: &str,
-) -> Vec<(String, String)> {
+/// The files of `--out DIR` every branch writes, its index (the object of `--json`) last.
+pub const FILES: [&str; 4] = ["branch.csv", "folds.csv", "branch.svg", "branch.json"];
+
+/// Every file of `--out DIR`: the branch, its folds, the figure, and the contours of
+/// `contours` (indices into the points) under `contours/`, indexed by `branch.json`.
+pub fn files(report: &BranchReport, run: &Run, contours: &[usize], quantity: &str) -> FileSet {
     let title = format!(
         "{} along {} ({})",
         quantity,
         report.parameter,
         super::describe_scene(run)
     );
-    let json = serde_json::to_string_pretty(&branch_json(report, run)).expect("serialisable");
     let mut files = vec![
         ("branch.csv".to_string(), branch_csv(report)),
         ("folds.csv".to_string(), folds_csv(report)),
-        ("branch.json".to_string(), json + "\n"),
         (
             "branch.svg".to_string(),
             branch_svg(report, quantity, &title),
@@ -257,5 +253,9 @@ pub fn files(
             files.push((format!("contours/point-{i:04}.csv"), contour_csv(&p.shape)));
         }
     }
-    files
+    FileSet {
+        files,
+        index: "branch.json".to_string(),
+        object: branch_json(report, run),
+    }
 }

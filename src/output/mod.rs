@@ -1,11 +1,14 @@
 //! Everything a run writes: the JSON summary (also printed by `spindle solve --json`), the
-//! contour CSV and the figures ([`plot`]). Files are written whole or not at all: each goes
-//! to a temporary name in the target directory and is renamed into place once all are
-//! complete, and nothing is written for a solve that did not converge.
+//! contour CSV and the figures ([`plot`]). A directory's files are written as one set with an
+//! index that lists them ([`files`]): a reader can always tell a complete set from a mixed or
+//! partial one. Nothing is written for a solve that did not converge.
 
 pub mod branch;
+pub mod files;
 pub mod plot;
 pub mod validate;
+
+pub use files::{FileSet, OutputError, Prepared, ReadError, prepare, write_set};
 
 use crate::observables::Shape;
 use crate::run::{PreviousShape, Run, Sample};
@@ -13,70 +16,21 @@ use crate::solve::SolveReport;
 use serde::Serialize;
 use serde_json::{Value, json};
 use std::fmt::Write as _;
-use std::path::{Path, PathBuf};
+use std::path::Path;
 
-/// Why outputs could not be written.
-#[derive(Debug, thiserror::Error)]
-pub enum OutputError {
-    /// The solve did not converge; nothing is written.
-    #[error("the solve did not converge; no output written")]
-    NotConverged,
-    /// The output path exists and is not a directory.
-    #[error("cannot write into {0}: it exists and is not a directory; choose another --out path")]
-    NotADirectory(PathBuf),
-    /// A directory is where an output file should go.
-    #[error(
-        "cannot write {0}: a directory of that name is in the way; remove it or choose another --out path"
-    )]
-    InTheWay(PathBuf),
-    /// A file system error.
-    #[error("cannot write {path}")]
-    Io {
-        /// The path being written.
-        path: PathBuf,
-        /// The I/O error.
-        #[source]
-        source: std::io::Error,
-    },
-}
-
-/// Why an earlier run's output could not be read.
-#[derive(Debug, thiserror::Error)]
-pub enum ReadError {
-    /// A file could not be read.
-    #[error("cannot read {path}")]
-    Io {
-        /// The file.
-        path: PathBuf,
-        /// The I/O error.
-        #[source]
-        source: std::io::Error,
-    },
-    /// A file is not what spindle writes.
-    #[error("{path}: {message}")]
-    Format {
-        /// The file.
-        path: PathBuf,
-        /// What is wrong.
-        message: String,
-    },
-}
-
-/// Reads `summary.json` and `contour.csv` from the `--out` directory of a converged run.
+/// Reads the shape of a converged run from its `--out` directory: `summary.json` and the
+/// `contour.csv` it lists, checked to belong together ([`files::read_set`]) and to describe a
+/// shape (finite scalars, a length above `2 sqrt 2`, samples along `0 <= s <= length` in
+/// increasing order with `r >= 0`).
 pub fn read_previous(dir: &Path) -> Result<PreviousShape, ReadError> {
-    let read = |name: &str| {
-        let path = dir.join(name);
-        std::fs::read_to_string(&path)
-            .map(|text| (path.clone(), text))
-            .map_err(|source| ReadError::Io { path, source })
-    };
-    let (summary_path, summary_text) = read("summary.json")?;
+    let set = files::read_set(dir, "summary.json")?;
+    let summary = &set.index;
+    let summary_path = dir.join("summary.json");
+    let contour_path = dir.join("contour.csv");
     let bad = |path: &Path, message: String| ReadError::Format {
         path: path.to_path_buf(),
         message,
     };
-    let summary: Value = serde_json::from_str(&summary_text)
-        .map_err(|e| bad(&summary_path, format!("not JSON: {e}")))?;
     let number = |key: &str| {
         summary
             .get(key)
@@ -89,11 +43,39 @@ pub fn read_previous(dir: &Path) -> Result<PreviousShape, ReadError> {
                 )
             })
     };
+    let length = number("length")?;
+    if length <= crate::conventions::MIN_LENGTH {
+        return Err(bad(
+            &summary_path,
+            format!(
+                "length = {} is not the length of a closed shape of area 4 pi (more than 2 sqrt 2 = {:.6})",
+                crate::display::show(length),
+                crate::conventions::MIN_LENGTH
+            ),
+        ));
+    }
     let c0 = summary
         .pointer("/config/scene/c0")
         .and_then(Value::as_f64)
+        .filter(|c| c.is_finite())
         .unwrap_or(0.0);
-    let (contour_path, contour_text) = read("contour.csv")?;
+    let south = match summary.get("pole_slope_south") {
+        None | Some(Value::Null) => None,
+        Some(v) => Some(v.as_f64().filter(|x| x.is_finite()).ok_or_else(|| {
+            bad(
+                &summary_path,
+                "pole_slope_south is not a finite number".into(),
+            )
+        })?),
+    };
+    let contour_bytes = set.files.get("contour.csv").ok_or_else(|| {
+        bad(
+            &summary_path,
+            "lists no contour.csv (is it the summary of a converged solve?)".into(),
+        )
+    })?;
+    let contour_text = std::str::from_utf8(contour_bytes)
+        .map_err(|_| bad(&contour_path, "not UTF-8 text".into()))?;
     let mut lines = contour_text.lines();
     if lines.next().map(str::trim) != Some(CONTOUR_COLUMNS) {
         return Err(bad(
@@ -101,42 +83,44 @@ pub fn read_previous(dir: &Path) -> Result<PreviousShape, ReadError> {
             format!("the header must be {CONTOUR_COLUMNS}"),
         ));
     }
-    let mut contour = Vec::new();
+    let mut contour: Vec<Sample> = Vec::new();
     for (i, line) in lines.enumerate().filter(|(_, l)| !l.trim().is_empty()) {
+        let at = |what: &str| bad(&contour_path, format!("line {}: {what}", i + 2));
         let v: Vec<f64> = line
             .split(',')
             .map(|x| x.trim().parse::<f64>())
             .collect::<Result<_, _>>()
-            .map_err(|e| bad(&contour_path, format!("line {}: {e}", i + 2)))?;
+            .map_err(|_| at("not a row of numbers"))?;
         if v.len() != 9 || !v.iter().all(|x| x.is_finite()) {
-            return Err(bad(
-                &contour_path,
-                format!("line {}: expected 9 finite numbers", i + 2),
-            ));
+            return Err(at("expected 9 finite numbers"));
         }
-        contour.push(Sample {
+        let sample = Sample {
             s: v[0],
             psi: v[3],
             psi_s: v[4],
             gamma: v[5],
             r: v[1],
-        });
+        };
+        if sample.r < 0.0 || sample.s < 0.0 || sample.s > length * (1.0 + 1e-12) {
+            return Err(at("r must be at least 0 and s between 0 and the length"));
+        }
+        if contour.last().is_some_and(|p| sample.s <= p.s) {
+            return Err(at("s must increase down the rows"));
+        }
+        contour.push(sample);
     }
-    if contour.len() < 4 || contour.windows(2).any(|w| w[1].s <= w[0].s) {
-        return Err(bad(
-            &contour_path,
-            "needs at least four rows in increasing s".into(),
-        ));
+    if contour.len() < 4 {
+        return Err(bad(&contour_path, "needs at least four rows".into()));
     }
     Ok(PreviousShape {
         source: Some(dir.to_path_buf()),
         pole_slope: number("pole_slope")?,
-        pole_slope_south: summary.get("pole_slope_south").and_then(Value::as_f64),
+        pole_slope_south: south,
         eta: number("eta")?,
         tension: number("tension")?,
         pressure: number("pressure")?,
         c0,
-        length: number("length")?,
+        length,
         samples: contour,
     })
 }
@@ -202,86 +186,26 @@ pub fn contour_csv(shape: &Shape) -> String {
 /// The files `spindle solve --out` writes.
 pub const SOLVE_FILES: [&str; 3] = ["contour.csv", "summary.json", "shape.svg"];
 
-/// Makes sure [`write_files`] can put the files `names` into `dir`: creates it if missing,
-/// refuses a path that is a file or a directory that holds a directory under an output file's
-/// name, and checks that a file can be created in it. The CLI calls it before solving, so a
-/// bad `--out` costs no solve. Returns what it created, for [`Prepared::undo`].
-pub fn prepare(dir: &Path, names: &[&str]) -> Result<Prepared, OutputError> {
-    if dir.exists() && !dir.is_dir() {
-        return Err(OutputError::NotADirectory(dir.to_path_buf()));
-    }
-    // The directories create_dir_all is about to make, outermost last.
-    let created: Vec<PathBuf> = dir
-        .ancestors()
-        .take_while(|a| !a.as_os_str().is_empty() && !a.exists())
-        .map(Path::to_path_buf)
-        .collect();
-    let prepared = Prepared { created };
-    let io = |path: &Path| {
-        let path = path.to_path_buf();
-        move |source| OutputError::Io { path, source }
-    };
-    if let Err(e) = std::fs::create_dir_all(dir) {
-        prepared.undo();
-        return Err(io(dir)(e));
-    }
-    for name in names {
-        let target = dir.join(name);
-        if target.is_dir() {
-            return Err(OutputError::InTheWay(target));
-        }
-    }
-    let probe = Transaction::new(dir).temporary("probe", "writable");
-    match std::fs::OpenOptions::new()
-        .write(true)
-        .create_new(true)
-        .open(&probe)
-    {
-        Ok(_) => {
-            let _ = std::fs::remove_file(&probe);
-        }
-        Err(e) => {
-            prepared.undo();
-            return Err(io(dir)(e));
-        }
-    }
-    Ok(prepared)
-}
-
-/// The directories [`prepare`] created.
-#[derive(Debug, Default)]
-#[must_use = "undo it when nothing is written"]
-pub struct Prepared {
-    /// Innermost first.
-    created: Vec<PathBuf>,
-}
-
-impl Prepared {
-    /// Removes the directories `prepare` created, innermost first, as long as they are empty
-    /// (never anything that was there before, never a file).
-    pub fn undo(&self) {
-        for d in &self.created {
-            if std::fs::remove_dir(d).is_err() {
-                break;
-            }
-        }
-    }
-}
-
-/// Writes `summary.json`, `contour.csv` and `shape.svg` of a converged solve into `dir`
-/// (created if missing), or nothing; see [`write_files`].
+/// Writes `contour.csv`, `shape.svg` and `summary.json` (their index) of a converged solve
+/// into `dir` (created if missing) as one set, or nothing; see [`files`].
 pub fn write(dir: &Path, report: &SolveReport, run: &Run) -> Result<(), OutputError> {
+    write_set(dir, &solve_set(report, run)?)
+}
+
+/// The files of a converged solve.
+pub fn solve_set(report: &SolveReport, run: &Run) -> Result<FileSet, OutputError> {
     let shape = report.converged_shape().ok_or(OutputError::NotConverged)?;
-    let summary = serde_json::to_string_pretty(&summary(report, run)).expect("serialisable") + "\n";
-    let files = [
-        ("contour.csv".to_string(), contour_csv(shape)),
-        ("summary.json".to_string(), summary),
-        (
-            "shape.svg".to_string(),
-            plot::shape_svg(shape, &describe_scene(run)),
-        ),
-    ];
-    write_files(dir, &files)
+    Ok(FileSet {
+        files: vec![
+            ("contour.csv".to_string(), contour_csv(shape)),
+            (
+                "shape.svg".to_string(),
+                plot::shape_svg(shape, &describe_scene(run)),
+            ),
+        ],
+        index: "summary.json".to_string(),
+        object: summary(report, run),
+    })
 }
 
 /// A one-line description of a run's scene, for figure titles.
@@ -300,149 +224,12 @@ pub fn describe_scene(run: &Run) -> String {
     format!("{}{c0}", fixed.join(", "))
 }
 
-/// Writes `files` (names relative to `dir`, in subdirectories too) into `dir` (created if
-/// missing), all or nothing.
-///
-/// Every file is staged under a temporary name first. Existing targets are then kept under a
-/// second name, the staged files renamed over them (atomically), and the second names
-/// removed; if any step fails, what was done is undone (old files restored, staged ones
-/// removed), so `dir` holds either the old set or the new set. A crash between two renames can
-/// leave new files beside old ones, never a missing or partial file.
-pub fn write_files(dir: &Path, files: &[(String, String)]) -> Result<(), OutputError> {
-    let io = |path: &Path| {
-        let path = path.to_path_buf();
-        move |source| OutputError::Io { path, source }
-    };
-    let names: Vec<&str> = files.iter().map(|(n, _)| n.as_str()).collect();
-    let mut prepared = prepare(dir, &names)?;
-    // Subdirectories the files go into, made like the directory itself (and undone with it).
-    for name in &names {
-        if let Some(parent) = Path::new(name)
-            .parent()
-            .filter(|p| !p.as_os_str().is_empty())
-        {
-            let sub = dir.join(parent);
-            let made: Vec<PathBuf> = sub
-                .ancestors()
-                .take_while(|a| *a != dir && !a.exists())
-                .map(Path::to_path_buf)
-                .collect();
-            if let Err(e) = std::fs::create_dir_all(&sub) {
-                prepared.created.splice(0..0, made);
-                prepared.undo();
-                return Err(io(&sub)(e));
-            }
-            prepared.created.splice(0..0, made);
-        }
-    }
-    let mut tx = Transaction::new(dir);
-    for (name, text) in files {
-        let tmp = tx.temporary(name, "partial");
-        if let Err(e) = std::fs::write(&tmp, text) {
-            let _ = std::fs::remove_file(&tmp);
-            tx.roll_back();
-            prepared.undo();
-            return Err(io(&dir.join(name))(e));
-        }
-        tx.staged.push((tmp, dir.join(name)));
-    }
-    tx.commit().map_err(|(path, e)| {
-        prepared.undo();
-        io(&path)(e)
-    })
-}
-
-/// The file moves of one [`write_files`], undone on failure.
-struct Transaction {
-    dir: PathBuf,
-    tag: String,
-    /// `(temporary, target)` of every staged file.
-    staged: Vec<(PathBuf, PathBuf)>,
-    /// `(target, backup)` of every existing target moved aside.
-    backups: Vec<(PathBuf, PathBuf)>,
-    /// Targets already replaced by their staged file.
-    placed: Vec<PathBuf>,
-}
-
-impl Transaction {
-    fn new(dir: &Path) -> Self {
-        // Process id and a per-process counter: concurrent writes never share a name.
-        static COUNTER: std::sync::atomic::AtomicUsize = std::sync::atomic::AtomicUsize::new(0);
-        let n = COUNTER.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
-        Self {
-            dir: dir.to_path_buf(),
-            tag: format!("{}-{n}", std::process::id()),
-            staged: Vec::new(),
-            backups: Vec::new(),
-            placed: Vec::new(),
-        }
-    }
-
-    /// A temporary name beside `name` (in its subdirectory, if it has one).
-    fn temporary(&self, name: &str, kind: &str) -> PathBuf {
-        self.dir.join(format!("{name}.{kind}-{}", self.tag))
-    }
-
-    fn commit(mut self) -> Result<(), (PathBuf, std::io::Error)> {
-        let staged = self.staged.clone();
-        // Keep each old target under a second name (a hard link, or a copy where links are
-        // not supported); the target itself stays in place until a rename replaces it, so
-        // at every moment both names hold a whole file.
-        for (_, target) in &staged {
-            if target.symlink_metadata().is_ok() {
-                let name = target.file_name().expect("a file name").to_string_lossy();
-                let backup = self.temporary(&name, "old");
-                let kept = std::fs::hard_link(target, &backup)
-                    .or_else(|_| std::fs::copy(target, &backup).map(|_| ()));
-                if let Err(e) = kept {
-                    let _ = std::fs::remove_file(&backup);
-                    self.roll_back();
-                    return Err((target.clone(), e));
-                }
-                self.backups.push((target.clone(), backup));
-            }
-        }
-        for (tmp, target) in &staged {
-            if let Err(e) = std::fs::rename(tmp, target) {
-                self.roll_back();
-                return Err((target.clone(), e));
-            }
-            self.placed.push(target.clone());
-        }
-        for (_, backup) in &self.backups {
-            let _ = std::fs::remove_file(backup);
-        }
-        Ok(())
-    }
-
-    /// Puts the old targets back over the new ones (or removes a new one that had no old
-    /// one), and removes every staged and backup file.
-    fn roll_back(&mut self) {
-        for target in self.placed.drain(..) {
-            match self.backups.iter().position(|(t, _)| *t == target) {
-                Some(i) => {
-                    let (_, backup) = self.backups.swap_remove(i);
-                    let _ = std::fs::rename(backup, &target);
-                }
-                None => {
-                    let _ = std::fs::remove_file(&target);
-                }
-            }
-        }
-        for (_, backup) in self.backups.drain(..) {
-            let _ = std::fs::remove_file(backup);
-        }
-        for (tmp, _) in self.staged.drain(..) {
-            let _ = std::fs::remove_file(tmp);
-        }
-    }
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
     use crate::observables::all_finite;
     use crate::solve::solve;
+    use std::path::PathBuf;
     use std::sync::atomic::{AtomicUsize, Ordering};
 
     /// A fresh, empty directory under the system's temporary directory, removed on drop.
@@ -705,28 +492,6 @@ mod tests {
     }
 
     #[test]
-    fn a_failed_commit_restores_the_old_files() {
-        // An earlier pair is in place; the second staged file vanishes before its rename, so
-        // the commit fails half-way: the first new file must be taken out again and both
-        // old files restored, with no temporary or backup file left.
-        let tmp = TempDir::new("commit");
-        std::fs::write(tmp.0.join("contour.csv"), "old contour").unwrap();
-        std::fs::write(tmp.0.join("summary.json"), "old summary").unwrap();
-        let mut tx = Transaction::new(&tmp.0);
-        let first = tx.temporary("contour.csv", "partial");
-        std::fs::write(&first, "new contour").unwrap();
-        tx.staged.push((first, tmp.0.join("contour.csv")));
-        let missing = tx.temporary("summary.json", "partial");
-        tx.staged.push((missing, tmp.0.join("summary.json")));
-        let (path, _) = tx.commit().expect_err("the second rename fails");
-        assert_eq!(path, tmp.0.join("summary.json"));
-        assert_eq!(entries(&tmp.0), ["contour.csv", "summary.json"]);
-        let read = |name: &str| std::fs::read_to_string(tmp.0.join(name)).unwrap();
-        assert_eq!(read("contour.csv"), "old contour");
-        assert_eq!(read("summary.json"), "old summary");
-    }
-
-    #[test]
     fn a_directory_in_the_way_is_an_error_and_leaves_nothing() {
         // contour.csv is taken by a (non-empty) directory: refused before anything is
         // written, and the directory is left alone.
@@ -743,33 +508,28 @@ mod tests {
     }
 
     #[test]
-    fn prepare_undoes_exactly_what_it_created() {
-        let tmp = TempDir::new("prepare");
-        std::fs::create_dir(tmp.0.join("kept")).unwrap();
-        let prepared = prepare(&tmp.0.join("kept/a/b/c"), &SOLVE_FILES).unwrap();
-        assert!(tmp.0.join("kept/a/b/c").is_dir());
-        prepared.undo();
-        // a, b and c are gone; kept, which was there before, is not.
-        assert_eq!(entries(&tmp.0), ["kept"]);
-        assert!(entries(&tmp.0.join("kept")).is_empty());
-        // A directory that already existed is never removed.
-        prepare(&tmp.0.join("kept"), &SOLVE_FILES).unwrap().undo();
-        assert_eq!(entries(&tmp.0), ["kept"]);
-    }
-
-    #[test]
-    fn a_rewrite_replaces_both_files() {
+    fn a_rewrite_replaces_every_file_and_leaves_nothing_else() {
         let (report, run) = solved(SPHERE_C0);
         let tmp = TempDir::new("rewrite");
         std::fs::write(tmp.0.join("contour.csv"), "old contour").unwrap();
         std::fs::write(tmp.0.join("summary.json"), "old summary").unwrap();
         write(&tmp.0, &report, &run).unwrap();
+        // No lock, no temporary: only the set.
         assert_eq!(
             entries(&tmp.0),
             ["contour.csv", "shape.svg", "summary.json"]
         );
         let csv = std::fs::read_to_string(tmp.0.join("contour.csv")).unwrap();
         assert!(csv.starts_with(CONTOUR_COLUMNS));
+        // The summary lists both data files, and the contour's rows are its points.
+        let set = files::read_set(&tmp.0, "summary.json").unwrap();
+        let listed = set.index["files"].as_object().unwrap();
+        assert_eq!(listed.len(), 2);
+        assert_eq!(
+            listed["contour.csv"]["rows"], set.index["contour_points"],
+            "rows = contour_points"
+        );
+        assert_eq!(set.index["run_id"].as_str().unwrap().len(), 16);
     }
 
     #[test]
@@ -801,40 +561,83 @@ mod tests {
         assert_eq!(back.samples, in_memory.samples);
     }
 
+    /// Writes a set of `contour.csv` (`rows` under the header) indexed by `object`.
+    fn write_pair(dir: &Path, object: Value, rows: &str) {
+        let set = FileSet {
+            files: vec![(
+                "contour.csv".to_string(),
+                format!("{CONTOUR_COLUMNS}\n{rows}"),
+            )],
+            index: "summary.json".to_string(),
+            object,
+        };
+        write_set(dir, &set).unwrap();
+    }
+
     #[test]
     fn read_previous_refuses_what_spindle_does_not_write() {
         let tmp = TempDir::new("refuse");
         assert!(matches!(read_previous(&tmp.0), Err(ReadError::Io { .. })));
-        // A summary without observables (a failed run) is not a start.
-        let (report, run) = not_converged();
-        let text = serde_json::to_string(&summary(&report, &run)).unwrap();
-        std::fs::write(tmp.0.join("summary.json"), text).unwrap();
-        let header = format!("{CONTOUR_COLUMNS}\n");
         let rows = "0.1,0.1,2,0.1,1,0,-1,-1,1\n0.2,0.2,2,0.2,1,0,-1,-1,1\n\
                     0.3,0.3,2,0.3,1,0,-1,-1,1\n0.4,0.4,2,0.4,1,0,-1,-1,1\n";
-        std::fs::write(tmp.0.join("contour.csv"), format!("{header}{rows}")).unwrap();
-        match read_previous(&tmp.0) {
-            Err(ReadError::Format { path, message }) => {
-                assert_eq!(path, tmp.0.join("summary.json"));
-                assert!(message.contains("converged run"), "{message}");
-            }
+        let format_error = |dir: &Path| match read_previous(dir) {
+            Err(ReadError::Format { message, .. }) => message,
             other => panic!("expected a format error, got {other:?}"),
-        }
-        // A contour with another header, or out of order, is refused.
+        };
+        // A summary without observables (a failed run) is not a start.
+        let (report, run) = not_converged();
+        write_pair(&tmp.0, summary(&report, &run), rows);
+        assert!(format_error(&tmp.0).contains("converged run"));
+        // Nor is one of a negative length, or a contour with another header, out of order,
+        // or beyond the length.
+        let (report, run) = solved(SPHERE_C0);
+        let good = summary(&report, &run);
+        let mut negative = good.clone();
+        negative["length"] = json!(-3.0);
+        write_pair(&tmp.0, negative, rows);
+        assert!(format_error(&tmp.0).contains("length = -3"));
+        let reversed: String = rows.lines().rev().map(|l| format!("{l}\n")).collect();
+        write_pair(&tmp.0, good.clone(), &reversed);
+        assert!(format_error(&tmp.0).contains("s must increase"));
+        write_pair(&tmp.0, good.clone(), "0.1,-0.1,2,0.1,1,0,-1,-1,1\n");
+        assert!(format_error(&tmp.0).contains("r must be at least 0"));
+        write_pair(&tmp.0, good.clone(), rows);
+        assert!(read_previous(&tmp.0).is_ok());
+        // A summary written by hand (no run id, no manifest) is not read.
+        std::fs::write(
+            tmp.0.join("summary.json"),
+            serde_json::to_string(&good).unwrap(),
+        )
+        .unwrap();
+        assert!(format_error(&tmp.0).contains("run_id"));
+    }
+
+    #[test]
+    fn a_contour_that_is_not_the_summarys_is_refused() {
+        // A whole pair, then the contour of another run put beside its summary: refused,
+        // naming both files, as is a contour cut short.
+        let tmp = TempDir::new("mixed");
         let (report, run) = solved(SPHERE_C0);
         write(&tmp.0, &report, &run).unwrap();
-        std::fs::write(tmp.0.join("contour.csv"), format!("s,r,z\n{rows}")).unwrap();
-        assert!(matches!(
-            read_previous(&tmp.0),
-            Err(ReadError::Format { .. })
-        ));
-        let reversed: String = rows.lines().rev().map(|l| format!("{l}\n")).collect();
-        std::fs::write(tmp.0.join("contour.csv"), format!("{header}{reversed}")).unwrap();
-        assert!(matches!(
-            read_previous(&tmp.0),
-            Err(ReadError::Format { .. })
-        ));
-        std::fs::write(tmp.0.join("contour.csv"), format!("{header}{rows}")).unwrap();
         assert!(read_previous(&tmp.0).is_ok());
+        let path = tmp.0.join("contour.csv");
+        let text = std::fs::read_to_string(&path).unwrap();
+        std::fs::write(&path, text.replacen('1', "2", 1)).unwrap();
+        match read_previous(&tmp.0) {
+            Err(e @ ReadError::Mismatch { .. }) => {
+                let m = e.to_string();
+                assert!(
+                    m.contains("contour.csv") && m.contains("summary.json"),
+                    "{m}"
+                );
+                assert!(m.contains("SHA-256"), "{m}");
+            }
+            other => panic!("expected a mismatch, got {other:?}"),
+        }
+        std::fs::write(&path, &text[..text.len() / 2]).unwrap();
+        assert!(matches!(
+            read_previous(&tmp.0),
+            Err(ReadError::Mismatch { what: "size", .. })
+        ));
     }
 }

@@ -2,6 +2,7 @@
 //! figures (the energy diagram in the manner of the paper's Fig. 3, pressure and tension
 //! against the reduced volume, the ten shapes of Table 1, the tether law).
 
+use super::FileSet;
 use super::plot::{self, Marker, MarkerKind, Panel, Series};
 use crate::branch::{BranchReport, Point};
 use crate::continuation::fold::Monitored;
@@ -9,13 +10,14 @@ use crate::validate::{Check, Validation, force, table1};
 use serde_json::{Value, json};
 use std::fmt::Write as _;
 
-/// The files of `spindle validate --out`.
-pub const FILES: [&str; 5] = [
+/// The files of `spindle validate --out`, their index (the object of `--json`) last.
+pub const FILES: [&str; 6] = [
     "REPORT.md",
     "energy_diagram.svg",
     "pressure_tension.svg",
     "shapes.svg",
     "tether.svg",
+    "report.json",
 ];
 
 /// `{"checks": [...], "passed": ...}`.
@@ -28,15 +30,20 @@ pub fn json(v: &Validation) -> Value {
     })
 }
 
-/// Every file of `--out`.
-pub fn files(v: &Validation) -> Vec<(String, String)> {
-    vec![
-        ("REPORT.md".to_string(), report(v)),
-        ("energy_diagram.svg".to_string(), energy_diagram(v)),
-        ("pressure_tension.svg".to_string(), pressure_tension(v)),
-        ("shapes.svg".to_string(), shapes(v)),
-        ("tether.svg".to_string(), tether(v)),
-    ]
+/// Every file of `--out`: the report and its figures, indexed by `report.json` (the checks,
+/// as `--json` prints them).
+pub fn files(v: &Validation) -> FileSet {
+    FileSet {
+        files: vec![
+            ("REPORT.md".to_string(), report(v)),
+            ("energy_diagram.svg".to_string(), energy_diagram(v)),
+            ("pressure_tension.svg".to_string(), pressure_tension(v)),
+            ("shapes.svg".to_string(), shapes(v)),
+            ("tether.svg".to_string(), tether(v)),
+        ],
+        index: "report.json".to_string(),
+        object: json(v),
+    }
 }
 
 fn curve(points: &[&Point], f: impl Fn(&Point) -> (f64, f64)) -> Vec<(f64, f64)> {

@@ -344,12 +344,12 @@ impl<E: Equations> Solver<E, NewtonState> for DampedNewton {
         let chords = self.settings.chord_contraction > 0.0;
         loop {
             let Some(step) = newton_step(&jacobian, &residual) else {
-                if !self.fresh {
-                    if let Some(lin) = self.linearize_at(problem, &x, accuracy) {
-                        (residual, jacobian) = (lin.residual, lin.jacobian);
-                        self.fresh = true;
-                        continue;
-                    }
+                if !self.fresh
+                    && let Some(lin) = self.linearize_at(problem, &x, accuracy)
+                {
+                    (residual, jacobian) = (lin.residual, lin.jacobian);
+                    self.fresh = true;
+                    continue;
                 }
                 let state = keep(state, residual, jacobian);
                 return Ok((self.halt(state, StopReason::SingularJacobian), None));

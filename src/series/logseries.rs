@@ -379,7 +379,7 @@ pub fn sin_coefficient(n: usize) -> f64 {
 
 /// Taylor coefficient of `x^n` in `cos x`.
 pub fn cos_coefficient(n: usize) -> f64 {
-    if n % 2 == 0 {
+    if n.is_multiple_of(2) {
         sign(n / 2) / factorial(n)
     } else {
         0.0
@@ -398,7 +398,7 @@ pub fn sin_cos_minus_identity_coefficient(n: usize) -> f64 {
 }
 
 fn sign(n: usize) -> f64 {
-    if n % 2 == 0 { 1.0 } else { -1.0 }
+    if n.is_multiple_of(2) { 1.0 } else { -1.0 }
 }
 
 fn factorial(n: usize) -> f64 {
