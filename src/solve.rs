@@ -43,6 +43,8 @@ pub enum SolveStatus {
     LineSearchFailed,
     /// The Jacobian could not be factorised.
     SingularJacobian,
+    /// The residual stopped decreasing ([`StopReason::Stagnated`]).
+    Stagnated,
     /// The starting point could not be integrated.
     StartFailed,
     /// Newton converged, but the pole series is not accurate to the tolerance at the offset
@@ -65,6 +67,7 @@ impl SolveStatus {
             SolveStatus::MaxIterations => StopReason::MaxIterations.describe(),
             SolveStatus::LineSearchFailed => StopReason::LineSearchFailed.describe(),
             SolveStatus::SingularJacobian => StopReason::SingularJacobian.describe(),
+            SolveStatus::Stagnated => StopReason::Stagnated.describe(),
             SolveStatus::StartFailed => StopReason::StartFailed.describe(),
             SolveStatus::PoleSeriesInaccurate => {
                 "the pole series is not accurate to the tolerance at the pole offset"
@@ -82,6 +85,7 @@ impl From<&StopReason> for SolveStatus {
             StopReason::MaxIterations => SolveStatus::MaxIterations,
             StopReason::LineSearchFailed => SolveStatus::LineSearchFailed,
             StopReason::SingularJacobian => SolveStatus::SingularJacobian,
+            StopReason::Stagnated => SolveStatus::Stagnated,
             StopReason::StartFailed => SolveStatus::StartFailed,
         }
     }
@@ -526,6 +530,13 @@ pub fn solve_from(run: &Run, problem: ShootingProblem, x0: DVector<f64>) -> Solv
     solve_prepared(run, &prepared, started)
 }
 
+/// The fixed reduced volume, if it is within `1e-3` of the sphere's.
+fn near_sphere(run: &Run) -> Option<f64> {
+    run.scene
+        .get(Quantity::ReducedVolume)
+        .filter(|nu| *nu > 1.0 - 1e-3)
+}
+
 fn hint(
     status: SolveStatus,
     residual: f64,
@@ -558,7 +569,27 @@ fn hint(
             "{}; give [guess] values closer to a solution (pole_slope, tension, pressure, length), or another profile",
             failure.unwrap_or("no details")
         ),
-        SolveStatus::SingularJacobian => "the fixed quantities may not determine the shape here (a bifurcation point, or nu = 1, which admits the sphere with any tension)".into(),
+        SolveStatus::SingularJacobian => match near_sphere(run) {
+            Some(nu) => format!(
+                "reduced_volume = {} is so close to 1 that the fixed quantities hardly determine the shape (at nu = 1 the sphere is stationary with any tension); fix reduced_volume further from 1, or fix the tension or pressure instead",
+                crate::display::show(nu)
+            ),
+            None => "the fixed quantities do not determine the shape here to first order (a bifurcation point, or a fold of the shapes in the fixed quantities); change a fixed value slightly, or follow the family through the fold with `spindle branch`".into(),
+        },
+        SolveStatus::Stagnated => {
+            let window = newton_settings(run).stagnation_window;
+            let room = match (near_sphere(run), run.scene.get(Quantity::Force)) {
+                (Some(nu), Some(force)) if force != 0.0 => format!(
+                    " (a reduced volume of {} leaves almost no room for a pole force of {})",
+                    crate::display::show(nu),
+                    crate::display::show(force)
+                ),
+                _ => String::new(),
+            };
+            format!(
+                "in the last {window} iterations the residual did not fall below half its best before them (it is {residual:.3e}){cause}; the fixed values may have no solution near this start{room}: check them, or start closer (guess.from = the --out directory of a nearby converged run){more_segments}"
+            )
+        }
         SolveStatus::LineSearchFailed => format!(
             "Newton stalled at residual {residual:.3e}{cause}; start closer (guess.from = the --out directory of a nearby converged run){more_segments}",
         ),
@@ -627,6 +658,35 @@ mod tests {
     fn run_layout(run: &Run) -> Layout {
         let (length, tension) = start_length_and_tension(run);
         Layout::new(&run.scene, run.solver.segments_for(length, tension))
+    }
+
+    #[test]
+    fn a_scene_without_a_nearby_solution_stagnates_fast() {
+        // A pole force of 5 at nu = 1 - 1e-10 on the whole contour: the residual creeps from
+        // 1e-2 to 6e-3 over 60 iterations and would run 1000 more (37 s before the test).
+        let run = run(
+            "[fixed]\nreduced_volume = 0.9999999999\nforce = 5\n[shape]\nsymmetry = \"none\"\n[solver]\nsegments = 64\nmax_iterations = 2000\n",
+        );
+        let report = solve(&run);
+        assert_eq!(report.status, SolveStatus::Stagnated);
+        assert!(report.iterations <= 16, "{} iterations", report.iterations);
+        let hint = report.hint.as_deref().unwrap();
+        assert!(hint.starts_with(StopReason::Stagnated.describe()), "{hint}");
+        assert!(hint.contains("pole force of 5"), "{hint}");
+        let json = crate::output::summary(&report, &run);
+        assert_eq!(json["stop"], "stagnated");
+    }
+
+    #[test]
+    fn a_singular_jacobian_says_why_once_and_mentions_nu_1_only_near_it() {
+        let far = run("[fixed]\ntension = 1\npressure = -1\n");
+        let near = run("[fixed]\nreduced_volume = 0.99999\ntension = 1\n");
+        for (run, nu) in [(&far, false), (&near, true)] {
+            let text = hint(SolveStatus::SingularJacobian, 1.0, None, None, run, 8);
+            assert_eq!(text.matches("singular").count(), 1, "{text}");
+            assert_eq!(text.contains("close to 1"), nu, "{text}");
+            assert_eq!(text.contains("nu = 1"), nu, "{text}");
+        }
     }
 
     #[test]

@@ -26,6 +26,16 @@
 //! the convergence quadratic, and convergence is confirmed only with an evaluation at the
 //! finest.
 //!
+//! **Stagnation.** Armijo's test only asks each step for a decrease of `alpha lambda` in `|F|`,
+//! so a scene with no solution near the iterates (a pole force that a reduced volume this
+//! close to 1 cannot hold, say) can creep for thousands of accepted steps at a residual far
+//! above the tolerance. After every accepted step the solver compares the smallest `max |F_i|`
+//! of the last [`NewtonSettings::stagnation_window`] iterates with the smallest before them:
+//! if the window did not reach [`NewtonSettings::stagnation_factor`] times that, it stops with
+//! [`StopReason::Stagnated`]. A converging Newton iteration, even a damped or chord one, gains
+//! far more than a factor 2 in 8 steps; one that does not would need hundreds of steps to gain
+//! the ten decades a solve asks for.
+//!
 //! It stops with [`StopReason::Converged`] once `max |F_i| <= tolerance`; every other stop is
 //! reported, not raised: the executor always returns the last iterate.
 
@@ -51,6 +61,10 @@ pub enum StopReason {
     SingularJacobian,
     /// The starting point could not be evaluated.
     StartFailed,
+    /// The residual stopped decreasing: the best of the last
+    /// [`NewtonSettings::stagnation_window`] iterates is not below
+    /// [`NewtonSettings::stagnation_factor`] times the best before them.
+    Stagnated,
 }
 
 impl StopReason {
@@ -62,6 +76,7 @@ impl StopReason {
             StopReason::LineSearchFailed => "no damped Newton step reduced the residual",
             StopReason::SingularJacobian => "the Jacobian is singular",
             StopReason::StartFailed => "the starting guess could not be integrated",
+            StopReason::Stagnated => "the residual stagnated",
         }
     }
 }
@@ -82,6 +97,11 @@ pub struct NewtonSettings {
     /// Keep the Jacobian after a step that reduced `|F|` to at most this fraction (chord
     /// steps); 0 takes a fresh Jacobian after every step.
     pub chord_contraction: f64,
+    /// Accepted steps over which the residual must make progress (0: never stop for it).
+    pub stagnation_window: usize,
+    /// The progress asked of a window: its best `max |F_i|` at most this times the best
+    /// before it.
+    pub stagnation_factor: f64,
 }
 
 impl NewtonSettings {
@@ -94,6 +114,8 @@ impl NewtonSettings {
             coarsest: 1e-6,
             schedule: 1e-2,
             chord_contraction: 0.0,
+            stagnation_window: 8,
+            stagnation_factor: 0.5,
         }
     }
 }
@@ -146,6 +168,20 @@ impl DampedNewton {
     /// `max |F_i|` at the last iterate (infinite before the start was evaluated).
     pub fn last_residual(&self) -> f64 {
         self.cost
+    }
+
+    /// Whether the last [`NewtonSettings::stagnation_window`] iterates made too little progress
+    /// (see the module docs). `residuals` holds the start and every accepted step.
+    fn stagnated(&self) -> bool {
+        let w = self.settings.stagnation_window;
+        let n = self.residuals.len();
+        if w == 0 || n <= w {
+            return false;
+        }
+        let best = |r: &[f64]| r.iter().copied().fold(f64::INFINITY, f64::min);
+        let before = best(&self.residuals[..n - w]);
+        let window = best(&self.residuals[n - w..]);
+        !(window <= self.settings.stagnation_factor * before)
     }
 
     fn halt(&mut self, state: NewtonState, reason: StopReason) -> NewtonState {
@@ -380,14 +416,15 @@ impl<E: Equations> Solver<E, NewtonState> for DampedNewton {
                     };
                     self.fresh = fresh;
                     let kv = argmin::kv!("damping" => damping; "residual" => trial_cost;);
-                    return Ok((
-                        state
-                            .param(trial)
-                            .residuals(trial_residual)
-                            .jacobian(next_jacobian)
-                            .cost(trial_cost),
-                        Some(kv),
-                    ));
+                    let next = state
+                        .param(trial)
+                        .residuals(trial_residual)
+                        .jacobian(next_jacobian)
+                        .cost(trial_cost);
+                    if trial_cost > self.settings.tolerance && self.stagnated() {
+                        return Ok((self.halt(next, StopReason::Stagnated), Some(kv)));
+                    }
+                    return Ok((next, Some(kv)));
                 }
                 if !self.fresh {
                     // A stale Jacobian's step failed: a fresh one at x before any damping.
@@ -605,5 +642,59 @@ mod tests {
         assert_eq!(outcome.iterations, 0);
         assert_eq!(outcome.counts.linearizations, 0);
         assert_eq!(outcome.counts.residuals, 0);
+    }
+
+    /// F(x) = x with a Jacobian 20 times too large: every full step is accepted and removes
+    /// 5 % of the residual, so Newton creeps towards the root (it would need about 450 steps
+    /// for 1e-10).
+    struct Creeping;
+
+    impl Equations for Creeping {
+        fn finest(&self) -> f64 {
+            0.0
+        }
+        fn residual(&self, p: &DVector<f64>, _: f64) -> Result<(DVector<f64>, u64), String> {
+            Ok((p.clone(), 1))
+        }
+        fn linearize(&self, p: &DVector<f64>, _: f64) -> Result<(Linearization, u64), String> {
+            let jacobian = DMatrix::from_element(1, 1, 20.0);
+            let residual = p.clone();
+            Ok((Linearization { residual, jacobian }, 1))
+        }
+    }
+
+    #[test]
+    fn a_creeping_residual_stops_as_stagnated_after_the_window() {
+        let settings = NewtonSettings::with_tolerance(1e-10);
+        let start = || Start::at(DVector::from_element(1, 1.0));
+        let outcome = solve(&Creeping, start(), settings, 1000);
+        assert_eq!(outcome.stop, StopReason::Stagnated);
+        // 0.95^8 = 0.66 > 0.5: the first full window already fails the test.
+        assert_eq!(outcome.iterations, settings.stagnation_window as u64);
+        assert!(outcome.dampings.iter().all(|d| *d == 1.0));
+        // Without the test it creeps on to the iteration limit.
+        let patient = NewtonSettings {
+            stagnation_window: 0,
+            ..settings
+        };
+        let outcome = solve(&Creeping, start(), patient, 100);
+        assert_eq!(outcome.stop, StopReason::MaxIterations);
+        assert!((outcome.residual - 0.95f64.powi(100)).abs() < 1e-12);
+    }
+
+    #[test]
+    fn converging_newton_is_never_stagnated() {
+        // The window test needs a full window: quadratic convergence ends before one.
+        let settings = NewtonSettings {
+            stagnation_window: 2,
+            ..NewtonSettings::with_tolerance(1e-13)
+        };
+        let outcome = solve(
+            &Circle::default(),
+            Start::at(DVector::from_vec(vec![2.0, 0.3])),
+            settings,
+            50,
+        );
+        assert_eq!(outcome.stop, StopReason::Converged);
     }
 }
