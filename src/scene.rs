@@ -154,6 +154,10 @@ impl Symmetry {
     }
 }
 
+/// The largest magnitude of a pole slope spindle accepts as a guess (the curvature at a pole:
+/// `1e6`, far beyond a tether at the largest force, [`Quantity::limit`]).
+pub const MAX_POLE_SLOPE: f64 = 1e6;
+
 /// The largest magnitude of the spontaneous curvature spindle accepts (a radius of curvature
 /// of `1e-4`, as for [`Quantity::limit`]).
 pub const C0_LIMIT: f64 = 1e4;

@@ -133,22 +133,30 @@ impl Checker<'_> {
         // Two passes: the document as TOML values, to refuse what serde would take in silence
         // (an array where a table belongs sets fields by position) and what it would name in
         // Rust terms (a date); then the typed mirror.
-        let document = toml::de::DeTable::parse(self.text).map_err(|e| self.syntax(&e))?;
+        let document = toml::de::DeTable::parse(self.text).map_err(|e| self.syntax(&e, None))?;
         self.check_kinds(document.get_ref())?;
-        let raw: RawConfig = toml::from_str(self.text).map_err(|e| self.syntax(&e))?;
+        let raw: RawConfig = toml::from_str(self.text).map_err(|e| {
+            let field = e
+                .span()
+                .and_then(|s| key_at(document.get_ref(), s.start, ""));
+            self.syntax(&e, field)
+        })?;
         self.check(raw)
     }
 
     /// A TOML or serde error as a message in the config's terms, with its line and a short
     /// excerpt of it (never the whole of a huge line).
-    fn syntax(&self, e: &toml::de::Error) -> ConfigError {
+    fn syntax(&self, e: &toml::de::Error, field: Option<String>) -> ConfigError {
         let start = e.span().map_or(0, |s| s.start.min(self.text.len()));
         let line = self.line_of(start);
         let line_start = self.text[..start].rfind('\n').map_or(0, |i| i + 1);
         let column = self.text[line_start..start].chars().count() + 1;
         let text = self.text[line_start..].lines().next().unwrap_or("");
+        let field = field
+            .map(|f| format!("{}: ", crate::display::excerpt(&f)))
+            .unwrap_or_default();
         let mut message = format!(
-            "line {line}, column {column}: {}\n  | {}",
+            "line {line}, column {column}: {field}{}\n  | {}",
             friendly(e.message()),
             crate::display::excerpt(text.trim_end())
         );
@@ -302,6 +310,23 @@ fn kind(value: &toml::de::DeValue<'_>) -> &'static str {
 }
 
 /// A serde message in the config's terms: no Rust type names, and quoted input cut short.
+/// The dotted key of the innermost value that spans `offset` in `table`, if any (a
+/// `[table]`'s own span is its header, so its keys are searched whatever its span).
+fn key_at(table: &toml::de::DeTable<'_>, offset: usize, prefix: &str) -> Option<String> {
+    use toml::de::DeValue;
+    table.iter().find_map(|(key, value)| {
+        let name = format!("{prefix}{}", key.get_ref().as_ref());
+        let span = value.span();
+        let here = span.start <= offset && offset < span.end.max(span.start + 1);
+        match value.get_ref() {
+            DeValue::Table(inner) => {
+                key_at(inner, offset, &format!("{name}.")).or_else(|| here.then_some(name))
+            }
+            _ => here.then_some(name),
+        }
+    })
+}
+
 fn friendly(message: &str) -> String {
     let mut m = message.to_string();
     for (from, to) in [

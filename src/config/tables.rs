@@ -14,9 +14,7 @@ use std::path::Path;
 use std::sync::Arc;
 use toml::Spanned;
 
-/// The largest magnitude of a guessed pole slope (the curvature at a pole: `1e6`, far beyond a
-/// tether at the largest force, [`Quantity::limit`]).
-const MAX_POLE_SLOPE: f64 = 1e6;
+use crate::scene::MAX_POLE_SLOPE;
 
 /// The smallest fixed pole offset.
 pub const MIN_POLE_OFFSET: f64 = 1e-12;
@@ -158,7 +156,15 @@ impl Checker<'_> {
                 }
                 SceneError::TooShort(_) => (line_of(Quantity::Length), "fixed.length".into()),
             };
-            self.invalid(line, &field, e.to_string())
+            // The scene's messages name their field ("fixed.force = 1e308 is ..."); the
+            // config's name it before the colon already.
+            let text = e.to_string();
+            let key = field.rsplit('.').next().unwrap_or(&field);
+            let text = [format!("{field} = "), format!("{key} = ")]
+                .iter()
+                .find_map(|prefix| text.strip_prefix(prefix.as_str()))
+                .map_or_else(|| text.clone(), str::to_string);
+            self.invalid(line, &field, text)
         })
     }
 
@@ -271,13 +277,16 @@ impl Checker<'_> {
                     ),
                 ));
         }
-        if guess.pole_slope_south.is_some() && scene.symmetry == Symmetry::Mirror {
-            let v = g.pole_slope_south.as_ref().expect("checked");
-            return Err(self.invalid(
-                self.line_of(v.span().start),
-                "guess.pole_slope_south",
-                "only a contour without mirror symmetry has a separate south pole slope: remove it or set shape.symmetry = \"none\"",
-            ));
+        if scene.symmetry == Symmetry::Mirror {
+            if let Some(v) = &g.pole_slope_south {
+                return Err(self.invalid(
+                    self.line_of(v.span().start),
+                    "guess.pole_slope_south",
+                    "only a contour without mirror symmetry has a separate south pole slope: remove it or set shape.symmetry = \"none\"",
+                ));
+            }
+            // A whole-contour start for a mirror-symmetric solve: its south slope goes unused.
+            guess.pole_slope_south = None;
         }
         Ok(guess)
     }

@@ -12,6 +12,7 @@ pub use files::{FileSet, OutputError, Prepared, ReadError, prepare, write_set};
 
 use crate::observables::Shape;
 use crate::run::{PreviousShape, Run, Sample};
+use crate::scene::{C0_LIMIT, MAX_POLE_SLOPE, Quantity};
 use crate::solve::SolveReport;
 use serde::Serialize;
 use serde_json::{Value, json};
@@ -31,8 +32,16 @@ pub fn read_previous(dir: &Path) -> Result<PreviousShape, ReadError> {
         path: path.to_path_buf(),
         message,
     };
+    // Each scalar within the limits a config's [guess] has (README, input limits).
     let number = |key: &str| {
-        summary
+        let limit = match key {
+            "pole_slope" => MAX_POLE_SLOPE,
+            "eta" => Quantity::Force.limit(),
+            "tension" => Quantity::Tension.limit(),
+            "pressure" => Quantity::Pressure.limit(),
+            _ => Quantity::Length.limit(),
+        };
+        let value = summary
             .get(key)
             .and_then(Value::as_f64)
             .filter(|v| v.is_finite())
@@ -41,7 +50,18 @@ pub fn read_previous(dir: &Path) -> Result<PreviousShape, ReadError> {
                     &summary_path,
                     format!("no finite number \"{key}\" (is it the summary of a converged run?)"),
                 )
-            })
+            })?;
+        if value.abs() > limit {
+            return Err(bad(
+                &summary_path,
+                format!(
+                    "{key} = {} is beyond the largest magnitude spindle starts from, {}",
+                    crate::display::show(value),
+                    crate::display::show(limit)
+                ),
+            ));
+        }
+        Ok(value)
     };
     let length = number("length")?;
     if length <= crate::conventions::MIN_LENGTH {
@@ -54,19 +74,36 @@ pub fn read_previous(dir: &Path) -> Result<PreviousShape, ReadError> {
             ),
         ));
     }
-    let c0 = summary
-        .pointer("/config/scene/c0")
-        .and_then(Value::as_f64)
-        .filter(|c| c.is_finite())
-        .unwrap_or(0.0);
+    let c0 = match summary.pointer("/config/scene/c0") {
+        None | Some(Value::Null) => 0.0,
+        Some(v) => v
+            .as_f64()
+            .filter(|c| c.is_finite() && c.abs() <= C0_LIMIT)
+            .ok_or_else(|| {
+                bad(
+                    &summary_path,
+                    format!(
+                        "config.scene.c0 is not a finite number of magnitude at most {}",
+                        crate::display::show(C0_LIMIT)
+                    ),
+                )
+            })?,
+    };
     let south = match summary.get("pole_slope_south") {
         None | Some(Value::Null) => None,
-        Some(v) => Some(v.as_f64().filter(|x| x.is_finite()).ok_or_else(|| {
-            bad(
-                &summary_path,
-                "pole_slope_south is not a finite number".into(),
-            )
-        })?),
+        Some(v) => Some(
+            v.as_f64()
+                .filter(|x| x.is_finite() && x.abs() <= MAX_POLE_SLOPE)
+                .ok_or_else(|| {
+                    bad(
+                        &summary_path,
+                        format!(
+                            "pole_slope_south is not a finite number of magnitude at most {}",
+                            crate::display::show(MAX_POLE_SLOPE)
+                        ),
+                    )
+                })?,
+        ),
     };
     let contour_bytes = set.files.get("contour.csv").ok_or_else(|| {
         bad(

@@ -181,7 +181,8 @@ impl DampedNewton {
         let best = |r: &[f64]| r.iter().copied().fold(f64::INFINITY, f64::min);
         let before = best(&self.residuals[..n - w]);
         let window = best(&self.residuals[n - w..]);
-        !(window <= self.settings.stagnation_factor * before)
+        // Accepted residuals are finite (a non-finite trial is never accepted).
+        window > self.settings.stagnation_factor * before
     }
 
     fn halt(&mut self, state: NewtonState, reason: StopReason) -> NewtonState {
