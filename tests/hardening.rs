@@ -187,7 +187,8 @@ fn a_killed_writer_leaves_the_old_set_the_new_set_or_one_a_reader_refuses() {
         assert!(write(&a).status.success());
         let old = snapshot(&out);
         let mut child = spawn(&["solve", b.to_str().unwrap(), "--out", "out"], work.path());
-        std::thread::sleep(whole * k / 32);
+        // The last kill comes late enough for the write to be done even on a loaded machine.
+        std::thread::sleep(if k == 39 { whole * 5 } else { whole * k / 30 });
         let _ = child.kill();
         let _ = child.wait();
         *seen.entry(check_killed(&out, &old, &new)).or_insert(0) += 1;
@@ -391,9 +392,20 @@ fn directories_are_made_only_as_needed_and_removed_only_if_made_and_empty() {
     assert!(read_set(&work.path().join("nest/y"), "summary.json").is_ok());
 }
 
-/// Sends `signal` to `child` once it has run for `after`, and returns its exit code.
+/// Sends `signal` to `child` once `ready` holds and `after` more has passed, and returns its
+/// exit code.
 #[cfg(unix)]
-fn signalled(child: Child, signal: i32, after: Duration) -> (Option<i32>, String) {
+fn signalled(
+    child: Child,
+    signal: i32,
+    ready: impl Fn() -> bool,
+    after: Duration,
+) -> (Option<i32>, String) {
+    let started = Instant::now();
+    while !ready() {
+        assert!(started.elapsed() < Duration::from_secs(30), "never ready");
+        std::thread::sleep(Duration::from_millis(5));
+    }
     std::thread::sleep(after);
     let pid = i32::try_from(child.id()).unwrap();
     // SAFETY: kill(2) with the pid of a child this test started and has not reaped.
@@ -408,7 +420,10 @@ fn sigint_and_sigterm_during_validate_clean_up_and_exit_130_and_143() {
     let work = tempfile::tempdir().unwrap();
     for (signal, code) in [(libc::SIGTERM, 143), (libc::SIGINT, 130)] {
         let child = spawn(&["validate", "--out", "new/dir"], work.path());
-        let (status, message) = signalled(child, signal, Duration::from_millis(300));
+        // Once the output directory exists the job is under way (validate runs for a second
+        // or two), and its handler installed.
+        let made = || work.path().join("new/dir").is_dir();
+        let (status, message) = signalled(child, signal, made, Duration::from_millis(200));
         assert_eq!(status, Some(code), "{message}");
         assert!(!message.contains("panicked"), "{message}");
         assert!(
