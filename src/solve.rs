@@ -587,7 +587,7 @@ fn hint(
                 _ => String::new(),
             };
             format!(
-                "in the last {window} iterations the residual did not fall below half its best before them (it is {residual:.3e}){cause}; the fixed values may have no solution near this start{room}: check them, or start closer (guess.from = the --out directory of a nearby converged run){more_segments}"
+                "over the last {window} iterations the residual fell by less than a quarter of what their Newton steps promise (it is {residual:.3e}){cause}; the fixed values may have no solution near this start{room}: check them, or start closer (guess.from = the --out directory of a nearby converged run){more_segments}"
             )
         }
         SolveStatus::LineSearchFailed => format!(
@@ -669,12 +669,33 @@ mod tests {
         );
         let report = solve(&run);
         assert_eq!(report.status, SolveStatus::Stagnated);
-        assert!(report.iterations <= 16, "{} iterations", report.iterations);
+        assert!(report.iterations <= 24, "{} iterations", report.iterations);
         let hint = report.hint.as_deref().unwrap();
         assert!(hint.starts_with(StopReason::Stagnated.describe()), "{hint}");
         assert!(hint.contains("pole force of 5"), "{hint}");
         let json = crate::output::summary(&report, &run);
         assert_eq!(json["stop"], "stagnated");
+    }
+
+    #[test]
+    fn long_damped_phases_that_make_progress_are_not_stagnation() {
+        // Two random scenes whose Newton creeps at lambda = 1/16 and 1/8 for 20 to 30
+        // iterations before its fast phase (a window of 8 at half the promise stopped both).
+        for (text, iterations) in [
+            (
+                "[membrane]\nspontaneous_curvature = 0.08262458818283758\n[fixed]\nreduced_volume = 0.9635027081719605\nlength = 3.658245322846635\n[solver]\ntolerance = 6.154544e-08\n",
+                34,
+            ),
+            (
+                "[fixed]\nreduced_volume = 0.801785044877098\nlength = 7.562690318182501\n[solver]\ntolerance = 1.772288e-11\nsegments = 9\n",
+                36,
+            ),
+        ] {
+            let report = solve(&run(text));
+            assert!(report.converged(), "{:?}: {:?}", report.status, report.hint);
+            assert_eq!(report.iterations, iterations);
+            assert!(report.dampings[..20].iter().all(|d| *d <= 0.25));
+        }
     }
 
     #[test]

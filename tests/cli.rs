@@ -154,13 +154,13 @@ fn bad_input_exits_with_a_message_naming_field_and_line() {
         (
             "[fixed]\nreduced_volume = 0.9\nforce = 0\nspeed = 2\n",
             "speed",
-            "line 4",
+            ":4:1:",
         ),
         ("[fixed]\nlength = 0\npressure = 1\n", "fixed.length", ":2:"),
         (
             "[fixed]\nreduced_volume = 'x'\nforce = 0\n",
             "reduced_volume",
-            "line 2",
+            ":2:18:",
         ),
     ];
     for (i, (body, field, line)) in cases.iter().enumerate() {

@@ -21,14 +21,17 @@ const OK_FIXED: &str = "[fixed]\nreduced_volume = 0.9\nforce = 0\n";
 #[test]
 fn syntax_and_unknown_keys() {
     for (text, needle) in [
-        ("[fixed\nforce = 0\n", "line 1"),
+        ("[fixed\nforce = 0\n", "case.toml:1:"),
         ("[fixd]\nforce = 0\n", "fixd"),
         (
             "[fixed]\nreduced_volume = 0.9\nforce = 0\nvolume = 1\n",
             "volume",
         ),
         ("[solver]\ntolerence = 1e-10\n", "tolerence"),
-        ("[fixed]\nreduced_volume = \"0.9\"\nforce = 0\n", "line 2"),
+        (
+            "[fixed]\nreduced_volume = \"0.9\"\nforce = 0\n",
+            "case.toml:2:18:",
+        ),
         ("[solver]\nsegments = 2.5\n", "segments"),
     ] {
         let (message, _) = error(text);

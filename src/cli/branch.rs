@@ -84,7 +84,8 @@ pub fn run(args: &BranchArgs) -> anyhow::Result<ExitCode> {
     } else {
         summary_text(&report, &settings.parameter.to_string())
     };
-    let code = exit_code(&report);
+    // A signal at any moment (during the start's solve, after the last point) is the code.
+    let code = signals::exit_code().unwrap_or_else(|| exit_code(&report));
     if report.stop.is_none() {
         signals::nothing_to_write();
         let code = deliver(&text, code, false)?;
@@ -100,10 +101,19 @@ pub fn run(args: &BranchArgs) -> anyhow::Result<ExitCode> {
             None => Vec::new(),
         };
         let files = output::branch::files(&report, &run, &contours, quantity);
-        signals::writing(|| output::write_set(dir, &files))?;
+        if let Err(e) = signals::writing(|| output::write_set(dir, &files)) {
+            // Stopped while waiting for another run's lock: stopped, not an I/O failure.
+            if let Some(code) = signals::exit_code() {
+                super::warn(&format!("nothing written: {e}"));
+                return Ok(ExitCode::from(code));
+            }
+            return Err(e.into());
+        }
     } else {
         signals::nothing_to_write();
     }
+    // A signal that came during the write still ends the job as stopped.
+    let code = signals::exit_code().unwrap_or(code);
     let delivered = deliver(&text, code, args.out.is_some())?;
     if let Some(stop) = report.stop.filter(|s| *s != BranchStop::Target) {
         let details: Vec<String> = report

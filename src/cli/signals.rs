@@ -1,8 +1,10 @@
 //! SIGINT and SIGTERM. A job either stops at once, removing the directories it made for
 //! outputs it never wrote ([`Mode::Exit`]: `solve`, `validate`), or finishes what it has and
-//! writes it ([`Mode::Finish`]: `branch`, which checks [`received`] between points); a second
-//! signal stops any job at once. Either way the exit code is `128 + signal` (130, 143). A write
-//! of outputs in progress is never cut: the signal waits for it ([`writing`]).
+//! writes it ([`Mode::Finish`]: `branch`, which checks [`received`] between points). Either way
+//! the exit code is `128 + signal` (130, 143). A first signal lets a write of outputs in
+//! progress finish ([`writing`]), but ends a wait for another run's lock on the directory
+//! ([`spindle::output::files::cancel_waits`]); a second signal stops any job at once, even in
+//! the middle of a write, which leaves what a kill leaves (the README's output guarantee).
 
 use spindle::output::Prepared;
 use std::sync::Mutex;
@@ -20,6 +22,9 @@ pub enum Mode {
 /// The signal received (0 for none).
 static RECEIVED: AtomicI32 = AtomicI32::new(0);
 
+/// Whether the job answers with [`Mode::Exit`].
+static EXITS: std::sync::atomic::AtomicBool = std::sync::atomic::AtomicBool::new(false);
+
 /// The directories to remove if the job is stopped before it writes into them. Held for the
 /// whole of a write, so that a signal waits for the write to end.
 static PENDING: Mutex<Option<Prepared>> = Mutex::new(None);
@@ -27,6 +32,7 @@ static PENDING: Mutex<Option<Prepared>> = Mutex::new(None);
 /// Starts listening for SIGINT and SIGTERM, with `prepared` to undo if the job is stopped.
 pub fn install(mode: Mode, prepared: Prepared) {
     *pending() = Some(prepared);
+    EXITS.store(mode == Mode::Exit, Ordering::SeqCst);
     #[cfg(unix)]
     {
         use signal_hook::consts::{SIGINT, SIGTERM};
@@ -38,7 +44,11 @@ pub fn install(mode: Mode, prepared: Prepared) {
                 let first = RECEIVED
                     .compare_exchange(0, signal, Ordering::SeqCst, Ordering::SeqCst)
                     .is_ok();
-                if mode == Mode::Exit || !first {
+                spindle::output::files::cancel_waits();
+                if !first {
+                    std::process::exit(128 + signal);
+                }
+                if mode == Mode::Exit {
                     stop(signal);
                 }
             }
@@ -75,6 +85,9 @@ pub fn exit_code() -> Option<u8> {
 
 /// Runs `write` (the job's outputs) with signals held off; once it has succeeded, nothing is
 /// removed any more. On failure, the prepared directories are removed (if empty) at once.
+///
+/// A job that exits on a signal ([`Mode::Exit`]) and received one meanwhile exits here, with
+/// `128 + signal`, whether the write went through or was cut short waiting for a lock.
 pub fn writing<T, E>(write: impl FnOnce() -> Result<T, E>) -> Result<T, E> {
     let mut guard = pending();
     let result = write();
@@ -82,6 +95,12 @@ pub fn writing<T, E>(write: impl FnOnce() -> Result<T, E>) -> Result<T, E> {
         && result.is_err()
     {
         prepared.undo();
+    }
+    drop(guard);
+    if let Some(signal) = received()
+        && EXITS.load(Ordering::SeqCst)
+    {
+        std::process::exit(128 + signal);
     }
     result
 }

@@ -51,7 +51,7 @@ pub enum ConfigError {
     Syntax {
         /// File name.
         origin: String,
-        /// The TOML parser's message, with line and column.
+        /// The TOML parser's message in the config's terms (the origin has line and column).
         message: String,
     },
     /// A value out of range, or a combination that cannot be solved.
@@ -156,7 +156,7 @@ impl Checker<'_> {
             .map(|f| format!("{}: ", crate::display::excerpt(&f)))
             .unwrap_or_default();
         let mut message = format!(
-            "line {line}, column {column}: {field}{}\n  | {}",
+            "{field}{}\n  | {}",
             friendly(e.message()),
             crate::display::excerpt(text.trim_end())
         );
@@ -166,7 +166,7 @@ impl Checker<'_> {
             );
         }
         ConfigError::Syntax {
-            origin: format!("{}:{line}", self.origin),
+            origin: format!("{}:{line}:{column}", self.origin),
             message,
         }
     }
@@ -177,10 +177,11 @@ impl Checker<'_> {
         use toml::de::DeValue;
         for (key, value) in document {
             let name = key.get_ref().as_ref();
-            let line = self.line_of(key.span().start);
+            // (The line is counted only for an error: counting it for every key of a long
+            // file would take time quadratic in its length.)
             if TABLES.contains(&name) && !matches!(value.get_ref(), DeValue::Table(_)) {
                 return Err(self.invalid(
-                    line,
+                    self.line_of(key.span().start),
                     &crate::display::excerpt(name),
                     format!(
                         "is {}, not a table: write [{name}] on a line of its own, with one key = value per line below it",
@@ -332,6 +333,8 @@ fn friendly(message: &str) -> String {
     for (from, to) in [
         ("expected f64", "expected a number"),
         ("expected i64", "expected a whole number"),
+        ("` as i128", "`, too large"),
+        ("` as u128", "`, too large"),
         ("expected a string", "expected a word in quotes"),
         ("expected a sequence", "expected a list such as [1, 2]"),
         (
@@ -395,7 +398,7 @@ mod tests {
         )
         .unwrap_err();
         let text = err.to_string();
-        assert!(text.contains("line 4"), "{text}");
+        assert!(text.contains("t.toml:4:"), "{text}");
         assert!(text.contains("volume"), "{text}");
     }
 

@@ -32,6 +32,15 @@ use std::path::{Path, PathBuf};
 /// 16 MiB, far above anything it writes (a contour of 64 segments is under 1 MiB).
 pub const MAX_INPUT_BYTES: u64 = 16 << 20;
 
+/// Set by [`cancel_waits`].
+static CANCELLED: std::sync::atomic::AtomicBool = std::sync::atomic::AtomicBool::new(false);
+
+/// Ends every wait for a directory's lock, now and later, with an error of kind
+/// `Interrupted` (a signal handler's way to stop a write queued behind another run's).
+pub fn cancel_waits() {
+    CANCELLED.store(true, std::sync::atomic::Ordering::SeqCst);
+}
+
 /// The lock file of an output directory.
 pub const LOCK_NAME: &str = ".spindle.lock";
 
@@ -216,12 +225,36 @@ pub struct DirLock {
 }
 
 impl DirLock {
-    /// Waits for the lock of `dir` (creating `dir` and the lock file if missing).
+    /// Waits for the lock of `dir` (creating `dir` and the lock file if missing), polling so
+    /// that [`cancel_waits`] can end the wait.
     pub fn acquire(dir: &Path) -> std::io::Result<Self> {
+        let mut missing = 0;
         loop {
             std::fs::create_dir_all(dir)?;
-            let (file, path) = Self::open(dir)?;
-            file.lock()?;
+            let (file, path) = match Self::open(dir) {
+                Ok(opened) => opened,
+                // Another run removed the (empty) directory between the two calls: again.
+                Err(e) if e.kind() == std::io::ErrorKind::NotFound && missing < 8 => {
+                    missing += 1;
+                    continue;
+                }
+                Err(e) => return Err(e),
+            };
+            loop {
+                match file.try_lock() {
+                    Ok(()) => break,
+                    Err(std::fs::TryLockError::WouldBlock) => {
+                        if CANCELLED.load(std::sync::atomic::Ordering::SeqCst) {
+                            return Err(std::io::Error::new(
+                                std::io::ErrorKind::Interrupted,
+                                "stopped while waiting for another run to finish writing here",
+                            ));
+                        }
+                        std::thread::sleep(std::time::Duration::from_millis(5));
+                    }
+                    Err(std::fs::TryLockError::Error(e)) => return Err(e),
+                }
+            }
             if let Some(lock) = Self::still_linked(file, path) {
                 return Ok(lock);
             }
@@ -474,7 +507,18 @@ impl Transaction {
             self.step()?;
             let _ = std::fs::remove_file(orphan);
         }
-        for place in &places {
+        // Every subdirectory too: an earlier set may have had one this set does not write into.
+        let mut swept = places.clone();
+        if let Ok(entries) = std::fs::read_dir(&self.dir) {
+            swept.extend(
+                entries
+                    .filter_map(Result::ok)
+                    .filter(|e| e.file_type().is_ok_and(|t| t.is_dir()))
+                    .map(|e| e.path())
+                    .filter(|p| !places.contains(p)),
+            );
+        }
+        for place in &swept {
             let leftovers: Vec<PathBuf> = std::fs::read_dir(place)
                 .map_err(io(place))?
                 .filter_map(Result::ok)
@@ -504,7 +548,7 @@ impl Transaction {
             .filter_map(|p| p.strip_prefix(&self.dir).ok())
             .map(|p| p.to_string_lossy().into_owned())
             .collect();
-        let text = json!({ "place": place, "remove": remove }).to_string();
+        let text = json!({ "run_id": run_id, "place": place, "remove": remove }).to_string();
         std::fs::write(&journal, text).map_err(io(&journal))?;
         self.staged_journal = Some(journal.clone());
         self.commit()?;
@@ -520,17 +564,23 @@ impl Transaction {
     }
 
     /// The files that writes which died part-way (their journals are left) placed or meant to
-    /// remove, and that the directory's index does not list.
+    /// remove, and that neither this write's index nor the dead write's own index (the last
+    /// file its journal places: `summary.json` of a killed `solve` beside a `branch`) lists.
+    /// A dead write whose index was placed finished its set: of it, only the stale files it
+    /// meant to remove are removed.
     fn orphans(&self, index: &str) -> Vec<PathBuf> {
         let Ok(entries) = std::fs::read_dir(&self.dir) else {
             return Vec::new();
         };
-        let listed: Vec<String> = read_capped(&self.dir.join(index))
-            .ok()
-            .and_then(|b| serde_json::from_slice::<Value>(&b).ok())
-            .and_then(|v| v.get("files").and_then(Value::as_object).cloned())
-            .map(|m| m.keys().cloned().collect())
-            .unwrap_or_default();
+        let listed_by = |index: &str| -> Vec<String> {
+            read_capped(&self.dir.join(index))
+                .ok()
+                .and_then(|b| serde_json::from_slice::<Value>(&b).ok())
+                .and_then(|v| v.get("files").and_then(Value::as_object).cloned())
+                .map(|m| m.keys().cloned().collect())
+                .unwrap_or_default()
+        };
+        let listed = listed_by(index);
         let journal_prefix = format!(".{JOURNAL}{TEMP_MARK}journal-");
         let mut orphans = Vec::new();
         for e in entries.filter_map(Result::ok) {
@@ -541,16 +591,46 @@ impl Transaction {
                 .ok()
                 .and_then(|b| serde_json::from_slice(&b).ok())
                 .unwrap_or_default();
-            let names: Vec<String> = ["place", "remove"]
-                .iter()
-                .filter_map(|k| journal.get(k).and_then(Value::as_array))
-                .flatten()
-                .filter_map(|n| n.as_str().map(str::to_string))
-                .collect();
+            let names_in = |keys: &[&str]| -> Vec<String> {
+                keys.iter()
+                    .filter_map(|k| journal.get(*k).and_then(Value::as_array))
+                    .flatten()
+                    .filter_map(|n| n.as_str().map(str::to_string))
+                    .collect()
+            };
+            let own_index = journal
+                .get("place")
+                .and_then(Value::as_array)
+                .and_then(|p| p.last())
+                .and_then(Value::as_str)
+                .filter(|n| is_plain(n))
+                .unwrap_or(index)
+                .to_string();
+            let own_id = journal.get("run_id").and_then(Value::as_str);
+            let finished = read_capped(&self.dir.join(&own_index))
+                .ok()
+                .and_then(|b| serde_json::from_slice::<Value>(&b).ok())
+                .is_some_and(|v| {
+                    own_id.is_some() && v.get("run_id").and_then(Value::as_str) == own_id
+                });
+            // A finished set keeps what it placed; what it meant to remove (the stale files of
+            // the set before it) goes either way.
+            let names = if finished {
+                names_in(&["remove"])
+            } else {
+                names_in(&["place", "remove"])
+            };
+            let own_listed = listed_by(&own_index);
             orphans.extend(
                 names
                     .into_iter()
-                    .filter(|n| n != index && !listed.contains(n) && is_plain(n))
+                    .filter(|n| {
+                        n != index
+                            && *n != own_index
+                            && !listed.contains(n)
+                            && !own_listed.contains(n)
+                            && is_plain(n)
+                    })
                     .map(|n| self.dir.join(n))
                     .filter(|p| p.is_file()),
             );
@@ -702,11 +782,24 @@ pub struct ReadSet {
 /// file changed since, is refused). Each file is read once, at most [`MAX_INPUT_BYTES`].
 pub fn read_set(dir: &Path, index: &str) -> Result<ReadSet, ReadError> {
     let index_path = dir.join(index);
+    // Only regular files (after links): a FIFO would block, a device need not end.
     let read = |path: &Path| {
-        read_capped(path).map_err(|error| ReadError::Io {
-            path: path.to_path_buf(),
-            error,
-        })
+        let regular = std::fs::metadata(path).and_then(|m| {
+            if m.is_file() {
+                Ok(())
+            } else {
+                Err(std::io::Error::new(
+                    std::io::ErrorKind::InvalidInput,
+                    "not a regular file (a device, a pipe or a directory)",
+                ))
+            }
+        });
+        regular
+            .and_then(|()| read_capped(path))
+            .map_err(|error| ReadError::Io {
+                path: path.to_path_buf(),
+                error,
+            })
     };
     let bad = |message: String| ReadError::Format {
         path: index_path.clone(),
@@ -1005,5 +1098,66 @@ mod tests {
         assert_eq!(read_capped(&big).unwrap().len() as u64, MAX_INPUT_BYTES);
         #[cfg(unix)]
         assert!(read_capped(Path::new("/dev/zero")).is_err());
+    }
+
+    /// A set of another kind (another index, other data files), as `solve` is to `branch`.
+    fn other(tag: &str) -> FileSet {
+        FileSet {
+            files: vec![("shape.csv".to_string(), format!("s\n{tag}\n"))],
+            index: "summary.json".to_string(),
+            object: json!({ "tag": tag }),
+        }
+    }
+
+    #[test]
+    fn a_dead_writer_of_another_kind_never_costs_a_finished_set_its_files() {
+        for killed_at in [None, Some(usize::MAX)] {
+            let tmp = TempDir::new("kinds");
+            let dir = tmp.0.join("out");
+            // A finished set of the other kind whose journal was left (killed just after its
+            // commit), or a journal naming it from a write that never placed anything.
+            write_set(&dir, &other("solve")).unwrap();
+            let journal = match killed_at {
+                None => {
+                    json!({ "run_id": read_set(&dir, "summary.json").unwrap().index["run_id"], "place": ["shape.csv", "summary.json"], "remove": [] })
+                }
+                Some(_) => {
+                    json!({ "run_id": "dead", "place": ["shape.csv", "summary.json"], "remove": [] })
+                }
+            };
+            std::fs::write(
+                dir.join(format!(".{JOURNAL}{TEMP_MARK}journal-1-0")),
+                journal.to_string(),
+            )
+            .unwrap();
+            write_set(&dir, &set("branch", 1)).unwrap();
+            // Both sets read whole; the journal is gone.
+            assert_eq!(accepted(&dir).as_deref(), Some("branch"));
+            let solve = read_set(&dir, "summary.json").expect("the other set, whole");
+            assert_eq!(solve.index["tag"], "solve");
+            assert!(temporaries(&dir).is_empty(), "{:?}", temporaries(&dir));
+        }
+    }
+
+    #[test]
+    fn temporaries_are_cleaned_in_subdirectories_the_new_set_does_not_use() {
+        let tmp = TempDir::new("sweep");
+        let dir = tmp.0.join("out");
+        write_set(&dir, &set("old", 2)).unwrap();
+        let left = [
+            ".3.csv.spindle-tmp-partial-1-0",
+            ".5.csv.spindle-tmp-old-1-0",
+        ];
+        for name in left {
+            std::fs::write(dir.join("contours").join(name), "x").unwrap();
+        }
+        // The new set has no contours: the old ones go (stale), and so do the temporaries.
+        write_set(&dir, &set("new", 0)).unwrap();
+        assert_eq!(accepted(&dir).as_deref(), Some("new"));
+        assert!(
+            entries(&dir.join("contours")).is_empty(),
+            "{:?}",
+            entries(&dir.join("contours"))
+        );
     }
 }
