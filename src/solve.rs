@@ -31,6 +31,12 @@ use nalgebra::DVector;
 use serde::Serialize;
 use std::time::Instant;
 
+/// The bound on the unknowns' relative error (`condition * tolerance`) above which a
+/// converged solve is reported as ill-conditioned.
+/// (A bound: the error itself is usually far smaller. Table 1 row a, a tether with condition
+/// `2e7` at tolerance `1e-10`, agrees with independent re-solves to `2e-11`.)
+pub const UNTRUSTED_ERROR: f64 = 1e-2;
+
 /// How a solve ended.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize)]
 #[serde(rename_all = "snake_case")]
@@ -123,9 +129,20 @@ pub struct SolveReport {
     pub unknowns: DVector<f64>,
     /// A hint for users when not converged.
     pub hint: Option<String>,
+    /// The estimated 1-norm condition number of the last Jacobian of the (row-scaled) shooting
+    /// system ([`crate::root::condition_estimate`]): a residual `r` bounds the relative error
+    /// of the unknowns by about `condition * r`. `None` without a Jacobian.
+    pub jacobian_condition: Option<f64>,
 }
 
 impl SolveReport {
+    /// Whether the condition number is so large that the tolerance does not bound the
+    /// shape's error: `condition * tolerance` above [`UNTRUSTED_ERROR`].
+    pub fn ill_conditioned(&self, tolerance: f64) -> bool {
+        self.jacobian_condition
+            .is_some_and(|c| c * tolerance > UNTRUSTED_ERROR)
+    }
+
     /// Whether the solve converged (and recorded its shape).
     pub fn converged(&self) -> bool {
         self.status == SolveStatus::Converged
@@ -291,7 +308,12 @@ pub fn finish(
             problem.layout.segments,
         )
     });
+    let jacobian_condition = outcome
+        .jacobian
+        .as_ref()
+        .and_then(crate::root::condition_estimate);
     SolveReport {
+        jacobian_condition,
         status,
         segments: problem.layout.segments,
         continuation_steps: 0,
@@ -482,6 +504,7 @@ fn by_continuation(
                 "{why}; start elsewhere with [guess], or choose another shape.family"
             )),
             shape: None,
+            jacobian_condition: None,
             // The run's own scene was never solved: no iterations, no residual of it.
             iterations: 0,
             residual: f64::INFINITY,
@@ -675,6 +698,18 @@ mod tests {
         assert!(hint.contains("pole force of 5"), "{hint}");
         let json = crate::output::summary(&report, &run);
         assert_eq!(json["stop"], "stagnated");
+    }
+
+    #[test]
+    fn a_converged_solve_reports_its_condition() {
+        let report = solve(&run(PROLATE));
+        let condition = report.jacobian_condition.expect("a Jacobian");
+        // The free prolate on 8 segments: a few hundred (489 when measured).
+        assert!((10.0..1e5).contains(&condition), "{condition:e}");
+        assert!(!report.ill_conditioned(1e-10));
+        assert!(report.ill_conditioned(1e-3));
+        let json = crate::output::summary(&report, &run(PROLATE));
+        assert_eq!(json["jacobian_condition"].as_f64(), Some(condition));
     }
 
     #[test]

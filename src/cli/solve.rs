@@ -74,6 +74,15 @@ pub fn run(args: &SolveArgs) -> anyhow::Result<ExitCode> {
             shape.observables.min_gap, run.solver.tolerance
         ));
     }
+    if report.ill_conditioned(run.solver.tolerance) {
+        super::warn(&format!(
+            "the shooting Jacobian's condition number is about {:.1e} (jacobian_condition): the tolerance {} bounds the shape's relative error only by about {:.0e}; lower solver.tolerance, or raise solver.segments (now {}), which shortens the shots",
+            report.jacobian_condition.unwrap_or(f64::NAN),
+            spindle::display::show(run.solver.tolerance),
+            report.jacobian_condition.unwrap_or(f64::NAN) * run.solver.tolerance,
+            report.segments
+        ));
+    }
     Ok(delivered)
 }
 

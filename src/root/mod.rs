@@ -114,6 +114,9 @@ pub struct NewtonOutcome {
     pub last_failure: Option<String>,
     /// Evaluations made.
     pub counts: Counts,
+    /// The last Jacobian Newton held: at the last iterate, or at the one before it when the
+    /// last step needed none (a final or chord step). `None` if the start failed.
+    pub jacobian: Option<DMatrix<f64>>,
 }
 
 impl NewtonOutcome {
@@ -148,6 +151,7 @@ pub fn solve<E: Equations>(
                 (None, _) => StopReason::MaxIterations,
             };
             let x = state.take_param().unwrap_or(x0);
+            let jacobian = state.take_jacobian();
             let iterations = solver.dampings.len() as u64;
             NewtonOutcome {
                 stop,
@@ -157,6 +161,7 @@ pub fn solve<E: Equations>(
                 residual_history: std::mem::take(&mut solver.residuals),
                 last_failure: solver.last_failure.take(),
                 counts: solver.counts,
+                jacobian,
                 x,
             }
         }
@@ -170,6 +175,108 @@ pub fn solve<E: Equations>(
             residual_history: Vec::new(),
             last_failure: Some(e.to_string()),
             counts: Counts::default(),
+            jacobian: None,
         },
+    }
+}
+
+/// An estimate of the 1-norm condition number `|J|_1 |J^-1|_1` of a square `jacobian`, from
+/// its LU factors: Hager's estimator of `|J^-1|_1` (Higham, *Accuracy and Stability of
+/// Numerical Algorithms*, Alg. 15.4, with its alternative lower bound), a handful of solves with
+/// `J` and `J^T`. A lower bound, almost always within a factor 3 of the truth. Infinite for a
+/// matrix that does not factorise; `None` for an empty or non-square one.
+pub fn condition_estimate(jacobian: &DMatrix<f64>) -> Option<f64> {
+    let n = jacobian.nrows();
+    if n == 0 || jacobian.ncols() != n {
+        return None;
+    }
+    let norm_1 = |m: &DMatrix<f64>| {
+        m.column_iter()
+            .map(|c| c.iter().map(|v| v.abs()).sum::<f64>())
+            .fold(0.0, f64::max)
+    };
+    let lu = jacobian.clone().lu();
+    let lu_t = jacobian.transpose().lu();
+    let solve = |lu: &nalgebra::LU<f64, nalgebra::Dyn, nalgebra::Dyn>, b: &DVector<f64>| {
+        lu.solve(b).filter(|x| x.iter().all(|v| v.is_finite()))
+    };
+    let l1 = |v: &DVector<f64>| v.iter().map(|x| x.abs()).sum::<f64>();
+    let mut x = DVector::from_element(n, 1.0 / n as f64);
+    let mut estimate = 0.0;
+    for _ in 0..5 {
+        let Some(y) = solve(&lu, &x) else {
+            return Some(f64::INFINITY);
+        };
+        estimate = l1(&y);
+        let signs = y.map(|v| if v >= 0.0 { 1.0 } else { -1.0 });
+        let Some(z) = solve(&lu_t, &signs) else {
+            return Some(f64::INFINITY);
+        };
+        let (j, zmax) = z
+            .iter()
+            .map(|v| v.abs())
+            .enumerate()
+            .fold(
+                (0, 0.0),
+                |best, (i, v)| if v > best.1 { (i, v) } else { best },
+            );
+        if zmax <= z.dot(&x) {
+            break;
+        }
+        x = DVector::zeros(n);
+        x[j] = 1.0;
+    }
+    // The alternative bound, for matrices the iteration is blind to.
+    let b = DVector::from_fn(n, |i, _| {
+        let sign = if i % 2 == 0 { 1.0 } else { -1.0 };
+        sign * (1.0 + i as f64 / (n.max(2) - 1) as f64)
+    });
+    if let Some(y) = solve(&lu, &b) {
+        estimate = f64::max(estimate, 2.0 * l1(&y) / (3.0 * n as f64));
+    }
+    Some(norm_1(jacobian) * estimate)
+}
+
+#[cfg(test)]
+mod condition_tests {
+    use super::*;
+
+    /// The exact 1-norm condition number, by the inverse.
+    fn exact(m: &DMatrix<f64>) -> f64 {
+        let norm_1 = |m: &DMatrix<f64>| {
+            m.column_iter()
+                .map(|c| c.iter().map(|v| v.abs()).sum::<f64>())
+                .fold(0.0, f64::max)
+        };
+        norm_1(m) * norm_1(&m.clone().try_inverse().unwrap())
+    }
+
+    #[test]
+    fn the_estimate_is_a_close_lower_bound() {
+        // Diagonal, a Hilbert matrix (kappa ~ 1e10 at n = 8) and a graded random-like one.
+        let hilbert = DMatrix::from_fn(8, 8, |i, j| 1.0 / (i + j + 1) as f64);
+        let graded = DMatrix::from_fn(12, 12, |i, j| {
+            ((i * 7 + j * 13) % 11) as f64 / 11.0
+                + if i == j {
+                    10f64.powi(i as i32 - 6)
+                } else {
+                    0.0
+                }
+        });
+        for m in [
+            DMatrix::from_diagonal(&DVector::from_vec(vec![1.0, 1e-3, 5.0])),
+            hilbert,
+            graded,
+        ] {
+            let estimate = condition_estimate(&m).unwrap();
+            let truth = exact(&m);
+            assert!(estimate <= truth * (1.0 + 1e-8), "{estimate:e} > {truth:e}");
+            assert!(estimate >= truth / 3.0, "{estimate:e} far below {truth:e}");
+        }
+        assert_eq!(
+            condition_estimate(&DMatrix::zeros(2, 2)),
+            Some(f64::INFINITY)
+        );
+        assert_eq!(condition_estimate(&DMatrix::zeros(2, 3)), None);
     }
 }
