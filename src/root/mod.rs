@@ -183,7 +183,7 @@ pub fn solve<E: Equations>(
 /// An estimate of the 1-norm condition number `|J|_1 |J^-1|_1` of a square `jacobian`, from
 /// its LU factors: Hager's estimator of `|J^-1|_1` (Higham, *Accuracy and Stability of
 /// Numerical Algorithms*, Alg. 15.4, with its alternative lower bound), a handful of solves with
-/// `J` and `J^T`. A lower bound, almost always within a factor 3 of the truth. Infinite for a
+/// `J` and `J^T`, all through the one factorisation. A lower bound, almost always within a factor 3 of the truth. Infinite for a
 /// matrix that does not factorise; `None` for an empty or non-square one.
 pub fn condition_estimate(jacobian: &DMatrix<f64>) -> Option<f64> {
     let n = jacobian.nrows();
@@ -196,20 +196,26 @@ pub fn condition_estimate(jacobian: &DMatrix<f64>) -> Option<f64> {
             .fold(0.0, f64::max)
     };
     let lu = jacobian.clone().lu();
-    let lu_t = jacobian.transpose().lu();
-    let solve = |lu: &nalgebra::LU<f64, nalgebra::Dyn, nalgebra::Dyn>, b: &DVector<f64>| {
-        lu.solve(b).filter(|x| x.iter().all(|v| v.is_finite()))
+    let finite = |x: DVector<f64>| Some(x).filter(|x| x.iter().all(|v| v.is_finite()));
+    let solve = |b: &DVector<f64>| lu.solve(b).and_then(finite);
+    // P J = L U, so J^T z = b is U^T L^T P z = b.
+    let (l, u) = (lu.l(), lu.u());
+    let solve_t = |b: &DVector<f64>| {
+        let w = u.tr_solve_upper_triangular(b)?;
+        let mut v = l.tr_solve_lower_triangular(&w)?;
+        lu.p().inv_permute_rows(&mut v);
+        finite(v)
     };
     let l1 = |v: &DVector<f64>| v.iter().map(|x| x.abs()).sum::<f64>();
     let mut x = DVector::from_element(n, 1.0 / n as f64);
     let mut estimate = 0.0;
     for _ in 0..5 {
-        let Some(y) = solve(&lu, &x) else {
+        let Some(y) = solve(&x) else {
             return Some(f64::INFINITY);
         };
         estimate = l1(&y);
         let signs = y.map(|v| if v >= 0.0 { 1.0 } else { -1.0 });
-        let Some(z) = solve(&lu_t, &signs) else {
+        let Some(z) = solve_t(&signs) else {
             return Some(f64::INFINITY);
         };
         let (j, zmax) = z
@@ -231,7 +237,7 @@ pub fn condition_estimate(jacobian: &DMatrix<f64>) -> Option<f64> {
         let sign = if i % 2 == 0 { 1.0 } else { -1.0 };
         sign * (1.0 + i as f64 / (n.max(2) - 1) as f64)
     });
-    if let Some(y) = solve(&lu, &b) {
+    if let Some(y) = solve(&b) {
         estimate = f64::max(estimate, 2.0 * l1(&y) / (3.0 * n as f64));
     }
     Some(norm_1(jacobian) * estimate)
@@ -278,5 +284,14 @@ mod condition_tests {
             Some(f64::INFINITY)
         );
         assert_eq!(condition_estimate(&DMatrix::zeros(2, 3)), None);
+        // The transposed solves go through the factors of J: a non-symmetric J that needs
+        // pivoting, whose 1-norm condition the estimate reaches exactly.
+        let m = DMatrix::from_row_slice(3, 3, &[0.0, 2.0, 1.0, 1.0, 0.0, 3.0, 4.0, 1.0, 0.0]);
+        let estimate = condition_estimate(&m).unwrap();
+        let truth = exact(&m);
+        assert!(
+            (estimate - truth).abs() <= 1e-12 * truth,
+            "{estimate} vs {truth}"
+        );
     }
 }
