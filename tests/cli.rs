@@ -1,16 +1,8 @@
 //! The `spindle` binary: default run, JSON, output files, non-convergence and bad input.
 
 mod common;
-use std::path::Path;
-use std::process::{Command, Output};
-
-fn spindle(args: &[&str], dir: &Path) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_spindle"))
-        .args(args)
-        .current_dir(dir)
-        .output()
-        .expect("runs")
-}
+use common::spindle;
+use std::process::Command;
 
 fn text(bytes: &[u8]) -> String {
     String::from_utf8_lossy(bytes).into_owned()

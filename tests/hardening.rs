@@ -2,19 +2,13 @@
 //! writers, readers handed a mixed set, input without end, exit codes, directories, signals and
 //! messages. Each test runs the real binary.
 
+mod common;
+use common::spindle;
 use serde_json::Value;
 use spindle::output::files::{LOCK_NAME, read_set};
 use std::path::{Path, PathBuf};
 use std::process::{Child, Command, Output, Stdio};
 use std::time::{Duration, Instant};
-
-fn spindle(args: &[&str], dir: &Path) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_spindle"))
-        .args(args)
-        .current_dir(dir)
-        .output()
-        .expect("runs")
-}
 
 fn spawn(args: &[&str], dir: &Path) -> Child {
     Command::new(env!("CARGO_BIN_EXE_spindle"))

@@ -408,17 +408,7 @@ pub fn write_set_killed_at(dir: &Path, set: &FileSet, kill: usize) -> Result<(),
 fn write_set_until(dir: &Path, set: &FileSet, kill: Option<usize>) -> Result<(), OutputError> {
     let dir = normalized(dir);
     let prepared = prepare(&dir, &set.names())?;
-    let mut tx = Transaction {
-        dir: dir.clone(),
-        tag: tag(),
-        kill,
-        steps: 0,
-        staged: Vec::new(),
-        backups: Vec::new(),
-        placed: Vec::new(),
-        made: Vec::new(),
-        staged_journal: None,
-    };
+    let mut tx = Transaction::new(&dir, kill);
     tx.step()?;
     let lock = DirLock::acquire(&dir).map_err(io(&dir))?;
     let result = tx.run(set);
@@ -462,6 +452,21 @@ struct Transaction {
 }
 
 impl Transaction {
+    /// A write into `dir` that has done nothing yet, stopped dead at `kill` if given.
+    fn new(dir: &Path, kill: Option<usize>) -> Self {
+        Self {
+            dir: dir.to_path_buf(),
+            tag: tag(),
+            kill,
+            steps: 0,
+            staged: Vec::new(),
+            backups: Vec::new(),
+            placed: Vec::new(),
+            made: Vec::new(),
+            staged_journal: None,
+        }
+    }
+
     /// Counts a file operation, and stops dead at the injected failure point.
     fn step(&mut self) -> Result<(), OutputError> {
         let k = self.steps;
@@ -843,30 +848,6 @@ pub fn read_set(dir: &Path, index: &str) -> Result<ReadSet, ReadError> {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use std::sync::atomic::{AtomicUsize, Ordering};
-
-    /// A fresh, empty directory under the system's temporary directory, removed on drop.
-    struct TempDir(PathBuf);
-
-    impl TempDir {
-        fn new(name: &str) -> Self {
-            static COUNTER: AtomicUsize = AtomicUsize::new(0);
-            let n = COUNTER.fetch_add(1, Ordering::Relaxed);
-            let path = std::env::temp_dir().join(format!(
-                "spindle-files-test-{}-{n}-{name}",
-                std::process::id()
-            ));
-            let _ = std::fs::remove_dir_all(&path);
-            std::fs::create_dir_all(&path).expect("a temporary directory");
-            Self(path)
-        }
-    }
-
-    impl Drop for TempDir {
-        fn drop(&mut self) {
-            let _ = std::fs::remove_dir_all(&self.0);
-        }
-    }
 
     /// The names in `dir`, sorted, hidden ones too.
     fn entries(dir: &Path) -> Vec<String> {
@@ -925,8 +906,8 @@ mod tests {
         for earlier in [false, true] {
             let mut k = 0;
             loop {
-                let tmp = TempDir::new("kill");
-                let dir = tmp.0.join("out");
+                let tmp = tempfile::tempdir().expect("a temporary directory");
+                let dir = tmp.path().join("out");
                 if earlier {
                     write_set(&dir, &set("old", 3)).unwrap();
                 }
@@ -965,37 +946,27 @@ mod tests {
         // An earlier set is in place; the second staged file vanishes before its rename, so
         // the commit fails half-way: the first new file must be taken out again and the old
         // files restored, with no temporary or backup file left.
-        let tmp = TempDir::new("commit");
-        std::fs::write(tmp.0.join("a.csv"), "old a").unwrap();
-        std::fs::write(tmp.0.join("b.json"), "old b").unwrap();
-        let mut tx = Transaction {
-            dir: tmp.0.clone(),
-            tag: tag(),
-            kill: None,
-            steps: 0,
-            staged: Vec::new(),
-            backups: Vec::new(),
-            placed: Vec::new(),
-            made: Vec::new(),
-            staged_journal: None,
-        };
-        let first = temporary(&tmp.0, "a.csv", "partial", &tx.tag);
+        let tmp = tempfile::tempdir().expect("a temporary directory");
+        std::fs::write(tmp.path().join("a.csv"), "old a").unwrap();
+        std::fs::write(tmp.path().join("b.json"), "old b").unwrap();
+        let mut tx = Transaction::new(tmp.path(), None);
+        let first = temporary(tmp.path(), "a.csv", "partial", &tx.tag);
         std::fs::write(&first, "new a").unwrap();
-        tx.staged.push((first, tmp.0.join("a.csv")));
-        let missing = temporary(&tmp.0, "b.json", "partial", &tx.tag);
-        tx.staged.push((missing, tmp.0.join("b.json")));
+        tx.staged.push((first, tmp.path().join("a.csv")));
+        let missing = temporary(tmp.path(), "b.json", "partial", &tx.tag);
+        tx.staged.push((missing, tmp.path().join("b.json")));
         assert!(tx.commit().is_err(), "the second rename fails");
         tx.roll_back();
-        assert_eq!(entries(&tmp.0), ["a.csv", "b.json"]);
-        let read = |name: &str| std::fs::read_to_string(tmp.0.join(name)).unwrap();
+        assert_eq!(entries(tmp.path()), ["a.csv", "b.json"]);
+        let read = |name: &str| std::fs::read_to_string(tmp.path().join(name)).unwrap();
         assert_eq!(read("a.csv"), "old a");
         assert_eq!(read("b.json"), "old b");
     }
 
     #[test]
     fn concurrent_writers_take_turns_and_every_read_is_one_whole_set() {
-        let tmp = TempDir::new("concurrent");
-        let dir = tmp.0.join("out");
+        let tmp = tempfile::tempdir().expect("a temporary directory");
+        let dir = tmp.path().join("out");
         std::thread::scope(|scope| {
             for w in 0..3 {
                 let dir = dir.clone();
@@ -1021,40 +992,40 @@ mod tests {
 
     #[test]
     fn prepare_undoes_exactly_what_it_created() {
-        let tmp = TempDir::new("prepare");
-        std::fs::create_dir(tmp.0.join("kept")).unwrap();
-        let prepared = prepare(&tmp.0.join("kept/a/b/c"), &["x"]).unwrap();
-        assert!(tmp.0.join("kept/a/b/c").is_dir());
+        let tmp = tempfile::tempdir().expect("a temporary directory");
+        std::fs::create_dir(tmp.path().join("kept")).unwrap();
+        let prepared = prepare(&tmp.path().join("kept/a/b/c"), &["x"]).unwrap();
+        assert!(tmp.path().join("kept/a/b/c").is_dir());
         prepared.undo();
         // a, b and c are gone; kept, which was there before, is not.
-        assert_eq!(entries(&tmp.0), ["kept"]);
-        assert!(entries(&tmp.0.join("kept")).is_empty());
+        assert_eq!(entries(tmp.path()), ["kept"]);
+        assert!(entries(&tmp.path().join("kept")).is_empty());
         // A directory that already existed is never removed.
-        prepare(&tmp.0.join("kept"), &["x"]).unwrap().undo();
-        assert_eq!(entries(&tmp.0), ["kept"]);
+        prepare(&tmp.path().join("kept"), &["x"]).unwrap().undo();
+        assert_eq!(entries(tmp.path()), ["kept"]);
         // Nor one another run has put something into since.
-        let prepared = prepare(&tmp.0.join("kept/d"), &["x"]).unwrap();
-        std::fs::write(tmp.0.join("kept/d/theirs"), "").unwrap();
+        let prepared = prepare(&tmp.path().join("kept/d"), &["x"]).unwrap();
+        std::fs::write(tmp.path().join("kept/d/theirs"), "").unwrap();
         prepared.undo();
-        assert_eq!(entries(&tmp.0.join("kept/d")), ["theirs"]);
+        assert_eq!(entries(&tmp.path().join("kept/d")), ["theirs"]);
     }
 
     #[test]
     fn a_path_that_cannot_be_made_leaves_nothing_behind() {
         // The last component is too long for the file system: a and b, made on the way, are
         // removed again.
-        let tmp = TempDir::new("too-long");
+        let tmp = tempfile::tempdir().expect("a temporary directory");
         let long = "n".repeat(300);
-        let dir = tmp.0.join("a/b").join(&long);
+        let dir = tmp.path().join("a/b").join(&long);
         assert!(matches!(prepare(&dir, &["x"]), Err(OutputError::Io { .. })));
-        assert!(entries(&tmp.0).is_empty(), "{:?}", entries(&tmp.0));
+        assert!(entries(tmp.path()).is_empty(), "{:?}", entries(tmp.path()));
     }
 
     #[test]
     fn dots_in_the_path_are_read_as_mkdir_p_reads_them() {
-        let tmp = TempDir::new("dots");
-        let kept = prepare(&tmp.0.join("nest/y/."), &["x"]).unwrap();
-        assert!(tmp.0.join("nest/y").is_dir());
+        let tmp = tempfile::tempdir().expect("a temporary directory");
+        let kept = prepare(&tmp.path().join("nest/y/."), &["x"]).unwrap();
+        assert!(tmp.path().join("nest/y").is_dir());
         drop(kept);
         assert_eq!(normalized(Path::new("nest/y/.")), PathBuf::from("nest/y"));
         assert_eq!(normalized(Path::new("./")), PathBuf::from("."));
@@ -1063,9 +1034,9 @@ mod tests {
     #[cfg(unix)]
     #[test]
     fn a_dangling_link_is_named_as_such() {
-        let tmp = TempDir::new("dangling");
-        let link = tmp.0.join("out");
-        std::os::unix::fs::symlink(tmp.0.join("missing"), &link).unwrap();
+        let tmp = tempfile::tempdir().expect("a temporary directory");
+        let link = tmp.path().join("out");
+        std::os::unix::fs::symlink(tmp.path().join("missing"), &link).unwrap();
         let e = prepare(&link, &["x"]).unwrap_err();
         assert!(matches!(e, OutputError::DanglingLink(_)), "{e}");
         assert!(e.to_string().contains("symbolic link to a missing target"));
@@ -1075,8 +1046,8 @@ mod tests {
     fn a_directory_being_written_is_not_removed_by_a_failing_run() {
         // A run that made the directory fails while another holds the directory's lock (it
         // is writing there): the directory stays.
-        let tmp = TempDir::new("held");
-        let dir = tmp.0.join("out");
+        let tmp = tempfile::tempdir().expect("a temporary directory");
+        let dir = tmp.path().join("out");
         let prepared = prepare(&dir, &["x"]).unwrap();
         let lock = DirLock::acquire(&dir).unwrap();
         prepared.undo();
@@ -1088,8 +1059,8 @@ mod tests {
 
     #[test]
     fn reads_are_capped() {
-        let tmp = TempDir::new("cap");
-        let big = tmp.0.join("big");
+        let tmp = tempfile::tempdir().expect("a temporary directory");
+        let big = tmp.path().join("big");
         let f = File::create(&big).unwrap();
         f.set_len(MAX_INPUT_BYTES + 1).unwrap();
         let e = read_capped(&big).unwrap_err();
@@ -1112,8 +1083,8 @@ mod tests {
     #[test]
     fn a_dead_writer_of_another_kind_never_costs_a_finished_set_its_files() {
         for killed_at in [None, Some(usize::MAX)] {
-            let tmp = TempDir::new("kinds");
-            let dir = tmp.0.join("out");
+            let tmp = tempfile::tempdir().expect("a temporary directory");
+            let dir = tmp.path().join("out");
             // A finished set of the other kind whose journal was left (killed just after its
             // commit), or a journal naming it from a write that never placed anything.
             write_set(&dir, &other("solve")).unwrap();
@@ -1141,8 +1112,8 @@ mod tests {
 
     #[test]
     fn temporaries_are_cleaned_in_subdirectories_the_new_set_does_not_use() {
-        let tmp = TempDir::new("sweep");
-        let dir = tmp.0.join("out");
+        let tmp = tempfile::tempdir().expect("a temporary directory");
+        let dir = tmp.path().join("out");
         write_set(&dir, &set("old", 2)).unwrap();
         let left = [
             ".3.csv.spindle-tmp-partial-1-0",

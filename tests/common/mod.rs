@@ -6,10 +6,20 @@ use spindle::observables::Observables;
 use spindle::run::Run;
 use spindle::solve::{SolveReport, solve};
 use std::path::{Path, PathBuf};
+use std::process::{Command, Output};
 
 /// The repository root.
 pub fn root() -> PathBuf {
     PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+}
+
+/// Runs the `spindle` binary with `args` in `dir` and collects what it did.
+pub fn spindle(args: &[&str], dir: &Path) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_spindle"))
+        .args(args)
+        .current_dir(dir)
+        .output()
+        .expect("runs")
 }
 
 /// Loads `configs/<name>.toml`.
