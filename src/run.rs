@@ -3,7 +3,7 @@
 //! [`crate::guess`] turns its [`Guess`] into a starting point and [`crate::solve`] runs it.
 
 use crate::integrate::IntegratorSettings;
-use crate::scene::{Parameter, Scene};
+use crate::scene::{MAX_POLE_SLOPE, Parameter, Quantity, Scene};
 use crate::series::OffsetRule;
 use serde::Serialize;
 use std::path::PathBuf;
@@ -109,6 +109,21 @@ pub enum Family {
     Prolate,
     /// Flattened: oblate, then discocyte (dimpled poles).
     Oblate,
+}
+
+/// The largest magnitude of the starting scalar `key` of a [`Guess`] (`pole_slope`,
+/// `pole_slope_south`, `eta`, `tension`, `pressure`, `length`), whether from `[guess]` or a
+/// `guess.from` summary: the limits of the fixed quantities ([`Quantity::limit`]), and
+/// [`MAX_POLE_SLOPE`]. `None` for another key.
+pub fn start_limit(key: &str) -> Option<f64> {
+    match key {
+        "pole_slope" | "pole_slope_south" => Some(MAX_POLE_SLOPE),
+        "eta" => Some(Quantity::Force.limit()),
+        "tension" => Some(Quantity::Tension.limit()),
+        "pressure" => Some(Quantity::Pressure.limit()),
+        "length" => Some(Quantity::Length.limit()),
+        _ => None,
+    }
 }
 
 /// The config's `[guess]`: optional starting values of the scalars.

@@ -6,7 +6,7 @@ use super::{Checker, ConfigError, any};
 use crate::display::show;
 use crate::run::{
     BranchSettings, Family, Guess, MAX_SEGMENTS, PreviousShape, Profile, Run, SolverSettings,
-    auto_segments,
+    auto_segments, start_limit,
 };
 use crate::scene::{Parameter, Quantity, Scene, SceneError, Symmetry};
 use crate::series::pole::MAX_SERIES_ORDER;
@@ -14,13 +14,12 @@ use std::path::Path;
 use std::sync::Arc;
 use toml::Spanned;
 
-use crate::scene::MAX_POLE_SLOPE;
-
 /// The smallest fixed pole offset.
 pub const MIN_POLE_OFFSET: f64 = 1e-12;
 
-/// A check that a magnitude is at most `limit`.
-fn within(limit: f64) -> impl Fn(f64) -> Option<String> {
+/// A check that a starting scalar is within its [`start_limit`].
+fn limited(key: &str) -> impl Fn(f64) -> Option<String> {
+    let limit = start_limit(key).expect("a starting scalar");
     move |x| {
         (x.abs() > limit).then(|| {
             format!(
@@ -218,25 +217,17 @@ impl Checker<'_> {
             ));
         }
         let mut guess = Guess {
-            pole_slope: self.number("guess.pole_slope", &g.pole_slope, within(MAX_POLE_SLOPE))?,
+            pole_slope: self.number("guess.pole_slope", &g.pole_slope, limited("pole_slope"))?,
             pole_slope_south: self.number(
                 "guess.pole_slope_south",
                 &g.pole_slope_south,
-                within(MAX_POLE_SLOPE),
+                limited("pole_slope_south"),
             )?,
-            eta: self.number("guess.eta", &g.eta, within(Quantity::Force.limit()))?,
-            tension: self.number(
-                "guess.tension",
-                &g.tension,
-                within(Quantity::Tension.limit()),
-            )?,
-            pressure: self.number(
-                "guess.pressure",
-                &g.pressure,
-                within(Quantity::Pressure.limit()),
-            )?,
+            eta: self.number("guess.eta", &g.eta, limited("eta"))?,
+            tension: self.number("guess.tension", &g.tension, limited("tension"))?,
+            pressure: self.number("guess.pressure", &g.pressure, limited("pressure"))?,
             length: self.number("guess.length", &g.length, |x| {
-                positive(x).or_else(|| within(Quantity::Length.limit())(x))
+                positive(x).or_else(|| limited("length")(x))
             })?,
             profile,
             from: previous.as_ref().and_then(|p| p.source.clone()),
@@ -269,13 +260,13 @@ impl Checker<'_> {
             && *v.get_ref() <= crate::conventions::MIN_LENGTH
         {
             return Err(self.invalid(
-                    self.line_of(v.span().start),
-                    "guess.length",
-                    format!(
-                        "{} is shorter than any closed shape of area 4 pi (2 sqrt 2 = 2.828427); raise it, or leave it out to start from the spheroid's length",
-                        v.get_ref()
-                    ),
-                ));
+                self.line_of(v.span().start),
+                "guess.length",
+                format!(
+                    "{} is shorter than any closed shape of area 4 pi (2 sqrt 2 = 2.828427); raise it, or leave it out to start from the spheroid's length",
+                    show(*v.get_ref())
+                ),
+            ));
         }
         if scene.symmetry == Symmetry::Mirror {
             if let Some(v) = &g.pole_slope_south {

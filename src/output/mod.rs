@@ -11,8 +11,8 @@ pub mod validate;
 pub use files::{FileSet, OutputError, Prepared, ReadError, prepare, write_set};
 
 use crate::observables::Shape;
-use crate::run::{PreviousShape, Run, Sample};
-use crate::scene::{C0_LIMIT, MAX_POLE_SLOPE, Quantity};
+use crate::run::{PreviousShape, Run, Sample, start_limit};
+use crate::scene::{C0_LIMIT, MAX_POLE_SLOPE};
 use crate::solve::SolveReport;
 use serde::Serialize;
 use serde_json::{Value, json};
@@ -34,13 +34,7 @@ pub fn read_previous(dir: &Path) -> Result<PreviousShape, ReadError> {
     };
     // Each scalar within the limits a config's [guess] has (README, input limits).
     let number = |key: &str| {
-        let limit = match key {
-            "pole_slope" => MAX_POLE_SLOPE,
-            "eta" => Quantity::Force.limit(),
-            "tension" => Quantity::Tension.limit(),
-            "pressure" => Quantity::Pressure.limit(),
-            _ => Quantity::Length.limit(),
-        };
+        let limit = start_limit(key).expect("a starting scalar");
         let value = summary
             .get(key)
             .and_then(Value::as_f64)
@@ -267,31 +261,6 @@ mod tests {
     use super::*;
     use crate::observables::all_finite;
     use crate::solve::solve;
-    use std::path::PathBuf;
-    use std::sync::atomic::{AtomicUsize, Ordering};
-
-    /// A fresh, empty directory under the system's temporary directory, removed on drop.
-    struct TempDir(PathBuf);
-
-    impl TempDir {
-        fn new(name: &str) -> Self {
-            static COUNTER: AtomicUsize = AtomicUsize::new(0);
-            let n = COUNTER.fetch_add(1, Ordering::Relaxed);
-            let path = std::env::temp_dir().join(format!(
-                "spindle-output-test-{}-{n}-{name}",
-                std::process::id()
-            ));
-            let _ = std::fs::remove_dir_all(&path);
-            std::fs::create_dir_all(&path).expect("a temporary directory");
-            Self(path)
-        }
-    }
-
-    impl Drop for TempDir {
-        fn drop(&mut self) {
-            let _ = std::fs::remove_dir_all(&self.0);
-        }
-    }
 
     /// The names in `dir`, sorted.
     fn entries(dir: &Path) -> Vec<String> {
@@ -463,8 +432,8 @@ mod tests {
     fn write_creates_both_files_and_nothing_else() {
         let (report, run) = solved(SPHERE_C0);
         let shape = report.converged_shape().unwrap();
-        let tmp = TempDir::new("write");
-        let dir = tmp.0.join("nested/out"); // created on demand
+        let tmp = tempfile::tempdir().expect("a temporary directory");
+        let dir = tmp.path().join("nested/out"); // created on demand
         write(&dir, &report, &run).expect("written");
         assert_eq!(entries(&dir), ["contour.csv", "shape.svg", "summary.json"]);
 
@@ -506,8 +475,8 @@ mod tests {
     #[test]
     fn an_unconverged_solve_writes_nothing() {
         let (report, run) = not_converged();
-        let tmp = TempDir::new("unconverged");
-        let dir = tmp.0.join("out");
+        let tmp = tempfile::tempdir().expect("a temporary directory");
+        let dir = tmp.path().join("out");
         assert!(matches!(
             write(&dir, &report, &run),
             Err(OutputError::NotConverged)
@@ -518,14 +487,14 @@ mod tests {
     #[test]
     fn a_target_that_is_a_file_is_an_error_and_leaves_nothing() {
         let (report, run) = solved(SPHERE_C0);
-        let tmp = TempDir::new("file-target");
-        let target = tmp.0.join("out");
+        let tmp = tempfile::tempdir().expect("a temporary directory");
+        let target = tmp.path().join("out");
         std::fs::write(&target, "not a directory").unwrap();
         match write(&target, &report, &run) {
             Err(OutputError::NotADirectory(path)) => assert_eq!(path, target),
             other => panic!("expected an I/O error, got {other:?}"),
         }
-        assert_eq!(entries(&tmp.0), ["out"]);
+        assert_eq!(entries(tmp.path()), ["out"]);
         assert_eq!(std::fs::read_to_string(&target).unwrap(), "not a directory");
     }
 
@@ -534,33 +503,33 @@ mod tests {
         // contour.csv is taken by a (non-empty) directory: refused before anything is
         // written, and the directory is left alone.
         let (report, run) = solved(SPHERE_C0);
-        let tmp = TempDir::new("in-the-way");
-        std::fs::create_dir(tmp.0.join("contour.csv")).unwrap();
-        std::fs::write(tmp.0.join("contour.csv/keep"), "").unwrap();
-        match write(&tmp.0, &report, &run) {
-            Err(OutputError::InTheWay(path)) => assert_eq!(path, tmp.0.join("contour.csv")),
+        let tmp = tempfile::tempdir().expect("a temporary directory");
+        std::fs::create_dir(tmp.path().join("contour.csv")).unwrap();
+        std::fs::write(tmp.path().join("contour.csv/keep"), "").unwrap();
+        match write(tmp.path(), &report, &run) {
+            Err(OutputError::InTheWay(path)) => assert_eq!(path, tmp.path().join("contour.csv")),
             other => panic!("expected InTheWay, got {other:?}"),
         }
-        assert_eq!(entries(&tmp.0), ["contour.csv"]);
-        assert_eq!(entries(&tmp.0.join("contour.csv")), ["keep"]);
+        assert_eq!(entries(tmp.path()), ["contour.csv"]);
+        assert_eq!(entries(&tmp.path().join("contour.csv")), ["keep"]);
     }
 
     #[test]
     fn a_rewrite_replaces_every_file_and_leaves_nothing_else() {
         let (report, run) = solved(SPHERE_C0);
-        let tmp = TempDir::new("rewrite");
-        std::fs::write(tmp.0.join("contour.csv"), "old contour").unwrap();
-        std::fs::write(tmp.0.join("summary.json"), "old summary").unwrap();
-        write(&tmp.0, &report, &run).unwrap();
+        let tmp = tempfile::tempdir().expect("a temporary directory");
+        std::fs::write(tmp.path().join("contour.csv"), "old contour").unwrap();
+        std::fs::write(tmp.path().join("summary.json"), "old summary").unwrap();
+        write(tmp.path(), &report, &run).unwrap();
         // No lock, no temporary: only the set.
         assert_eq!(
-            entries(&tmp.0),
+            entries(tmp.path()),
             ["contour.csv", "shape.svg", "summary.json"]
         );
-        let csv = std::fs::read_to_string(tmp.0.join("contour.csv")).unwrap();
+        let csv = std::fs::read_to_string(tmp.path().join("contour.csv")).unwrap();
         assert!(csv.starts_with(CONTOUR_COLUMNS));
         // The summary lists both data files, and the contour's rows are its points.
-        let set = files::read_set(&tmp.0, "summary.json").unwrap();
+        let set = files::read_set(tmp.path(), "summary.json").unwrap();
         let listed = set.index["files"].as_object().unwrap();
         assert_eq!(listed.len(), 2);
         assert_eq!(
@@ -576,10 +545,10 @@ mod tests {
         let shape = report.converged_shape().unwrap();
         assert!(all_finite(shape));
         let o = &shape.observables;
-        let tmp = TempDir::new("roundtrip");
-        write(&tmp.0, &report, &run).unwrap();
-        let back = read_previous(&tmp.0).expect("readable");
-        assert_eq!(back.source.as_deref(), Some(tmp.0.as_path()));
+        let tmp = tempfile::tempdir().expect("a temporary directory");
+        write(tmp.path(), &report, &run).unwrap();
+        let back = read_previous(tmp.path()).expect("readable");
+        assert_eq!(back.source.as_deref(), Some(tmp.path()));
         // JSON floats parse back to within an ulp (serde_json without float_roundtrip).
         let close = |a: f64, b: f64| (a - b).abs() <= 2.0 * f64::EPSILON * b.abs();
         for (name, a, b) in [
@@ -614,8 +583,11 @@ mod tests {
 
     #[test]
     fn read_previous_refuses_what_spindle_does_not_write() {
-        let tmp = TempDir::new("refuse");
-        assert!(matches!(read_previous(&tmp.0), Err(ReadError::Io { .. })));
+        let tmp = tempfile::tempdir().expect("a temporary directory");
+        assert!(matches!(
+            read_previous(tmp.path()),
+            Err(ReadError::Io { .. })
+        ));
         let rows = "0.1,0.1,2,0.1,1,0,-1,-1,1\n0.2,0.2,2,0.2,1,0,-1,-1,1\n\
                     0.3,0.3,2,0.3,1,0,-1,-1,1\n0.4,0.4,2,0.4,1,0,-1,-1,1\n";
         let format_error = |dir: &Path| match read_previous(dir) {
@@ -624,44 +596,44 @@ mod tests {
         };
         // A summary without observables (a failed run) is not a start.
         let (report, run) = not_converged();
-        write_pair(&tmp.0, summary(&report, &run), rows);
-        assert!(format_error(&tmp.0).contains("converged run"));
+        write_pair(tmp.path(), summary(&report, &run), rows);
+        assert!(format_error(tmp.path()).contains("converged run"));
         // Nor is one of a negative length, or a contour with another header, out of order,
         // or beyond the length.
         let (report, run) = solved(SPHERE_C0);
         let good = summary(&report, &run);
         let mut negative = good.clone();
         negative["length"] = json!(-3.0);
-        write_pair(&tmp.0, negative, rows);
-        assert!(format_error(&tmp.0).contains("length = -3"));
+        write_pair(tmp.path(), negative, rows);
+        assert!(format_error(tmp.path()).contains("length = -3"));
         let reversed: String = rows.lines().rev().map(|l| format!("{l}\n")).collect();
-        write_pair(&tmp.0, good.clone(), &reversed);
-        assert!(format_error(&tmp.0).contains("s must increase"));
-        write_pair(&tmp.0, good.clone(), "0.1,-0.1,2,0.1,1,0,-1,-1,1\n");
-        assert!(format_error(&tmp.0).contains("r must be at least 0"));
-        write_pair(&tmp.0, good.clone(), rows);
-        assert!(read_previous(&tmp.0).is_ok());
+        write_pair(tmp.path(), good.clone(), &reversed);
+        assert!(format_error(tmp.path()).contains("s must increase"));
+        write_pair(tmp.path(), good.clone(), "0.1,-0.1,2,0.1,1,0,-1,-1,1\n");
+        assert!(format_error(tmp.path()).contains("r must be at least 0"));
+        write_pair(tmp.path(), good.clone(), rows);
+        assert!(read_previous(tmp.path()).is_ok());
         // A summary written by hand (no run id, no manifest) is not read.
         std::fs::write(
-            tmp.0.join("summary.json"),
+            tmp.path().join("summary.json"),
             serde_json::to_string(&good).unwrap(),
         )
         .unwrap();
-        assert!(format_error(&tmp.0).contains("run_id"));
+        assert!(format_error(tmp.path()).contains("run_id"));
     }
 
     #[test]
     fn a_contour_that_is_not_the_summarys_is_refused() {
         // A whole pair, then the contour of another run put beside its summary: refused,
         // naming both files, as is a contour cut short.
-        let tmp = TempDir::new("mixed");
+        let tmp = tempfile::tempdir().expect("a temporary directory");
         let (report, run) = solved(SPHERE_C0);
-        write(&tmp.0, &report, &run).unwrap();
-        assert!(read_previous(&tmp.0).is_ok());
-        let path = tmp.0.join("contour.csv");
+        write(tmp.path(), &report, &run).unwrap();
+        assert!(read_previous(tmp.path()).is_ok());
+        let path = tmp.path().join("contour.csv");
         let text = std::fs::read_to_string(&path).unwrap();
         std::fs::write(&path, text.replacen('1', "2", 1)).unwrap();
-        match read_previous(&tmp.0) {
+        match read_previous(tmp.path()) {
             Err(e @ ReadError::Mismatch { .. }) => {
                 let m = e.to_string();
                 assert!(
@@ -674,7 +646,7 @@ mod tests {
         }
         std::fs::write(&path, &text[..text.len() / 2]).unwrap();
         assert!(matches!(
-            read_previous(&tmp.0),
+            read_previous(tmp.path()),
             Err(ReadError::Mismatch { what: "size", .. })
         ));
     }
