@@ -36,6 +36,10 @@ pub struct Point {
     pub unknowns: DVector<f64>,
     /// Observables and contour.
     pub shape: Shape,
+    /// The point as the continuation has it (the released unknowns, the tangent, the
+    /// problem): for locating what lies between two points afterwards
+    /// ([`continuation::Section`]).
+    pub on_branch: BranchPoint,
 }
 
 impl Point {
@@ -156,6 +160,7 @@ impl Observer for Recorder<'_> {
             readings: point.readings.clone(),
             unknowns: point.square_unknowns(),
             shape,
+            on_branch: point.clone(),
         };
         let flow = (self.progress)(&recorded);
         self.points.push(recorded);

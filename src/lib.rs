@@ -58,6 +58,7 @@ pub mod conventions;
 pub mod display;
 pub mod guess;
 pub mod integrate;
+pub mod map;
 pub mod model;
 pub mod observables;
 pub mod output;

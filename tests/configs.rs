@@ -14,6 +14,11 @@ fn every_config_converges_with_zero_hamiltonian() {
     names.sort();
     assert!(names.len() >= 16, "{names:?}");
     for path in names {
+        if path.file_stem().is_some_and(|n| n == "map") {
+            // A map's config, not a solve's (tests/map.rs).
+            spindle::config::load_map(&path).unwrap_or_else(|e| panic!("{e}"));
+            continue;
+        }
         let run = spindle::config::load(&path).unwrap_or_else(|e| panic!("{e}"));
         let report = spindle::solve::solve(&run);
         assert!(report.converged(), "{}: {:?}", path.display(), report.hint);

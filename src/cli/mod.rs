@@ -1,6 +1,7 @@
 //! Argument definitions and dispatch. Each subcommand lives in its own file.
 
 mod branch;
+mod map;
 mod signals;
 mod solve;
 mod validate;
@@ -26,6 +27,44 @@ enum Command {
     Branch(BranchArgs),
     /// Check the paper's Table 1, the prolate family and the force relation in one run.
     Validate(ValidateArgs),
+    /// The spindle map (the paper's Section IV): branches from free prolates, classified.
+    Map(MapArgs),
+    /// Join the --out directories of a map's shards into the files of the whole map.
+    Merge(MergeArgs),
+}
+
+/// Arguments of `spindle map`.
+#[derive(Debug, clap::Args)]
+pub struct MapArgs {
+    /// The TOML config, with a [map] table; see README.md ("spindle map").
+    pub config: PathBuf,
+    /// Print the map's index (its summary, jobs and config) as JSON instead of the table.
+    #[arg(long)]
+    pub json: bool,
+    /// Also write map.csv, boundaries.csv, map.json, the figures and contours here.
+    #[arg(long, value_name = "DIR")]
+    pub out: Option<PathBuf>,
+    /// Compute only the K-th of N disjoint parts of the map (1 <= K <= N); join the parts
+    /// with `spindle merge`.
+    #[arg(long, value_name = "K/N")]
+    pub shard: Option<String>,
+    /// Threads (default: every core); the output is the same for any number.
+    #[arg(long, value_name = "N")]
+    pub threads: Option<usize>,
+}
+
+/// Arguments of `spindle merge`.
+#[derive(Debug, clap::Args)]
+pub struct MergeArgs {
+    /// The --out directories of every shard of one map, each once.
+    #[arg(required = true)]
+    pub dirs: Vec<PathBuf>,
+    /// Where the merged map goes.
+    #[arg(long, value_name = "DIR")]
+    pub out: PathBuf,
+    /// Print the merged index as JSON instead of the table.
+    #[arg(long)]
+    pub json: bool,
 }
 
 /// Arguments of `spindle validate`.
@@ -77,6 +116,8 @@ pub fn run(cli: Cli) -> anyhow::Result<ExitCode> {
         Command::Solve(args) => solve::run(&args),
         Command::Branch(args) => branch::run(&args),
         Command::Validate(args) => validate::run(&args),
+        Command::Map(args) => map::run(&args),
+        Command::Merge(args) => map::merge(&args),
     }
 }
 

@@ -26,6 +26,7 @@
 //! # pole_offset = 0.01          # fixes s0 instead of choosing it from the tolerance
 //! ```
 
+mod map;
 pub mod raw;
 mod tables;
 
@@ -70,23 +71,46 @@ pub enum ConfigError {
 
 /// Reads and checks a config file (at most [`crate::output::files::MAX_INPUT_BYTES`]).
 pub fn load(path: &Path) -> Result<Run, ConfigError> {
-    let read = |error| ConfigError::Read {
-        path: path.display().to_string(),
-        error,
-    };
-    let bytes = crate::output::files::read_capped(path).map_err(read)?;
-    let text = String::from_utf8(bytes).map_err(|_| {
-        read(std::io::Error::new(
-            std::io::ErrorKind::InvalidData,
-            "not UTF-8 text (a TOML config is text)",
-        ))
-    })?;
+    let text = read_text(path)?;
     Checker {
         text: &text,
         origin: &path.display().to_string(),
         base: path.parent(),
     }
     .check_text()
+}
+
+/// A config file's text (at most [`crate::output::files::MAX_INPUT_BYTES`], UTF-8).
+fn read_text(path: &Path) -> Result<String, ConfigError> {
+    let read = |error| ConfigError::Read {
+        path: path.display().to_string(),
+        error,
+    };
+    let bytes = crate::output::files::read_capped(path).map_err(read)?;
+    String::from_utf8(bytes).map_err(|_| {
+        read(std::io::Error::new(
+            std::io::ErrorKind::InvalidData,
+            "not UTF-8 text (a TOML config is text)",
+        ))
+    })
+}
+
+/// Reads and checks the config of a map (`spindle map`): a `[map]` table, with `[membrane]` and
+/// `[solver]`; no `[fixed]`, `[guess]` or `[branch]` (the map builds its own scenes).
+pub fn load_map(path: &Path) -> Result<crate::map::MapSettings, ConfigError> {
+    let text = read_text(path)?;
+    parse_map(&text, &path.display().to_string())
+}
+
+/// Checks the text of a map config; `origin` names it in messages.
+pub fn parse_map(text: &str, origin: &str) -> Result<crate::map::MapSettings, ConfigError> {
+    let checker = Checker {
+        text,
+        origin,
+        base: None,
+    };
+    let raw = checker.raw()?;
+    checker.check_map(raw)
 }
 
 /// The built-in default run: the free prolate vesicle at `nu = 0.90`.
@@ -130,6 +154,18 @@ struct Checker<'a> {
 
 impl Checker<'_> {
     fn check_text(&self) -> Result<Run, ConfigError> {
+        let raw = self.raw()?;
+        if raw.map.is_some() {
+            return Err(self.invalid(
+                self.line_of_table("map"),
+                "map",
+                "a [map] table is for `spindle map`, which builds its own scenes: run `spindle map` on this file, or remove [map]",
+            ));
+        }
+        self.check(raw)
+    }
+
+    fn raw(&self) -> Result<RawConfig, ConfigError> {
         // Two passes: the document as TOML values, to refuse what serde would take in silence
         // (an array where a table belongs sets fields by position) and what it would name in
         // Rust terms (a date); then the typed mirror.
@@ -141,7 +177,7 @@ impl Checker<'_> {
                 .and_then(|s| key_at(document.get_ref(), s.start, ""));
             self.syntax(&e, field)
         })?;
-        self.check(raw)
+        Ok(raw)
     }
 
     /// A TOML or serde error as a message in the config's terms, with its line and a short
@@ -295,7 +331,9 @@ impl Checker<'_> {
 }
 
 /// The tables of a config.
-const TABLES: [&str; 6] = ["membrane", "fixed", "shape", "guess", "solver", "branch"];
+const TABLES: [&str; 7] = [
+    "membrane", "fixed", "shape", "guess", "solver", "branch", "map",
+];
 
 /// What a TOML value is, in words.
 fn kind(value: &toml::de::DeValue<'_>) -> &'static str {

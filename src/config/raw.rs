@@ -21,6 +21,8 @@ pub struct RawConfig {
     pub solver: Option<RawSolver>,
     /// `[branch]`
     pub branch: Option<RawBranch>,
+    /// `[map]` (`spindle map` only)
+    pub map: Option<RawMap>,
 }
 
 /// `[membrane]`
@@ -129,6 +131,44 @@ pub struct RawBranch {
     pub to: Option<Spanned<OneOrMany>>,
     /// Values to land on.
     pub stops: Option<Spanned<Vec<f64>>>,
+    /// Most steps per arm.
+    pub max_points: Option<Spanned<i64>>,
+    /// Largest step.
+    pub max_step: Option<Spanned<f64>>,
+    /// Smallest step.
+    pub min_step: Option<Spanned<f64>>,
+}
+
+/// `{ from = .., to = .., step = .. }`
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RawRange {
+    /// First value.
+    pub from: f64,
+    /// Last value (included when the steps land on it).
+    pub to: f64,
+    /// Step.
+    pub step: f64,
+}
+
+/// `[map]`
+#[derive(Debug, Default, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RawMap {
+    /// Reduced volumes of the free prolates.
+    pub nu0: Option<Spanned<Vec<f64>>>,
+    /// A range of them.
+    pub nu0_range: Option<Spanned<RawRange>>,
+    /// Pressure the inflating arms walk to.
+    pub inflate_to: Option<Spanned<f64>>,
+    /// Pressure rise of the deflating arms.
+    pub deflate_by: Option<Spanned<f64>>,
+    /// Tether radius.
+    pub tether_radius: Option<Spanned<f64>>,
+    /// End an inflating arm at its first tether.
+    pub stop_at_tether: Option<Spanned<bool>>,
+    /// Walk and classify the free family too.
+    pub family: Option<Spanned<bool>>,
     /// Most steps per arm.
     pub max_points: Option<Spanned<i64>>,
     /// Largest step.

@@ -293,6 +293,107 @@ pub fn continue_branch<O: Observer>(
     walker.walk(mesh, y0)
 }
 
+/// The stretch of a branch between two of its consecutive points, for locating what happens
+/// between them after the walk (a caller's own events): [`Section::at`] solves the point at
+/// any pseudo-arclength `sigma` in `(0, span)` from the first, predicted on the cubic Hermite
+/// curve through the two (or along the first's tangent, if they lie on different meshes) and
+/// corrected onto the branch with the arclength condition `<t_a, y - y_a> = sigma`, exactly
+/// as the walk corrects its own trial points.
+pub struct Section<'a> {
+    settings: Settings,
+    solver: &'a SolverSettings,
+    watched: Vec<Monitored>,
+    arclength: f64,
+    from: Anchor,
+    curve: Option<Hermite>,
+    span: f64,
+}
+
+impl<'a> Section<'a> {
+    /// The section from `a` to `b` (consecutive points of one branch, `b` further along),
+    /// linearizing `a` once.
+    pub fn new(
+        a: &BranchPoint,
+        b: &BranchPoint,
+        solver: &'a SolverSettings,
+    ) -> Result<Self, String> {
+        let watched: Vec<Monitored> = a.readings.iter().map(|r| r.quantity).collect();
+        let Some(Monitored::Parameter(parameter)) = watched.first().copied() else {
+            return Err("the point carries no reading of its parameter".to_string());
+        };
+        let settings = Settings::towards(parameter, b.parameter);
+        let mut quiet = Quiet;
+        let mut walker = Walker {
+            settings: &settings,
+            solver,
+            watched: watched.clone(),
+            observer: &mut quiet,
+            counts: Counts::default(),
+            points: Vec::new(),
+            arclength: a.arclength,
+            sign: 1.0,
+        };
+        let mesh = a.problem.as_ref().clone();
+        let from = walker.anchor(
+            &mesh,
+            a.unknowns.clone(),
+            Along::Tangent(&a.tangent),
+            a.iterations,
+        )?;
+        let curve = (a.unknowns.len() == b.unknowns.len()).then(|| {
+            Hermite::new(
+                &from.y,
+                &from.tangent,
+                &b.unknowns,
+                &b.tangent,
+                &from.metric,
+            )
+        });
+        let span = curve
+            .as_ref()
+            .map_or(b.arclength - a.arclength, Hermite::span);
+        Ok(Section {
+            settings,
+            solver,
+            watched,
+            arclength: a.arclength,
+            from,
+            curve,
+            span,
+        })
+    }
+
+    /// The pseudo-arclength from the first point to the second, in the first's metric.
+    pub fn span(&self) -> f64 {
+        self.span
+    }
+
+    /// The point of the branch at pseudo-arclength `sigma` from the first.
+    pub fn at(&self, sigma: f64) -> Result<BranchPoint, String> {
+        let mut quiet = Quiet;
+        let mut walker = self.walker(&mut quiet);
+        let prediction = match &self.curve {
+            Some(c) => Prediction::Between(c),
+            None => Prediction::Tangent,
+        };
+        let anchor = walker.at_arclength(&self.from, sigma, prediction)?;
+        Ok(walker.point(&anchor, PointKind::Step, sigma))
+    }
+
+    fn walker<'w>(&'w self, observer: &'w mut Quiet) -> Walker<'w, Quiet> {
+        Walker {
+            settings: &self.settings,
+            solver: self.solver,
+            watched: self.watched.clone(),
+            observer,
+            counts: Counts::default(),
+            points: Vec::new(),
+            arclength: self.arclength,
+            sign: 1.0,
+        }
+    }
+}
+
 struct Walker<'a, O> {
     settings: &'a Settings,
     solver: &'a SolverSettings,

@@ -127,7 +127,7 @@ pub fn branch_json(report: &BranchReport, run: &Run) -> Value {
 }
 
 /// A JSON value as a CSV cell: numbers at full precision, booleans as words, null empty.
-fn cell(v: &Value) -> String {
+pub(super) fn cell(v: &Value) -> String {
     match v {
         Value::Null => String::new(),
         Value::Number(n) => n.to_string(),
@@ -254,6 +254,7 @@ pub fn files(report: &BranchReport, run: &Run, contours: &[usize], quantity: &st
         }
     }
     FileSet {
+        run_id: None,
         files,
         index: "branch.json".to_string(),
         object: branch_json(report, run),

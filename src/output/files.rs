@@ -365,6 +365,9 @@ pub struct FileSet {
     pub index: String,
     /// The index's content, an object.
     pub object: Value,
+    /// The set's run id, if it is to be this one (a set that must come out byte for byte the
+    /// same each time, such as a map's, derives it from its content); else a new one.
+    pub run_id: Option<String>,
 }
 
 impl FileSet {
@@ -478,7 +481,7 @@ impl Transaction {
     }
 
     fn run(&mut self, set: &FileSet) -> Result<(), OutputError> {
-        let run_id = run_id();
+        let run_id = set.run_id.clone().unwrap_or_else(run_id);
         let index = set.index_text(&run_id);
         let files: Vec<(&str, &str)> = set
             .files
@@ -866,6 +869,7 @@ mod tests {
             files.push((format!("contours/{i}.csv"), format!("c\n{tag}-{i}\n")));
         }
         FileSet {
+            run_id: None,
             files,
             index: "index.json".to_string(),
             object: json!({ "tag": tag }),
@@ -1074,6 +1078,7 @@ mod tests {
     /// A set of another kind (another index, other data files), as `solve` is to `branch`.
     fn other(tag: &str) -> FileSet {
         FileSet {
+            run_id: None,
             files: vec![("shape.csv".to_string(), format!("s\n{tag}\n"))],
             index: "summary.json".to_string(),
             object: json!({ "tag": tag }),

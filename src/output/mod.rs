@@ -5,6 +5,7 @@
 
 pub mod branch;
 pub mod files;
+pub mod map;
 pub mod plot;
 pub mod validate;
 
@@ -228,6 +229,7 @@ pub fn write(dir: &Path, report: &SolveReport, run: &Run) -> Result<(), OutputEr
 pub fn solve_set(report: &SolveReport, run: &Run) -> Result<FileSet, OutputError> {
     let shape = report.converged_shape().ok_or(OutputError::NotConverged)?;
     Ok(FileSet {
+        run_id: None,
         files: vec![
             ("contour.csv".to_string(), contour_csv(shape)),
             (
@@ -571,6 +573,7 @@ mod tests {
     /// Writes a set of `contour.csv` (`rows` under the header) indexed by `object`.
     fn write_pair(dir: &Path, object: Value, rows: &str) {
         let set = FileSet {
+            run_id: None,
             files: vec![(
                 "contour.csv".to_string(),
                 format!("{CONTOUR_COLUMNS}\n{rows}"),

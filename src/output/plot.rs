@@ -14,6 +14,10 @@ pub struct Series {
     pub points: Vec<(f64, f64)>,
     /// Its colour, by index into [`PALETTE`].
     pub colour: usize,
+    /// Line width in pixels (2 unless set).
+    pub width: u32,
+    /// Drawn dashed.
+    pub dashed: bool,
 }
 
 impl Series {
@@ -23,7 +27,21 @@ impl Series {
             label: label.to_string(),
             points,
             colour,
+            width: 2,
+            dashed: false,
         }
+    }
+
+    /// The same line `width` pixels wide.
+    pub fn width(mut self, width: u32) -> Self {
+        self.width = width;
+        self
+    }
+
+    /// The same line dashed.
+    pub fn dashed(mut self) -> Self {
+        self.dashed = true;
+        self
     }
 }
 
@@ -34,6 +52,8 @@ pub enum MarkerKind {
     Fold,
     /// A stop or a labelled point (filled triangle).
     Stop,
+    /// A marked point of a class (filled circle, in the colour given).
+    Dot(usize),
 }
 
 /// A marked point with its label.
@@ -108,12 +128,18 @@ pub fn shape_svg(shape: &Shape, title: &str) -> String {
 /// The closed outline of a shape in the `(x, z)` plane: the meridian from the north pole to
 /// the south pole, then its mirror image back.
 fn outline(shape: &Shape) -> Vec<(f64, f64)> {
-    let h = shape.observables.height;
-    let mut points = vec![(0.0, h)];
-    points.extend(shape.contour.iter().map(|p| (p.r, p.z)));
+    let meridian: Vec<(f64, f64)> = shape.contour.iter().map(|p| (p.r, p.z)).collect();
+    outline_of(&meridian, shape.observables.height)
+}
+
+/// The closed outline of a meridian `(r, z)` (north pole to south pole, the south pole at
+/// `z = 0`, the north pole at `height`) and its mirror image.
+pub fn outline_of(meridian: &[(f64, f64)], height: f64) -> Vec<(f64, f64)> {
+    let mut points = vec![(0.0, height)];
+    points.extend(meridian.iter().copied());
     points.push((0.0, 0.0));
-    points.extend(shape.contour.iter().rev().map(|p| (-p.r, p.z)));
-    points.push((0.0, h));
+    points.extend(meridian.iter().rev().map(|&(r, z)| (-r, z)));
+    points.push((0.0, height));
     points
 }
 
@@ -181,6 +207,10 @@ pub struct Panel {
     pub series: Vec<Series>,
     /// The marked points.
     pub markers: Vec<Marker>,
+    /// Shaded ranges of x, each labelled.
+    pub bands: Vec<(f64, f64, String)>,
+    /// Horizontal dashed lines at these y, each labelled.
+    pub levels: Vec<(f64, String)>,
 }
 
 /// A line plot of `series` with `markers`, labelled axes and a legend.
@@ -196,6 +226,8 @@ pub fn line_svg(
         y_label: y_label.to_string(),
         series: series.to_vec(),
         markers: markers.to_vec(),
+        bands: Vec::new(),
+        levels: Vec::new(),
     };
     panels_svg(&[panel])
 }
@@ -230,6 +262,8 @@ fn draw_lines(
         y_label,
         series,
         markers,
+        bands,
+        levels,
     } = panel;
     let all = || {
         series
@@ -254,21 +288,54 @@ fn draw_lines(
             .light_line_style(BLACK.mix(0.05))
             .draw()
             .map_err(text)?;
+        for (lo, hi, label) in bands {
+            chart
+                .draw_series([Rectangle::new(
+                    [(lo.max(x0), y0), (hi.min(x1), y1)],
+                    BLACK.mix(0.07).filled(),
+                )])
+                .map_err(text)?;
+            chart
+                .draw_series([Text::new(
+                    format!(" {label}"),
+                    (lo.max(x0), y1 - 0.03 * (y1 - y0)),
+                    ("sans-serif", 12),
+                )])
+                .map_err(text)?;
+        }
+        for (y, label) in levels {
+            chart
+                .draw_series(DashedLineSeries::new(
+                    [(x0, *y), (x1, *y)],
+                    6,
+                    4,
+                    BLACK.mix(0.6).stroke_width(1),
+                ))
+                .map_err(text)?;
+            chart
+                .draw_series([Text::new(format!(" {label}"), (x0, *y), ("sans-serif", 12))])
+                .map_err(text)?;
+        }
         for s in series {
             let c = colour(s.colour);
-            chart
-                .draw_series(LineSeries::new(
-                    s.points
-                        .iter()
-                        .copied()
-                        .filter(|p| p.0.is_finite() && p.1.is_finite()),
-                    c.stroke_width(2),
-                ))
-                .map_err(text)?
-                .label(s.label.clone())
-                .legend(move |(x, y)| {
-                    PathElement::new(vec![(x, y), (x + 18, y)], c.stroke_width(2))
+            let style = c.stroke_width(s.width);
+            let points = s
+                .points
+                .iter()
+                .copied()
+                .filter(|p| p.0.is_finite() && p.1.is_finite());
+            let drawn = if s.dashed {
+                chart.draw_series(DashedLineSeries::new(points, 6, 4, style))
+            } else {
+                chart.draw_series(LineSeries::new(points, style))
+            }
+            .map_err(text)?;
+            if !s.label.is_empty() {
+                let width = s.width;
+                drawn.label(s.label.clone()).legend(move |(x, y)| {
+                    PathElement::new(vec![(x, y), (x + 18, y)], c.stroke_width(width))
                 });
+            }
         }
         for m in markers {
             match m.kind {
@@ -278,7 +345,13 @@ fn draw_lines(
                 MarkerKind::Stop => chart
                     .draw_series([TriangleMarker::new(m.at, 6, BLACK.filled())])
                     .map_err(text)?,
+                MarkerKind::Dot(c) => chart
+                    .draw_series([Circle::new(m.at, 4, colour(c).filled())])
+                    .map_err(text)?,
             };
+            if m.label.is_empty() {
+                continue;
+            }
             chart
                 .draw_series([Text::new(format!(" {}", m.label), m.at, ("sans-serif", 12))])
                 .map_err(text)?;
@@ -298,10 +371,23 @@ fn draw_lines(
 
 /// Several shapes side by side, each to its own scale, labelled.
 pub fn shapes_svg(title: &str, shapes: &[(String, &Shape)], columns: usize) -> String {
-    draw_shapes(title, shapes, columns).unwrap_or_else(|e| failed(title, &e))
+    let outlines: Vec<(String, Vec<(f64, f64)>)> = shapes
+        .iter()
+        .map(|(label, shape)| (label.clone(), outline(shape)))
+        .collect();
+    outlines_svg(title, &outlines, columns)
 }
 
-fn draw_shapes(title: &str, shapes: &[(String, &Shape)], columns: usize) -> Result<String, String> {
+/// Closed outlines `(x, z)` side by side, each to its own scale, labelled.
+pub fn outlines_svg(title: &str, outlines: &[(String, Vec<(f64, f64)>)], columns: usize) -> String {
+    draw_outlines(title, outlines, columns).unwrap_or_else(|e| failed(title, &e))
+}
+
+fn draw_outlines(
+    title: &str,
+    shapes: &[(String, Vec<(f64, f64)>)],
+    columns: usize,
+) -> Result<String, String> {
     let columns = columns.max(1);
     let rows = shapes.len().div_ceil(columns).max(1);
     let cell = 220u32;
@@ -315,8 +401,8 @@ fn draw_shapes(title: &str, shapes: &[(String, &Shape)], columns: usize) -> Resu
         top.draw(&Text::new(title, (10, 8), ("sans-serif", 16)))
             .map_err(text)?;
         let cells = body.split_evenly((rows, columns));
-        for ((label, shape), area) in shapes.iter().zip(cells.iter()) {
-            let points = outline(shape);
+        for ((label, points), area) in shapes.iter().zip(cells.iter()) {
+            let points = points.clone();
             // One scale for both axes: the larger extent fills the cell.
             let (x0, x1) = padded(points.iter().map(|p| p.0));
             let (z0, z1) = padded(points.iter().map(|p| p.1));
@@ -350,11 +436,11 @@ mod tests {
 
     #[test]
     fn a_line_plot_is_an_svg_with_its_labels() {
-        let series = [Series {
-            label: "energy".into(),
-            points: vec![(0.0, 1.0), (1.0, 2.0), (2.0, 1.5)],
-            colour: 0,
-        }];
+        let series = [Series::new(
+            "energy",
+            vec![(0.0, 1.0), (1.0, 2.0), (2.0, 1.5)],
+            0,
+        )];
         let markers = [Marker {
             label: "fold".into(),
             at: (1.0, 2.0),
@@ -366,11 +452,7 @@ mod tests {
             assert!(svg.contains(word), "{word}");
         }
         // Degenerate data (one point, non-finite values) still gives a figure.
-        let odd = [Series {
-            label: String::new(),
-            points: vec![(1.0, f64::NAN), (1.0, 1.0)],
-            colour: 1,
-        }];
+        let odd = [Series::new("", vec![(1.0, f64::NAN), (1.0, 1.0)], 1).dashed()];
         assert!(line_svg("odd", ("x", "y"), &odd, &[]).starts_with("<svg"));
     }
 }

@@ -34,6 +34,7 @@ pub fn json(v: &Validation) -> Value {
 /// as `--json` prints them).
 pub fn files(v: &Validation) -> FileSet {
     FileSet {
+        run_id: None,
         files: vec![
             ("REPORT.md".to_string(), report(v)),
             ("energy_diagram.svg".to_string(), energy_diagram(v)),
@@ -147,6 +148,8 @@ fn pressure_tension(v: &Validation) -> String {
             y_label: "P / 2, Sigma".into(),
             series,
             markers,
+            bands: Vec::new(),
+            levels: Vec::new(),
         }
     };
     plot::panels_svg(&[
