@@ -233,3 +233,47 @@ fn map_configs_and_arguments_are_checked() {
     assert_eq!(settings.nu0[13], 0.72);
     assert_eq!(*settings.nu0.last().unwrap(), 0.995);
 }
+
+#[test]
+fn a_pulled_dimple_is_no_tether_and_deflating_arms_are_walked_on_request() {
+    // Deflated from nu0 = 0.9, the lobed shapes come under a tensile pole force whose pointed
+    // nub sits at the bottom of a dimple (tip inflection radius 0.03 to 0.1): not a tether,
+    // since the pole is not the top of its half.
+    let mut settings = MapSettings::new(vec![0.9]);
+    settings.deflate_by = Some(90.0);
+    let result = run_job(Job::Branch(0.9), &settings, &|| false);
+    assert_eq!(result.arms.len(), 2);
+    let deflate = &result.arms[1];
+    assert_eq!(deflate.kind, ArmKind::Deflate);
+    assert_eq!(deflate.end.stop, "target", "{:?}", deflate.end);
+    let nubs: Vec<_> = deflate
+        .points
+        .iter()
+        .filter(|p| p.shape.observables.force > 1.0 && p.class.tip_radius.is_some_and(|r| r < 0.1))
+        .collect();
+    assert!(!nubs.is_empty());
+    assert!(
+        nubs.iter()
+            .all(|p| !p.class.tip_descends && !p.class.tether)
+    );
+    assert!(
+        deflate
+            .points
+            .iter()
+            .all(|p| p.class.class != Class::Tether)
+    );
+    // The dimples' onset, located where c1 at the pole turns concave.
+    assert!(deflate.boundaries.iter().any(|b| b.kind
+        == BoundaryKind::Crossing(Indicator::PoleCurvature)
+        && b.located
+        && b.point.class.c1_pole.abs() < 1e-6));
+    // The inflating arm's tether: a tip that descends, thinner than 0.1.
+    let inflate = &result.arms[0];
+    assert_eq!(inflate.end.stop, "tether");
+    let last = inflate.points.last().unwrap();
+    assert!(
+        last.class.tether && last.class.tip_descends,
+        "{:?}",
+        last.class
+    );
+}

@@ -223,8 +223,9 @@ fn summary_text(index: &Value, seconds: Option<f64>) -> String {
     }
     let _ = writeln!(
         out,
-        "spindles for nu in {}",
-        nums(&s["spindle_nu"]).replace(' ', " .. ")
+        "spindles for nu in {} (on the branches of the paper's markers: {})",
+        nums(&s["spindle_nu"]).replace(' ', " .. "),
+        nums(&s["spindle_nu_marked_branches"]).replace(' ', " .. ")
     );
     let _ = writeln!(
         out,
@@ -245,11 +246,9 @@ fn summary_text(index: &Value, seconds: Option<f64>) -> String {
     );
     let _ = writeln!(
         out,
-        "first nu0 with an inflection of Sigma(nu): {} (on a convex shape: {}); of P(nu): {} (convex: {})",
-        num(&s["first_nu0_with_tension_inflection"], 3),
-        num(&s["first_nu0_with_tension_inflection_convex"], 3),
-        num(&s["first_nu0_with_pressure_inflection"], 3),
-        num(&s["first_nu0_with_pressure_inflection_convex"], 3),
+        "Sigma(nu) convex and P(nu) concave at the onsets from nu0 = {} on (not at nu0 = {})",
+        num(&s["onset_concavity_changes_between_nu0"][1], 3),
+        num(&s["onset_concavity_changes_between_nu0"][0], 3),
     );
     out
 }

@@ -24,8 +24,10 @@
 //!   paper's "dimpled regions at the poles only").
 //! * `tether`: pulled, not convex, with a thin tip: the meridian's inflection nearest a pole
 //!   (where the pointed tip's convex curvature gives way to the concave flare into the body)
-//!   lies at a radius below `tether_radius`. On a tube that radius is the tube's (row b:
-//!   `0.047`, against `1 / sqrt(2 Sigma) = 0.048`); with a neck (row a), the neck's.
+//!   lies at a radius below `tether_radius`, and the pole is the top of its half (the meridian
+//!   descends from it all the way to the equator, `0 < psi < pi`): a tube, not the small
+//!   pointed nub a pull raises at the bottom of a dimple. On a tube that radius is the tube's
+//!   (row b: `0.047`, against `1 / sqrt(2 Sigma) = 0.048`); with a neck (row a), the neck's.
 //! * `self_contact`: the meridian touches itself or the axis ([`crate::contact`]).
 //!
 //! The curvature is examined on the computed contour, from the pole offset `s0` to `L - s0`:
@@ -112,6 +114,12 @@ pub struct Classification {
     /// The radius of the inflection nearest a pole (the smaller of the two poles'), where the
     /// contour has one past a convex tip; else `None`.
     pub tip_radius: Option<f64>,
+    /// The tilt `psi` of the meridian at that inflection (measured from the pole's own
+    /// horizontal: `pi/2` along the axis).
+    pub tip_tilt: Option<f64>,
+    /// Whether the meridian descends from that tip's pole all the way to the equator (the pole
+    /// is the top of its half: no dimple around it).
+    pub tip_descends: bool,
 }
 
 /// The force above which a pole counts as pulled: `1e3` times the solve's tolerance.
@@ -156,11 +164,14 @@ pub fn classify(shape: &Shape, c0: f64, tolerance: f64, tether_radius: f64) -> C
         .fold(f64::NEG_INFINITY, f64::max);
     let dimpled = !convex && poles.iter().any(|h| dimpled_half(h));
     let is_pulled = pulled(o.force, tolerance);
-    let tip_radius = poles
+    let tip = poles
         .iter()
-        .filter_map(|h| tip_inflection(h))
-        .reduce(f64::min);
-    let tether = !convex && is_pulled && tip_radius.is_some_and(|r| r < tether_radius);
+        .filter_map(|h| Some((tip_inflection(h)?, descends(h))))
+        .reduce(|a, b| if b.0.0 < a.0.0 { b } else { a });
+    let (tip_radius, tip_tilt) = (tip.map(|t| t.0.0), tip.map(|t| t.0.1));
+    let tip_descends = tip.is_some_and(|t| t.1);
+    let tether =
+        !convex && is_pulled && tip_descends && tip_radius.is_some_and(|r| r < tether_radius);
     let spindle = convex && is_pulled && equator > 0.0;
     let self_contact = o.self_contact;
     let class = if self_contact {
@@ -188,7 +199,31 @@ pub fn classify(shape: &Shape, c0: f64, tolerance: f64, tether_radius: f64) -> C
         c1_ss_equator: equator,
         c1_pole,
         tip_radius,
+        tip_tilt,
+        tip_descends,
     }
+}
+
+/// Whether the meridian of a half (samples from its pole) descends from the pole all the
+/// way: its tilt, measured from that pole, stays in `(0, pi)` (between samples too: the
+/// Hermite cubic of `psi` with `psi_s`).
+fn descends(half: &[&Sampled]) -> bool {
+    let south = half.len() > 1 && half[1].s < half[0].s;
+    let tilt = |p: &Sampled| {
+        if south {
+            (std::f64::consts::PI - p.psi, p.psi_s)
+        } else {
+            (p.psi, p.psi_s)
+        }
+    };
+    half.windows(2).all(|w| {
+        let (a, b) = (tilt(w[0]), tilt(w[1]));
+        let h = (w[1].s - w[0].s).abs();
+        (0..=16).all(|k| {
+            let v = hermite(a, b, h, k as f64 / 16.0);
+            v > 0.0 && v < std::f64::consts::PI
+        })
+    })
 }
 
 /// A contour sample with the derivatives of `c1` the shape equation gives.
@@ -196,6 +231,9 @@ pub fn classify(shape: &Shape, c0: f64, tolerance: f64, tether_radius: f64) -> C
 struct Sampled {
     s: f64,
     r: f64,
+    /// `psi`, tilt measured from the pole's horizontal (the south half reflected).
+    psi: f64,
+    psi_s: f64,
     /// `r_s = cos psi`.
     r_s: f64,
     c1: f64,
@@ -218,6 +256,8 @@ impl Sampled {
         Self {
             s: p.s,
             r: p.r,
+            psi: p.psi,
+            psi_s: p.psi_s,
             r_s: p.psi.cos(),
             c1: -p.psi_s,
             c1_s: -dy[idx::PSI_S],
@@ -325,15 +365,28 @@ fn dimpled_half(half: &[&Sampled]) -> bool {
         .all(|w| cubic_range(w[0], w[1]).1 < 0.0)
 }
 
-/// The radius of the first inflection of a half (from the pole) that starts convex.
-fn tip_inflection(half: &[&Sampled]) -> Option<f64> {
-    if half.first()?.c1 >= 0.0 {
+/// The radius and tilt of the first inflection of a half (from the pole) that starts convex;
+/// the tilt measured from the half's own pole (for the south half, `pi - psi`).
+fn tip_inflection(half: &[&Sampled]) -> Option<(f64, f64)> {
+    let first = half.first()?;
+    if first.c1 >= 0.0 {
         return None;
     }
+    let south = half.len() > 1 && half[1].s < first.s;
     half.windows(2).find_map(|w| {
         let (a, b) = (w[0], w[1]);
         let u = first_sign_change(a, b)?;
-        Some(hermite((a.r, a.r_s), (b.r, b.r_s), b.s - a.s, u))
+        let h = b.s - a.s;
+        let r = hermite((a.r, a.r_s), (b.r, b.r_s), h, u);
+        let psi = hermite((a.psi, a.psi_s), (b.psi, b.psi_s), h, u);
+        Some((
+            r,
+            if south {
+                std::f64::consts::PI - psi
+            } else {
+                psi
+            },
+        ))
     })
 }
 
@@ -345,6 +398,8 @@ mod tests {
         Sampled {
             s,
             r: s,
+            psi: 0.0,
+            psi_s: 0.0,
             r_s: 1.0,
             c1,
             c1_s,
@@ -372,8 +427,9 @@ mod tests {
         );
         let convex_tip = sample(0.0, -f(0.0), -d(0.0));
         let flare = sample(1.0, -f(1.0), -d(1.0));
-        let r = tip_inflection(&[&convex_tip, &flare]).unwrap();
+        let (r, tilt) = tip_inflection(&[&convex_tip, &flare]).unwrap();
         assert!((r - 0.2).abs() < 1e-12, "{r}");
+        assert_eq!(tilt, 0.0);
     }
 
     #[test]

@@ -38,7 +38,8 @@ pub enum Indicator {
     Force,
     /// `c1` at the pole: positive when dimpled.
     PoleCurvature,
-    /// The tip radius less the tether radius: negative on a tether.
+    /// The tip radius less the tether radius, where the pole is the top of its half:
+    /// negative on a tether.
     Tether,
 }
 
@@ -59,7 +60,10 @@ impl Indicator {
             Indicator::EquatorConcavity => Some(c.c1_ss_equator),
             Indicator::Force => Some(force),
             Indicator::PoleCurvature => Some(c.c1_pole),
-            Indicator::Tether => c.tip_radius.map(|r| r - tether_radius),
+            Indicator::Tether => c
+                .tip_radius
+                .filter(|_| c.tip_descends)
+                .map(|r| r - tether_radius),
         }
     }
 

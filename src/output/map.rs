@@ -38,7 +38,7 @@ const BOUNDARY_PLACE: [&str; 8] = [
     "arclength",
 ];
 /// The classification's columns, after the observables.
-const CLASS_COLUMNS: [&str; 12] = [
+const CLASS_COLUMNS: [&str; 13] = [
     "dtension_dnu",
     "dpressure_dnu",
     "d2tension_dnu2",
@@ -46,6 +46,7 @@ const CLASS_COLUMNS: [&str; 12] = [
     "c1_ss_equator",
     "c1_pole",
     "tip_radius",
+    "tip_tilt",
     "convex",
     "dimpled",
     "spindle",
@@ -103,6 +104,7 @@ fn shape_cells(m: &MapPoint) -> Vec<String> {
         "c1_ss_equator": c.c1_ss_equator,
         "c1_pole": c.c1_pole,
         "tip_radius": c.tip_radius,
+        "tip_tilt": c.tip_tilt,
         "convex": c.convex,
         "dimpled": c.dimpled,
         "spindle": c.spindle,
@@ -318,6 +320,28 @@ fn arm_rows<'r, 'a>(rows: &'r [Row<'a>]) -> BTreeMap<(usize, &'a str), Vec<&'r R
     arms
 }
 
+/// Whether an onset is one of the paper's markers: `Sigma(nu)` convex and `P(nu)` concave
+/// there (the signs of the arm's nearest point).
+fn is_marked(rows: &[Row], b: &Row) -> bool {
+    concavity(rows, b).is_some_and(|(t, p)| t > 0.0 && p < 0.0)
+}
+
+/// `(d2Sigma/dnu2, d2P/dnu2)` at the point of `b`'s arm nearest to it.
+fn concavity(rows: &[Row], b: &Row) -> Option<(f64, f64)> {
+    let s = b.number("arclength")?;
+    let nearest = rows
+        .iter()
+        .filter(|r| r.text("branch") == b.text("branch") && r.text("arm") == b.text("arm"))
+        .min_by(|x, y| {
+            let d = |r: &Row| (r.number("arclength").unwrap_or(f64::INFINITY) - s).abs();
+            d(x).total_cmp(&d(y))
+        })?;
+    Some((
+        nearest.number("d2tension_dnu2")?,
+        nearest.number("d2pressure_dnu2")?,
+    ))
+}
+
 /// A spindle's onset: where `c1_ss` at the equator changes sign on a convex, pulled shape.
 fn is_onset(b: &Row) -> bool {
     b.text("boundary") == "equator_concavity"
@@ -348,23 +372,13 @@ fn summary(rows: &[Row], boundaries: &[Row]) -> Value {
         .iter()
         .filter(|b| is_onset(b) && b.text("arm") == "inflate")
         .collect();
-    // The paper's markers: onsets where Sigma(nu) is convex and P(nu) concave (the signs of
-    // the nearest point of the arm).
-    let concavity = |b: &Row| -> Option<(f64, f64)> {
-        let branch: usize = b.text("branch").parse().ok()?;
-        let s = b.number("arclength")?;
-        let nearest = arms.get(&(branch, b.text("arm")))?.iter().min_by(|x, y| {
-            let d = |r: &Row| (r.number("arclength").unwrap_or(f64::INFINITY) - s).abs();
-            d(x).total_cmp(&d(y))
-        })?;
-        Some((
-            nearest.number("d2tension_dnu2")?,
-            nearest.number("d2pressure_dnu2")?,
-        ))
-    };
-    let marked: Vec<&&Row> = onsets
+    // The paper's markers: onsets where Sigma(nu) is convex and P(nu) concave.
+    let marked: Vec<&&Row> = onsets.iter().filter(|b| is_marked(rows, b)).collect();
+    let marked_branches: Vec<&str> = marked.iter().map(|b| b.text("branch")).collect();
+    let marked_spindles: Vec<f64> = rows
         .iter()
-        .filter(|b| concavity(b).is_some_and(|(t, p)| t > 0.0 && p < 0.0))
+        .filter(|r| r.text("class") == "spindle" && marked_branches.contains(&r.text("branch")))
+        .filter_map(nu)
         .collect();
     let mean = |v: &[f64]| (!v.is_empty()).then(|| v.iter().sum::<f64>() / v.len() as f64);
     let tensions: Vec<f64> = onsets.iter().filter_map(|b| b.number("tension")).collect();
@@ -376,15 +390,24 @@ fn summary(rows: &[Row], boundaries: &[Row]) -> Value {
         .filter(|b| b.text("arm") == "family" && b.text("boundary") == "convex")
         .filter_map(nu)
         .collect();
-    let first_with = |kind: &str, convex_only: bool| -> Value {
-        boundaries
+    // Where the concavity at the onset changes: the unmarked onset just below the lowest
+    // marked one (in nu0), and that marked one.
+    let onset_nu0: Vec<(f64, bool)> = onsets
+        .iter()
+        .filter_map(|b| Some((b.number("nu0")?, is_marked(rows, b))))
+        .collect();
+    let first_marked = onset_nu0
+        .iter()
+        .filter(|o| o.1)
+        .map(|o| o.0)
+        .reduce(f64::min);
+    let last_unmarked = first_marked.and_then(|m| {
+        onset_nu0
             .iter()
-            .filter(|b| b.text("arm") == "inflate" && b.text("boundary") == kind)
-            .filter(|b| !convex_only || b.flag("convex"))
-            .filter_map(|b| b.number("nu0"))
-            .fold(None, |m: Option<f64>, v| Some(m.map_or(v, |m| m.min(v))))
-            .map_or(Value::Null, |v| json!(v))
-    };
+            .filter(|o| !o.1 && o.0 < m)
+            .map(|o| o.0)
+            .reduce(f64::max)
+    });
     let mut branches = Vec::new();
     for ((branch, arm), points) in &arms {
         let (branch, arm) = (*branch, *arm);
@@ -409,7 +432,7 @@ fn summary(rows: &[Row], boundaries: &[Row]) -> Value {
         let onset = on_branch("equator_concavity")
             .into_iter()
             .find(|b| is_onset(b));
-        let signs = onset.and_then(&concavity);
+        let signs = onset.and_then(|b| concavity(rows, b));
         let nus =
             |kind: &str| -> Vec<f64> { on_branch(kind).iter().filter_map(|b| nu(b)).collect() };
         branches.push(json!({
@@ -430,13 +453,11 @@ fn summary(rows: &[Row], boundaries: &[Row]) -> Value {
         "spindle_nu": range(&spindles),
         "spindle_onsets": tensions.len(),
         "mean_tension_at_onsets": mean_tension,
+        "spindle_nu_marked_branches": range(&marked_spindles),
         "marked_onsets_nu0": marked.iter().filter_map(|b| b.number("nu0")).collect::<Vec<_>>(),
         "mean_tension_at_marked_onsets": mean(&marked_tensions),
         "free_family_convex_boundary_nu": family_convex,
-        "first_nu0_with_tension_inflection": first_with("tension_inflection", false),
-        "first_nu0_with_pressure_inflection": first_with("pressure_inflection", false),
-        "first_nu0_with_tension_inflection_convex": first_with("tension_inflection", true),
-        "first_nu0_with_pressure_inflection_convex": first_with("pressure_inflection", true),
+        "onset_concavity_changes_between_nu0": [last_unmarked, first_marked],
         "branches": branches,
     })
 }
@@ -485,7 +506,7 @@ fn energy_svg(rows: &[Row], boundaries: &[Row]) -> String {
     if let Some(s) = series.iter_mut().find(|s| s.colour == 4) {
         s.label = "convex (c1 < 0 everywhere)".into();
     }
-    let markers = onset_markers(boundaries, xy);
+    let markers = onset_markers(rows, boundaries, xy);
     let panel = Panel {
         title: "Bending energy along the fixed-area, fixed-length branches".into(),
         x_label: "reduced volume nu".into(),
@@ -498,7 +519,12 @@ fn energy_svg(rows: &[Row], boundaries: &[Row]) -> String {
     plot::panels_svg(&[panel])
 }
 
-fn onset_markers(boundaries: &[Row], xy: impl Fn(&Row) -> Option<(f64, f64)>) -> Vec<Marker> {
+/// The spindle onsets: the paper's markers filled, the others open.
+fn onset_markers(
+    rows: &[Row],
+    boundaries: &[Row],
+    xy: impl Fn(&Row) -> Option<(f64, f64)>,
+) -> Vec<Marker> {
     boundaries
         .iter()
         .filter(|b| is_onset(b))
@@ -506,7 +532,11 @@ fn onset_markers(boundaries: &[Row], xy: impl Fn(&Row) -> Option<(f64, f64)>) ->
             Some(Marker {
                 label: String::new(),
                 at: xy(b)?,
-                kind: MarkerKind::Dot(1),
+                kind: if is_marked(rows, b) {
+                    MarkerKind::Dot(1)
+                } else {
+                    MarkerKind::Fold
+                },
             })
         })
         .collect()
@@ -532,14 +562,14 @@ fn pressure_tension_svg(rows: &[Row], boundaries: &[Row], summary: &Value) -> St
                 x_label: "reduced volume nu".into(),
                 y_label: y_label.into(),
                 series,
-                markers: onset_markers(boundaries, xy),
+                markers: onset_markers(rows, boundaries, xy),
                 bands: vec![(EXPERIMENT.0, EXPERIMENT.1, "experiment".into())],
                 levels: level
-                    .map(|t| vec![(t, format!("mean tension at the onsets {t:.3}"))])
+                    .map(|t| vec![(t, format!("mean tension at the filled onsets {t:.3}"))])
                     .unwrap_or_default(),
             }
         };
-    let mean = summary["mean_tension_at_onsets"].as_f64();
+    let mean = summary["mean_tension_at_marked_onsets"].as_f64();
     plot::panels_svg(&[
         panel(
             "Pressure on the convex stretches",
