@@ -51,11 +51,15 @@ fn table1_rows_c_d_e_are_a_spindle_a_convex_prolate_and_not_convex() {
         "{difference} {}",
         d.c1_ss_equator
     );
-    // Row e: concave in places (c1 up to 4.6): neither convex nor a spindle, no tether.
+    // Row e: pushed (force -1.02), its poles concave (c1 = 4.5 there, the largest) and a
+    // waist besides: four lobes, so neither convex, nor dimpled at the poles only.
     let e = classified("table1-e");
-    assert!(!e.convex && !e.spindle && !e.tether, "{e:?}");
-    assert!(e.c1_max > 4.0, "{e:?}");
-    assert!(matches!(e.class, Class::Dimpled | Class::Other), "{e:?}");
+    assert!(!e.convex && !e.spindle && !e.tether && !e.dimpled, "{e:?}");
+    assert!(
+        e.c1_pole > 4.0 && e.c1_max == e.c1_pole.max(e.c1_max),
+        "{e:?}"
+    );
+    assert_eq!(e.class, Class::Other, "{e:?}");
     // Row a, the tether (neck radius 0.0185): a tether at radius 0.1, not at 0.01.
     let run = config("table1-a");
     let report = solved(&run).0;
@@ -121,6 +125,18 @@ fn located_boundaries_lie_where_their_indicator_vanishes() {
     // Fixed area and length hold on a located point.
     assert!((o.length - 4.348541926806145).abs() < 1e-8);
     assert!((o.area - 4.0 * std::f64::consts::PI).abs() < 1e-8);
+    // The tether: located where the tip's inflection reaches map.tether_radius.
+    let tether = arm
+        .boundaries
+        .iter()
+        .find(|b| b.kind == BoundaryKind::Crossing(Indicator::Tether))
+        .expect("the tether's onset");
+    assert!(tether.located);
+    assert!(
+        (tether.point.class.tip_radius.unwrap() - 0.1).abs() < 1e-8,
+        "{:?}",
+        tether.point.class
+    );
     let inflection = arm
         .boundaries
         .iter()
@@ -210,6 +226,10 @@ fn map_configs_and_arguments_are_checked() {
         ),
         ("[map]\nnu0 = [0.9]\ninflate_to = 5\n", "map.inflate_to"),
         ("[map]\n", "map.nu0"),
+        (
+            "[map]\nnu0_range = { from = 0.5, to = 0.9, step = 1e-300 }\n",
+            "at most 1000 branches",
+        ),
         ("[solver]\ntolerance = 1e-10\n", "no [map]"),
     ];
     for (text, expected) in cases {
@@ -227,6 +247,14 @@ fn map_configs_and_arguments_are_checked() {
     let out = spindle(&["solve", "ok.toml"], dir);
     assert_eq!(out.status.code(), Some(2));
     assert!(String::from_utf8_lossy(&out.stderr).contains("spindle map"));
+    // Shards: disjoint, covering, and empty for a K outside 1..=N.
+    let all: Vec<usize> = (1..=3)
+        .flat_map(|k| spindle::map::shard(10, k, 3))
+        .collect();
+    let mut sorted = all.clone();
+    sorted.sort();
+    assert_eq!((all.len(), sorted), (10, (0..10).collect::<Vec<_>>()));
+    assert!(spindle::map::shard(10, 0, 3).is_empty() && spindle::map::shard(10, 4, 3).is_empty());
     // The shipped full map parses.
     let settings = spindle::config::load_map(&root().join("configs/map.toml")).unwrap();
     assert_eq!(settings.nu0.len(), 28);
@@ -267,6 +295,23 @@ fn a_pulled_dimple_is_no_tether_and_deflating_arms_are_walked_on_request() {
         == BoundaryKind::Crossing(Indicator::PoleCurvature)
         && b.located
         && b.point.class.c1_pole.abs() < 1e-6));
+    // No flood of inflections from the noise of dq/dnu: a few turns, each located.
+    let inflections: Vec<_> = deflate
+        .boundaries
+        .iter()
+        .filter(|b| {
+            matches!(
+                b.kind,
+                BoundaryKind::TensionInflection | BoundaryKind::PressureInflection
+            )
+        })
+        .collect();
+    assert!(
+        !inflections.is_empty() && inflections.len() <= 12,
+        "{}",
+        inflections.len()
+    );
+    assert!(inflections.iter().all(|b| b.located && b.width < 0.1));
     // The inflating arm's tether: a tip that descends, thinner than 0.1.
     let inflate = &result.arms[0];
     assert_eq!(inflate.end.stop, "tether");

@@ -211,7 +211,7 @@ fn summary_text(index: &Value, seconds: Option<f64>) -> String {
         let _ = writeln!(
             out,
             "{:>7} {:>17} {:>10} {:>10} {:>10} {:>17} {:>17} {:>9}",
-            num(&b["nu0"], 3),
+            b["nu0"].as_f64().map_or("-".to_string(), |x| x.to_string()),
             convex,
             num(&o["reduced_volume"], 4),
             num(&o["tension"], 3),

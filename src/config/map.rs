@@ -134,12 +134,14 @@ impl Checker<'_> {
                     show(r.step)
                 ));
             }
-            let count = ((r.to - r.from) / r.step + 1e-9).floor() as usize + 1;
-            if count > MAX_BRANCHES {
+            let steps = ((r.to - r.from) / r.step + 1e-9).floor();
+            if !(steps < MAX_BRANCHES as f64) {
                 return bad(format!(
-                    "{count} values: a map holds at most {MAX_BRANCHES} branches; use a larger step"
+                    "{} values: a map holds at most {MAX_BRANCHES} branches; use a larger step",
+                    show(steps + 1.0)
                 ));
             }
+            let count = steps as usize + 1;
             // Each value rounded to 12 digits, so that 0.46 + 13 * 0.02 is 0.72.
             values.extend((0..count).map(|k| {
                 let v = r.from + k as f64 * r.step;

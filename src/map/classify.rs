@@ -11,7 +11,7 @@
 //! * **convex**: `c1 < 0` on the whole contour (`max c1 < 0`);
 //! * the paper's "concavity of `c1` at the equator" is the sign of `d^2 c1 / ds^2` at
 //!   `s = L/2`: negative for a prolate (its meridian flattest at the equator: row d has
-//!   `-2.81`), positive for a spindle (a lemon: curvature largest at the equator, flanks
+//!   `-3.08`), positive for a spindle (a lemon: curvature largest at the equator, flanks
 //!   straighter towards the pointed poles: row c has `+0.35`).
 //!
 //! # Classes

@@ -6,18 +6,25 @@
 //!   (convexity), `c1_ss` at the equator (the paper's concavity of `c1` there), the force
 //!   (pulled or pushed), `c1` at the pole (a dimple), and the tip radius less the tether
 //!   radius. A sign change between two consecutive points is located by regula falsi with
-//!   the Illinois modification on the pseudo-arclength ([`crate::continuation::fold::locate`]).
+//!   the Illinois modification on the pseudo-arclength ([`crate::continuation::fold::locate`]),
+//!   until the indicator is within its noise of zero (`100 tolerance`; for the force
+//!   `1e3 tolerance`, the threshold of a pull) or the bracket is `1e-10` of the step. Values
+//!   within the noise carry no sign: between two points of opposite signs with such points
+//!   in between, the one nearest zero is the boundary.
 //! * **Inflections**: `d^2 Sigma / d nu^2` changes sign where `h = dSigma/dnu` is extremal
 //!   along the branch (between folds in `nu`, where `h` passes through infinity and the sign
 //!   change is no inflection). At every point `h = Sigma'/nu'` is exact, both slopes from the
 //!   tangent (`Sigma` an unknown, `nu` the gradient of its quadrature). A discrete extremum of
 //!   `h` is refined by successive parabolic interpolation in the arclength until the vertex
-//!   moves by less than `1e-6` of the bracket. `h` carries the tangent's accuracy (about the
-//!   solver's tolerance), so the vertex is located to about the square root of that relative
-//!   to the bracket: four to five digits of `nu`. The same for `P(nu)`.
+//!   moves by less than `1e-6` of the bracket (else it is reported unlocated, at the middle
+//!   point). `h` carries the tangent's accuracy, about `1e3 tolerance (1 + |h|) / |nu'|`, and
+//!   differences of `h` below that, or a turn that the points beyond do not confirm, are no
+//!   extremum. Refining the tolerance to `1e-12` or the steps to a quarter moves the located
+//!   inflections of the paper's map by about `1e-8` in `nu` (`validation/map`). The same for
+//!   `P(nu)`.
 //! * **Folds** in `nu`, `h` or `F` and self-contact are located by the continuation itself.
 
-use super::classify::{Classification, classify, pulled};
+use super::classify::{Classification, classify};
 use super::{ArmKind, MapPoint, MapSettings};
 use crate::branch::Point;
 use crate::continuation::fold::{Monitored, locate};
@@ -53,22 +60,24 @@ impl Indicator {
         Indicator::Tether,
     ];
 
-    /// The indicator's value for a shape, if it has one (a tip radius needs a convex tip).
-    pub fn value(self, c: &Classification, force: f64, tether_radius: f64) -> Option<f64> {
+    /// The indicator's value for a shape. A shape without a tip that could be a tether (no
+    /// inflection past a convex tip, or a pole that is not the top of its half) counts as a
+    /// tip as wide as the vesicle, radius 1.
+    pub fn value(self, c: &Classification, force: f64, tether_radius: f64) -> f64 {
         match self {
-            Indicator::Convex => Some(c.c1_max),
-            Indicator::EquatorConcavity => Some(c.c1_ss_equator),
-            Indicator::Force => Some(force),
-            Indicator::PoleCurvature => Some(c.c1_pole),
-            Indicator::Tether => c
-                .tip_radius
-                .filter(|_| c.tip_descends)
-                .map(|r| r - tether_radius),
+            Indicator::Convex => c.c1_max,
+            Indicator::EquatorConcavity => c.c1_ss_equator,
+            Indicator::Force => force,
+            Indicator::PoleCurvature => c.c1_pole,
+            Indicator::Tether => {
+                c.tip_radius.filter(|_| c.tip_descends).unwrap_or(1.0) - tether_radius
+            }
         }
     }
 
-    /// Values within this of zero carry no sign.
-    fn noise(self, tolerance: f64) -> f64 {
+    /// Values within this of zero carry no sign (for the force, classify's threshold of a
+    /// pull).
+    pub fn noise(self, tolerance: f64) -> f64 {
         match self {
             // (classify's own threshold for a pull)
             Indicator::Force => 1e3 * tolerance,
@@ -160,15 +169,46 @@ pub fn boundaries(
         ));
     }
     let locator = Locator { settings };
+    let tolerance = settings.solver.tolerance;
     for indicator in Indicator::ALL {
-        for i in 0..walked.len().saturating_sub(1) {
-            if let Some(b) = locator.crossing(
-                indicator,
-                (walked[i], walked[i + 1]),
-                (&points[i], &points[i + 1]),
-            ) {
+        let noise = indicator.noise(tolerance);
+        let g: Vec<f64> = points
+            .iter()
+            .map(|m| locator.indicator(indicator, m))
+            .collect();
+        // Between two points whose values carry opposite signs: located between them if they
+        // are neighbours; else the points between lie within the noise of zero, and the one
+        // nearest zero is the boundary (a point of the branch already).
+        let mut last: Option<usize> = None;
+        for i in 0..points.len() {
+            if g[i].abs() <= noise {
+                continue;
+            }
+            if let Some(j) = last
+                && g[j] * g[i] < 0.0
+            {
+                let b = if i == j + 1 {
+                    locator.crossing(
+                        indicator,
+                        (walked[j], walked[i]),
+                        (&points[j], &points[i]),
+                        (g[j], g[i]),
+                    )
+                } else {
+                    let k = (j + 1..i)
+                        .min_by(|&x, &y| g[x].abs().total_cmp(&g[y].abs()))
+                        .expect("points between");
+                    Boundary {
+                        kind: BoundaryKind::Crossing(indicator),
+                        after: g[i].signum(),
+                        located: true,
+                        width: 0.0,
+                        point: points[k].clone(),
+                    }
+                };
                 found.push((b.point.arclength, b));
             }
+            last = Some(i);
         }
     }
     if arm != ArmKind::Family {
@@ -176,7 +216,7 @@ pub fn boundaries(
             (BoundaryKind::TensionInflection, Unknown::Tension),
             (BoundaryKind::PressureInflection, Unknown::Pressure),
         ] {
-            for b in locator.inflections(walked, kind, quantity) {
+            for b in locator.inflections((walked, points), kind, quantity) {
                 found.push((b.point.arclength, b));
             }
         }
@@ -204,7 +244,7 @@ impl Locator<'_> {
         })
     }
 
-    fn indicator(&self, i: Indicator, m: &MapPoint) -> Option<f64> {
+    fn indicator(&self, i: Indicator, m: &MapPoint) -> f64 {
         i.value(
             &m.class,
             m.shape.observables.force,
@@ -212,28 +252,16 @@ impl Locator<'_> {
         )
     }
 
-    /// The crossing of `indicator` between two consecutive points, if its sign changes.
+    /// The crossing of `indicator` between two consecutive points where it has the values
+    /// `(ga, gb)` of opposite signs.
     fn crossing(
         &self,
         indicator: Indicator,
         (a, b): (&Point, &Point),
         (ma, mb): (&MapPoint, &MapPoint),
-    ) -> Option<Boundary> {
+        (ga, gb): (f64, f64),
+    ) -> Boundary {
         let noise = indicator.noise(self.settings.solver.tolerance);
-        let (ga, gb) = (
-            self.indicator(indicator, ma)?,
-            self.indicator(indicator, mb)?,
-        );
-        if ga * gb >= 0.0 || ga.abs() <= noise || gb.abs() <= noise {
-            return None;
-        }
-        // A pull is a pull only beyond the noise, so the force's sign is classify's.
-        if indicator == Indicator::Force
-            && pulled(ma.shape.observables.force, self.settings.solver.tolerance)
-                == pulled(mb.shape.observables.force, self.settings.solver.tolerance)
-        {
-            return None;
-        }
         let nearer = || {
             if ga.abs() <= gb.abs() {
                 ma.clone()
@@ -249,7 +277,7 @@ impl Locator<'_> {
             point,
         };
         let Ok(section) = Section::new(&a.on_branch, &b.on_branch, &self.settings.solver) else {
-            return Some(unlocated(nearer()));
+            return unlocated(nearer());
         };
         let mut trials: Vec<(f64, MapPoint)> = Vec::new();
         let located = locate(
@@ -258,9 +286,7 @@ impl Locator<'_> {
                 let m = self
                     .classified(&point)
                     .ok_or("the shape could not be recorded")?;
-                // Beyond the indicator's domain (a tip radius that vanished) the trial is
-                // taken as being on the far side.
-                let g = self.indicator(indicator, &m).unwrap_or(gb);
+                let g = self.indicator(indicator, &m);
                 trials.push((sigma, m));
                 Ok::<f64, String>(g)
             },
@@ -271,7 +297,7 @@ impl Locator<'_> {
         match located {
             Ok((sigma, width)) => {
                 let point = trials.into_iter().find(|(s, _)| *s == sigma).map(|t| t.1);
-                Some(match point {
+                match point {
                     Some(mut m) => {
                         m.kind = PointKind::Step;
                         Boundary {
@@ -283,16 +309,17 @@ impl Locator<'_> {
                         }
                     }
                     None => unlocated(nearer()),
-                })
+                }
             }
-            Err(_) => Some(unlocated(nearer())),
+            Err(_) => unlocated(nearer()),
         }
     }
 
-    /// The inflections of `quantity(nu)` along the arm.
+    /// The inflections of `quantity(nu)` along the arm (`points` the walked points'
+    /// classifications).
     fn inflections(
         &self,
-        walked: &[&Point],
+        (walked, points): (&[&Point], &[MapPoint]),
         kind: BoundaryKind,
         quantity: Unknown,
     ) -> Vec<Boundary> {
@@ -300,51 +327,92 @@ impl Locator<'_> {
             .iter()
             .map(|p| ratio(&p.on_branch, quantity))
             .collect();
+        // The tangent's entries carry about `1e3 tolerance` absolutely, so `h = q'/nu'`
+        // carries about that times `(1 + |h|) / |nu'|`: differences of `h` below it are noise.
+        let delta = 1e3 * self.settings.solver.tolerance;
+        let floor = |i: usize| -> f64 {
+            let nu = nu_slope(&walked[i].on_branch).map_or(0.0, f64::abs);
+            delta * (1.0 + h[i].map_or(0.0, f64::abs)) / nu
+        };
+        let nu_sign = |i: usize| nu_slope(&walked[i].on_branch).map(f64::signum);
         let mut out = Vec::new();
-        for i in 1..walked.len().saturating_sub(1) {
-            let (Some(h0), Some(h1), Some(h2)) = (h[i - 1], h[i], h[i + 1]) else {
-                continue;
-            };
-            let (d0, d1) = (h1 - h0, h2 - h1);
-            let floor = 1e-9 * (h1.abs() + 1.0);
-            if d0 * d1 >= 0.0 || d0.abs() <= floor || d1.abs() <= floor {
-                continue;
+        // On each piece between folds in nu (where h passes through infinity), follow the
+        // trend of h through its significant moves; where it turns, the extremum is the most
+        // extreme point since the last significant move.
+        let mut i = 0;
+        while i < walked.len() {
+            let piece_sign = nu_sign(i);
+            let mut end = i;
+            while end < walked.len() && nu_sign(end) == piece_sign && h[end].is_some() {
+                end += 1;
             }
-            // No nu-fold inside the three points (h would pass through infinity there).
-            let nu_slope = |p: &Point| nu_slope(&p.on_branch);
-            let slopes = [
-                nu_slope(walked[i - 1]),
-                nu_slope(walked[i]),
-                nu_slope(walked[i + 1]),
-            ];
-            if slopes.iter().any(|s| s.is_none())
-                || slopes
-                    .windows(2)
-                    .any(|w| w[0].unwrap() * w[1].unwrap() <= 0.0)
-            {
+            if piece_sign.is_none() || end == i {
+                i += 1;
                 continue;
             }
-            if let Some(b) =
-                self.extremum((walked[i - 1], walked[i], walked[i + 1]), quantity, kind)
-            {
-                out.push(b);
+            let value = |k: usize| h[k].expect("within the piece");
+            let mut anchor = i;
+            let mut trend = 0.0;
+            for j in i + 1..end {
+                let d = value(j) - value(anchor);
+                if d.abs() <= floor(j).max(floor(anchor)) {
+                    continue;
+                }
+                if trend * d < 0.0 {
+                    // The turn: the most extreme point from the anchor up to j.
+                    let extreme = (anchor..j)
+                        .max_by(|&x, &y| (trend * value(x)).total_cmp(&(trend * value(y))))
+                        .expect("points");
+                    if extreme > i && extreme + 1 < end {
+                        if let Some(b) = self.extremum(
+                            (walked[extreme - 1], walked[extreme], walked[extreme + 1]),
+                            &points[extreme],
+                            quantity,
+                            kind,
+                        ) {
+                            out.push(b);
+                        }
+                    }
+                }
+                trend = d.signum();
+                anchor = j;
             }
+            i = end;
         }
         out
     }
 
     /// The extremum of `dq/dnu` near the middle of three points where it is discretely
-    /// extremal, by successive parabolic interpolation on the branch.
+    /// extremal (`m1` the middle one's classification), by successive parabolic interpolation
+    /// on the branch; if that fails or does not settle, reported unlocated at the middle point.
     fn extremum(
         &self,
         (p0, p1, p2): (&Point, &Point, &Point),
+        m1: &MapPoint,
         quantity: Unknown,
         kind: BoundaryKind,
     ) -> Option<Boundary> {
-        let sections = [
-            Section::new(&p0.on_branch, &p1.on_branch, &self.settings.solver).ok()?,
-            Section::new(&p1.on_branch, &p2.on_branch, &self.settings.solver).ok()?,
-        ];
+        let value = |p: &BranchPoint| ratio(p, quantity);
+        let (h0, h1) = (value(&p0.on_branch)?, value(&p1.on_branch)?);
+        let maximum = h1 > h0;
+        // The sign of d^2 q / d nu^2 after the extremum, in walk order: dh/ds over dnu/ds.
+        let after_at = |p: &BranchPoint| {
+            (if maximum { -1.0 } else { 1.0 }) * nu_slope(p).map_or(1.0, f64::signum)
+        };
+        let unlocated = Boundary {
+            kind,
+            after: after_at(&p1.on_branch),
+            located: false,
+            width: p2.arclength - p0.arclength,
+            point: m1.clone(),
+        };
+        let (Ok(first), Ok(second)) = (
+            Section::new(&p0.on_branch, &p1.on_branch, &self.settings.solver),
+            Section::new(&p1.on_branch, &p2.on_branch, &self.settings.solver),
+        ) else {
+            return Some(unlocated);
+        };
+        let sections = [first, second];
         let s_mid = p1.arclength;
         let at = |s: f64| -> Option<BranchPoint> {
             if s <= s_mid {
@@ -359,20 +427,15 @@ impl Locator<'_> {
                     .ok()
             }
         };
-        let value = |p: &BranchPoint| ratio(p, quantity);
         let mut pts: [(f64, f64, Option<BranchPoint>); 3] = [
-            (p0.arclength, value(&p0.on_branch)?, None),
-            (
-                p1.arclength,
-                value(&p1.on_branch)?,
-                Some(p1.on_branch.clone()),
-            ),
+            (p0.arclength, h0, None),
+            (p1.arclength, h1, Some(p1.on_branch.clone())),
             (p2.arclength, value(&p2.on_branch)?, None),
         ];
-        let maximum = pts[1].1 > pts[0].1;
         let better = |a: f64, b: f64| if maximum { a > b } else { a < b };
         let bracket = pts[2].0 - pts[0].0;
         let mut width = bracket;
+        let mut settled = false;
         for _ in 0..12 {
             let [(a, fa, _), (b, fb, _), (c, fc, _)] = &pts;
             let (a, fa, b, fb, c, fc) = (*a, *fa, *b, *fb, *c, *fc);
@@ -392,8 +455,12 @@ impl Locator<'_> {
                 };
             }
             let moved = (s - b).abs();
-            let point = at(s)?;
-            let fs = value(&point)?;
+            let Some(point) = at(s) else {
+                return Some(unlocated);
+            };
+            let Some(fs) = value(&point) else {
+                return Some(unlocated);
+            };
             if better(fs, fb) {
                 pts = if s < b {
                     [pts[0].clone(), (s, fs, Some(point)), pts[1].clone()]
@@ -407,18 +474,20 @@ impl Locator<'_> {
             }
             width = pts[2].0 - pts[0].0;
             if moved <= 1e-6 * bracket {
+                settled = true;
                 break;
             }
         }
-        let best = pts[1].2.clone()?;
-        let mut m = self.classified(&best)?;
+        let Some(best) = pts[1].2.clone().filter(|_| settled) else {
+            return Some(unlocated);
+        };
+        let Some(mut m) = self.classified(&best) else {
+            return Some(unlocated);
+        };
         m.kind = PointKind::Step;
-        // The sign of d^2 q / d nu^2 after the extremum, in walk order: dh/ds over dnu/ds.
-        let after_dh = if maximum { -1.0 } else { 1.0 };
-        let after = after_dh * nu_slope(&best).map_or(1.0, f64::signum);
         Some(Boundary {
             kind,
-            after,
+            after: after_at(&best),
             located: true,
             width,
             point: m,

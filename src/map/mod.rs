@@ -109,7 +109,11 @@ impl Job {
 
 /// The jobs (indices into `jobs`) of shard `k` of `n` (1-based): every `n`-th, starting at
 /// `k - 1`, so that the cheap and the dear branches spread over the shards.
+/// (None for `k` outside `1..=n`.)
 pub fn shard(count: usize, k: usize, n: usize) -> Vec<usize> {
+    if k == 0 || k > n {
+        return Vec::new();
+    }
     (0..count).filter(|i| i % n == k - 1).collect()
 }
 
@@ -304,13 +308,17 @@ fn walk_arm(
     let tolerance = settings.solver.tolerance;
     let mut reached_tether = false;
     let mut interrupted = false;
+    // Every recorded point, classified as it comes (the one arm's points, in walk order).
+    let mut classes: Vec<Classification> = Vec::new();
     let mut progress = |p: &Point| {
         if cancelled() {
             interrupted = true;
             return ControlFlow::Break(());
         }
         let c = classify(&p.shape, settings.c0, tolerance, settings.tether_radius);
-        if settings.stop_at_tether && kind == ArmKind::Inflate && c.tether {
+        let tether = c.tether;
+        classes.push(c);
+        if settings.stop_at_tether && kind == ArmKind::Inflate && tether {
             reached_tether = true;
             return ControlFlow::Break(());
         }
@@ -319,7 +327,7 @@ fn walk_arm(
     let report = branch::follow(run, settings_branch, &mut progress);
     let mut end = match report.arms.first() {
         Some(a) => ArmEnd {
-            stop: stop_key(a.stop).to_string(),
+            stop: stop_key(a.stop),
             message: a.message.clone(),
         },
         None => ArmEnd {
@@ -344,12 +352,19 @@ fn walk_arm(
         };
     }
     let walked = report.arm(0);
+    if classes.len() != walked.len() {
+        classes = walked
+            .iter()
+            .map(|p| classify(&p.shape, settings.c0, tolerance, settings.tether_radius))
+            .collect();
+    }
     let mut points: Vec<MapPoint> = walked
         .iter()
-        .map(|p| MapPoint {
+        .zip(classes)
+        .map(|(p, class)| MapPoint {
             kind: p.kind,
             arclength: p.arclength,
-            class: classify(&p.shape, settings.c0, tolerance, settings.tether_radius),
+            class,
             shape: p.shape.clone(),
             slopes: locate::slopes(&p.on_branch),
             curvatures: None,
@@ -381,16 +396,12 @@ fn walk_arm(
     }
 }
 
-/// A branch stop's name in outputs.
-pub fn stop_key(stop: BranchStop) -> &'static str {
-    match stop {
-        BranchStop::Target => "target",
-        BranchStop::MinStep => "min_step",
-        BranchStop::SelfContact => "self_contact",
-        BranchStop::MaxPoints => "max_points",
-        BranchStop::SolveFailed => "solve_failed",
-        BranchStop::Interrupted => "interrupted",
-    }
+/// A branch stop's name in outputs (its serde name, as in `branch.json`).
+pub fn stop_key(stop: BranchStop) -> String {
+    serde_json::to_value(stop)
+        .ok()
+        .and_then(|v| v.as_str().map(str::to_string))
+        .unwrap_or_default()
 }
 
 /// For each class, the point of the arm in the middle of its longest stretch of that class

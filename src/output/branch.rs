@@ -46,7 +46,7 @@ const POINT_COLUMNS: [&str; 9] = [
     "iterations",
 ];
 
-fn kind_name(kind: PointKind) -> &'static str {
+pub(super) fn kind_name(kind: PointKind) -> &'static str {
     match kind {
         PointKind::Start => "start",
         PointKind::Step => "step",

@@ -122,14 +122,11 @@ fn shape_cells(m: &MapPoint) -> Vec<String> {
         .collect()
 }
 
+/// A point's kind as in `branch.csv`, a fold with its quantity (`fold_height`).
 fn kind_key(kind: PointKind) -> String {
     match kind {
-        PointKind::Start => "start".into(),
-        PointKind::Step => "step".into(),
-        PointKind::Stop(_) => "stop".into(),
         PointKind::Fold(q) => format!("fold_{}", q.key()),
-        PointKind::Target => "target".into(),
-        PointKind::Contact => "contact".into(),
+        other => super::branch::kind_name(other).to_string(),
     }
 }
 
@@ -343,8 +340,12 @@ fn concavity(rows: &[Row], b: &Row) -> Option<(f64, f64)> {
 }
 
 /// A spindle's onset: where `c1_ss` at the equator changes sign on a convex, pulled shape.
+/// (Located, with `c1_ss` turning positive: an unlocated crossing's shape is a bracket's end,
+/// not the onset.)
 fn is_onset(b: &Row) -> bool {
     b.text("boundary") == "equator_concavity"
+        && b.flag("located")
+        && b.number("after").is_some_and(|a| a > 0.0)
         && b.flag("convex")
         && b.number("force").is_some_and(|f| f > 0.0)
 }
@@ -487,8 +488,8 @@ fn stretches(
     out
 }
 
-/// Energy against `nu`: the free family dashed, each branch thin, its convex stretches thick,
-/// the spindle onsets as dots, the experimental range shaded.
+/// Energy against `nu`: the free family dashed, each branch thin, its convex stretches thick
+/// and its spindles on them red, the spindle onsets as dots, the experimental range shaded.
 fn energy_svg(rows: &[Row], boundaries: &[Row]) -> String {
     let xy = |r: &Row| Some((r.number("reduced_volume")?, r.number("energy")?));
     let mut series = Vec::new();
@@ -502,9 +503,14 @@ fn energy_svg(rows: &[Row], boundaries: &[Row]) -> String {
         for s in stretches(&points, |r| r.flag("convex"), xy) {
             series.push(Series::new("", s, 4).width(3));
         }
+        for s in stretches(&points, |r| r.text("class") == "spindle", xy) {
+            series.push(Series::new("", s, 1).width(2));
+        }
     }
-    if let Some(s) = series.iter_mut().find(|s| s.colour == 4) {
-        s.label = "convex (c1 < 0 everywhere)".into();
+    for (colour, label) in [(4, "convex (c1 < 0 everywhere)"), (1, "spindle")] {
+        if let Some(s) = series.iter_mut().find(|s| s.colour == colour) {
+            s.label = label.into();
+        }
     }
     let markers = onset_markers(rows, boundaries, xy);
     let panel = Panel {
