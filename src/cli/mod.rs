@@ -1,5 +1,6 @@
 //! Argument definitions and dispatch. Each subcommand lives in its own file.
 
+mod bench;
 mod branch;
 mod map;
 mod signals;
@@ -31,6 +32,25 @@ enum Command {
     Map(MapArgs),
     /// Join the --out directories of a map's shards into the files of the whole map.
     Merge(MergeArgs),
+    /// Work against precision: built-in cases over tolerances 1e-4 .. 1e-12.
+    Bench(BenchArgs),
+}
+
+/// Arguments of `spindle bench`.
+#[derive(Debug, clap::Args)]
+pub struct BenchArgs {
+    /// Two cases (the free prolate and Table 1 row c) and fewer repeats: under 20 s.
+    #[arg(long)]
+    pub quick: bool,
+    /// Print the rows as JSON ([{"case", "tolerance", "seconds", ...}, ...]).
+    #[arg(long)]
+    pub json: bool,
+    /// Also write work_precision.csv, work_precision.svg and bench.json here.
+    #[arg(long, value_name = "DIR")]
+    pub out: Option<PathBuf>,
+    /// Solves per point (the median is reported; default 5, with --quick 3).
+    #[arg(long, value_name = "N")]
+    pub repeats: Option<usize>,
 }
 
 /// Arguments of `spindle map`.
@@ -118,6 +138,7 @@ pub fn run(cli: Cli) -> anyhow::Result<ExitCode> {
         Command::Validate(args) => validate::run(&args),
         Command::Map(args) => map::run(&args),
         Command::Merge(args) => map::merge(&args),
+        Command::Bench(args) => bench::run(&args),
     }
 }
 

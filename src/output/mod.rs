@@ -3,6 +3,7 @@
 //! index that lists them ([`files`]): a reader can always tell a complete set from a mixed or
 //! partial one. Nothing is written for a solve that did not converge.
 
+pub mod bench;
 pub mod branch;
 pub mod files;
 pub mod map;

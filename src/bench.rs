@@ -1,0 +1,252 @@
+//! A work-precision study (`spindle bench`): for each case, the solve swept over tolerances
+//! from `1e-4` to `1e-12`, each point's median wall time, right-hand-side evaluations, Newton
+//! iterations and error against a reference solved at the tightest settings; and the unit the
+//! work is counted in, one plain pole-to-equator shot of the free prolate at `nu = 0.90`.
+//!
+//! The cases are built in (their configs are compiled into the binary), so `spindle bench`
+//! runs anywhere. The **error** of a point is the largest over the reported quantities
+//! (reduced volume, length, height, pressure, tension, force, energy) of
+//! `|x - x_ref| / max(|x_ref|, 1)`: relative, except for quantities near zero (the free
+//! prolate's force), where it is absolute. The **reference** is the same case at tolerance
+//! `1e-13` (the smallest the solver accepts) on twice the segments the `1e-12` solve takes (the
+//! pole offset follows the tolerance, a tenth of it for the series' truncation). There is no
+//! spectral solver to compare against yet (issue 6).
+//!
+//! Nothing here prints or writes files.
+
+use crate::config;
+use crate::integrate::{IntegratorSettings, shoot};
+use crate::model::Parameters;
+use crate::observables::Observables;
+use crate::run::Run;
+use crate::series::pole_start_value;
+use crate::solve::{SolveReport, solve};
+use serde::Serialize;
+use std::time::Instant;
+
+/// The tolerances swept, one per decade.
+pub const TOLERANCES: [f64; 9] = [1e-4, 1e-5, 1e-6, 1e-7, 1e-8, 1e-9, 1e-10, 1e-11, 1e-12];
+
+/// The quantities whose error is measured.
+pub const QUANTITIES: [&str; 7] = [
+    "reduced_volume",
+    "length",
+    "height",
+    "pressure",
+    "tension",
+    "force",
+    "energy",
+];
+
+/// A case: a name (as in `spindle validate` where it has one) and its run.
+#[derive(Clone, Debug)]
+pub struct Case {
+    /// Its name in outputs.
+    pub name: &'static str,
+    /// The run, at its config's tolerance (the sweep replaces it).
+    pub run: Run,
+}
+
+/// The built-in configs of the cases.
+const CASES: [(&str, &str); 7] = [
+    ("prolate-0.90", config::DEFAULT_CONFIG),
+    ("table1-a", include_str!("../configs/table1-a.toml")),
+    ("table1-c", include_str!("../configs/table1-c.toml")),
+    ("table1-f", include_str!("../configs/table1-f.toml")),
+    ("table1-j", include_str!("../configs/table1-j.toml")),
+    (
+        "spontaneous-curvature",
+        include_str!("../configs/spontaneous-curvature.toml"),
+    ),
+    (
+        "prolate-0.90-whole",
+        "[fixed]\nreduced_volume = 0.90\nforce = 0.0\n[shape]\nsymmetry = \"none\"\n",
+    ),
+];
+
+/// The cases: all of them, or for `quick` the prolate and the spindle (row c).
+pub fn cases(quick: bool) -> Vec<Case> {
+    CASES
+        .iter()
+        .filter(|(name, _)| !quick || ["prolate-0.90", "table1-c"].contains(name))
+        .map(|(name, text)| Case {
+            name,
+            run: config::parse(text, name).expect("a built-in case parses"),
+        })
+        .collect()
+}
+
+/// One point of the study.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct BenchPoint {
+    /// The case's name.
+    pub case: String,
+    /// The requested tolerance.
+    pub tolerance: f64,
+    /// Median wall time of one solve from the case's own start, in seconds.
+    pub seconds: f64,
+    /// Right-hand-side evaluations of one solve.
+    pub rhs_evaluations: u64,
+    /// Newton iterations of one solve (after any continuation to the scene).
+    pub iterations: u64,
+    /// Continuation steps that reached the scene.
+    pub continuation_steps: usize,
+    /// Whether it converged.
+    pub converged: bool,
+    /// The largest error of the reported quantities against the reference (absent if the
+    /// point or the reference did not converge).
+    pub error: Option<f64>,
+    /// The quantity with that error.
+    pub worst: Option<String>,
+}
+
+/// The reference of a case: at tolerance `1e-13` on twice the segments of the `1e-12` solve.
+pub fn reference(case: &Case) -> Option<Observables> {
+    let mut run = case.run.clone();
+    run.solver.tolerance = 1e-12;
+    let tight = solve(&run);
+    let segments = tight.segments;
+    run.solver.tolerance = 1e-13;
+    run.solver.segments = Some((2 * segments).min(crate::run::MAX_SEGMENTS));
+    let report = solve(&run);
+    report
+        .converged_shape()
+        .or_else(|| tight.converged_shape())
+        .map(|s| s.observables.clone())
+}
+
+fn value(o: &Observables, name: &str) -> f64 {
+    match name {
+        "reduced_volume" => o.reduced_volume,
+        "length" => o.length,
+        "height" => o.height,
+        "pressure" => o.pressure,
+        "tension" => o.tension,
+        "force" => o.force,
+        _ => o.energy,
+    }
+}
+
+/// The largest error of `o` against `reference` over [`QUANTITIES`], and which.
+pub fn error(o: &Observables, reference: &Observables) -> (f64, &'static str) {
+    QUANTITIES
+        .iter()
+        .map(|&q| {
+            let (x, r) = (value(o, q), value(reference, q));
+            ((x - r).abs() / r.abs().max(1.0), q)
+        })
+        .fold(
+            (0.0, QUANTITIES[0]),
+            |best, e| if e.0 > best.0 { e } else { best },
+        )
+}
+
+/// The median of `values` (which it sorts).
+pub fn median(values: &mut [f64]) -> f64 {
+    values.sort_by(f64::total_cmp);
+    let n = values.len();
+    if n == 0 {
+        return f64::NAN;
+    }
+    if n % 2 == 1 {
+        values[n / 2]
+    } else {
+        0.5 * (values[n / 2 - 1] + values[n / 2])
+    }
+}
+
+/// `case` solved at `tolerance`, `repeats` times (at least once), against `reference`.
+pub fn measure(
+    case: &Case,
+    tolerance: f64,
+    repeats: usize,
+    reference: Option<&Observables>,
+) -> BenchPoint {
+    let mut run = case.run.clone();
+    run.solver.tolerance = tolerance;
+    let mut times = Vec::new();
+    let mut last: Option<SolveReport> = None;
+    for _ in 0..repeats.max(1) {
+        let started = Instant::now();
+        let report = solve(&run);
+        times.push(started.elapsed().as_secs_f64());
+        last = Some(report);
+    }
+    let report = last.expect("solved once");
+    let measured = report
+        .converged_shape()
+        .zip(reference)
+        .map(|(s, r)| error(&s.observables, r));
+    BenchPoint {
+        case: case.name.to_string(),
+        tolerance,
+        seconds: median(&mut times),
+        rhs_evaluations: report.rhs_evaluations,
+        iterations: report.iterations,
+        continuation_steps: report.continuation_steps,
+        converged: report.converged(),
+        error: measured.map(|m| m.0),
+        worst: measured.map(|m| m.1.to_string()),
+    }
+}
+
+/// The median wall time of one plain pole-to-equator shot (Dop853, the 8 states, no
+/// variational equations) of the converged free prolate at `nu = 0.90`, at tolerance `1e-10`,
+/// over `repeats` shots.
+pub fn one_shot_seconds(repeats: usize) -> f64 {
+    let run = config::default_run();
+    let report = solve(&run);
+    let o = &report
+        .converged_shape()
+        .expect("the default converges")
+        .observables;
+    let params = Parameters {
+        eta: o.eta,
+        sigma: o.tension,
+        pressure: o.pressure,
+        c0: 0.0,
+    };
+    let rule = run.solver.offset();
+    let settings = IntegratorSettings::with_tolerance(1e-10);
+    let (s0, y0, _) = pole_start_value(o.pole_slope, &params, &rule);
+    let mut times: Vec<f64> = (0..repeats.max(1))
+        .map(|_| {
+            let started = Instant::now();
+            let shot = shoot(&params, y0, s0, o.length / 2.0, &settings);
+            let t = started.elapsed().as_secs_f64();
+            std::hint::black_box(shot.is_ok());
+            t
+        })
+        .collect();
+    median(&mut times)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn every_built_in_case_parses_and_the_quick_ones_are_the_prolate_and_the_spindle() {
+        assert_eq!(cases(false).len(), 7);
+        let quick: Vec<&str> = cases(true).iter().map(|c| c.name).collect();
+        assert_eq!(quick, ["prolate-0.90", "table1-c"]);
+        assert_eq!(
+            cases(false)[6].run.scene.symmetry,
+            crate::scene::Symmetry::None
+        );
+    }
+
+    #[test]
+    fn the_error_is_relative_except_near_zero() {
+        let report = solve(&config::default_run());
+        let o = report.converged_shape().unwrap().observables.clone();
+        assert_eq!(error(&o, &o).0, 0.0);
+        let mut moved = o.clone();
+        moved.pressure *= 1.0 + 1e-6;
+        moved.force = 3e-7;
+        let (e, q) = error(&moved, &o);
+        assert!((e - 1e-6).abs() < 1e-12 && q == "pressure", "{e} {q}");
+        assert_eq!(median(&mut [3.0, 1.0, 2.0]), 2.0);
+        assert_eq!(median(&mut [4.0, 1.0, 2.0, 3.0]), 2.5);
+    }
+}

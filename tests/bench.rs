@@ -1,0 +1,63 @@
+//! `spindle bench`: its rows, files and the prolate at every decade (what the rows say, not how
+//! fast: speed is measured by the command itself, never asserted in a test).
+
+mod common;
+
+use common::spindle;
+
+#[test]
+fn the_quick_bench_gives_every_decade_of_the_prolate_and_the_one_shot_row() {
+    let tmp = tempfile::tempdir().unwrap();
+    let out = spindle(
+        &["bench", "--quick", "--json", "--repeats", "1", "--out", "b"],
+        tmp.path(),
+    );
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let rows: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    let rows = rows.as_array().unwrap();
+    let prolate: Vec<_> = rows
+        .iter()
+        .filter(|r| r["case"] == "prolate-0.90")
+        .collect();
+    let tolerances: Vec<f64> = prolate
+        .iter()
+        .map(|r| r["tolerance"].as_f64().unwrap())
+        .collect();
+    assert_eq!(tolerances, spindle::bench::TOLERANCES);
+    for r in &prolate {
+        for key in ["seconds", "rhs_evaluations", "iterations", "error"] {
+            assert!(
+                r[key].as_f64().is_some_and(|x| x >= 0.0 && x.is_finite()),
+                "{key}: {r}"
+            );
+        }
+        assert_eq!(r["converged"], true);
+    }
+    // The reference is tighter than every point, so the error falls with the tolerance.
+    let error = |t: f64| {
+        prolate.iter().find(|r| r["tolerance"] == t).unwrap()["error"]
+            .as_f64()
+            .unwrap()
+    };
+    assert!(
+        error(1e-12) < 1e-11 && error(1e-12) < error(1e-4),
+        "{} {}",
+        error(1e-12),
+        error(1e-4)
+    );
+    let shot = rows.last().unwrap();
+    assert_eq!(shot["case"], "one-shot");
+    assert_eq!(shot["tolerance"], 1e-10);
+    assert!(shot["seconds"].as_f64().unwrap() > 0.0);
+    let csv = std::fs::read_to_string(tmp.path().join("b/work_precision.csv")).unwrap();
+    assert_eq!(csv.lines().count(), 1 + rows.len());
+    assert!(
+        std::fs::read_to_string(tmp.path().join("b/work_precision.svg"))
+            .unwrap()
+            .starts_with("<svg")
+    );
+}
