@@ -76,6 +76,230 @@ pub fn cases(quick: bool) -> Vec<Case> {
         .collect()
 }
 
+/// The hard cases of shooting (issue 8), each solved from its config alone: spindle's own
+/// start, or a continuation from a documented neighbour that spindle walks itself
+/// (`guess.continue_from`, or the automatic one in `C0` beyond
+/// [`crate::solve::CURVATURE_ANCHOR`]).
+const HARD: [(&str, &str, &str); 16] = [
+    (
+        "tether-2614",
+        "Table 1 row a: a tether (neck radius 0.0185)",
+        include_str!("../configs/table1-a.toml"),
+    ),
+    (
+        "tether-10000",
+        "the same branch at P = -1e4 (from row d)",
+        "[fixed]\nlength = 3.619846757804\npressure = -10000\n[guess]\ncontinue_from = { pressure = 11.34 }\n",
+    ),
+    (
+        "contact-f",
+        "Table 1 row f: height 0.17, near self-contact",
+        include_str!("../configs/table1-f.toml"),
+    ),
+    (
+        "contact-g",
+        "Table 1 row g: height 0.22",
+        include_str!("../configs/table1-g.toml"),
+    ),
+    (
+        "lobes-j",
+        "Table 1 row j: eight lobes",
+        include_str!("../configs/table1-j.toml"),
+    ),
+    (
+        "sphere-0.999",
+        "free at nu = 0.999: the prolate, not the sphere",
+        "[fixed]\nreduced_volume = 0.999\nforce = 0\n",
+    ),
+    (
+        "sphere-0.9999",
+        "free at nu = 0.9999",
+        "[fixed]\nreduced_volume = 0.9999\nforce = 0\n",
+    ),
+    (
+        "c0+2-0.65",
+        "free, C0 = 2, nu = 0.65",
+        "[membrane]\nspontaneous_curvature = 2\n[fixed]\nreduced_volume = 0.65\nforce = 0\n",
+    ),
+    (
+        "c0+2-0.80",
+        "free, C0 = 2, nu = 0.80",
+        "[membrane]\nspontaneous_curvature = 2\n[fixed]\nreduced_volume = 0.80\nforce = 0\n",
+    ),
+    (
+        "c0+3-0.65",
+        "free, C0 = 3, nu = 0.65 (through C0 = 2)",
+        "[membrane]\nspontaneous_curvature = 3\n[fixed]\nreduced_volume = 0.65\nforce = 0\n",
+    ),
+    (
+        "c0+3-0.80",
+        "free, C0 = 3, nu = 0.80 (through C0 = 2)",
+        "[membrane]\nspontaneous_curvature = 3\n[fixed]\nreduced_volume = 0.80\nforce = 0\n",
+    ),
+    (
+        "c0-2-0.65",
+        "free, C0 = -2, nu = 0.65",
+        "[membrane]\nspontaneous_curvature = -2\n[fixed]\nreduced_volume = 0.65\nforce = 0\n",
+    ),
+    (
+        "c0-2-0.80",
+        "free, C0 = -2, nu = 0.80",
+        "[membrane]\nspontaneous_curvature = -2\n[fixed]\nreduced_volume = 0.80\nforce = 0\n",
+    ),
+    (
+        "c0-3-0.65",
+        "free, C0 = -3, nu = 0.65 (through C0 = -2)",
+        "[membrane]\nspontaneous_curvature = -3\n[fixed]\nreduced_volume = 0.65\nforce = 0\n",
+    ),
+    (
+        "c0-3-0.80",
+        "free, C0 = -3, nu = 0.80 (through C0 = -2)",
+        "[membrane]\nspontaneous_curvature = -3\n[fixed]\nreduced_volume = 0.80\nforce = 0\n",
+    ),
+    (
+        "force-50",
+        "nu = 0.9 pulled by force 50 (from force 10)",
+        "[fixed]\nreduced_volume = 0.9\nforce = 50\n[guess]\ncontinue_from = { force = 10 }\n",
+    ),
+];
+
+/// A hard case: its name, what it is, its run.
+#[derive(Clone, Debug)]
+pub struct HardCase {
+    /// Its name.
+    pub name: &'static str,
+    /// What it is.
+    pub what: &'static str,
+    /// The run.
+    pub run: Run,
+}
+
+/// The hard cases.
+pub fn hard_cases() -> Vec<HardCase> {
+    HARD.iter()
+        .map(|(name, what, text)| HardCase {
+            name,
+            what,
+            run: config::parse(text, name).expect("a built-in case parses"),
+        })
+        .collect()
+}
+
+/// How a hard case went.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct HardResult {
+    /// Its name.
+    pub case: String,
+    /// What it is.
+    pub what: String,
+    /// Whether it converged.
+    pub converged: bool,
+    /// Newton iterations (after any continuation).
+    pub iterations: u64,
+    /// Continuation steps.
+    pub continuation_steps: usize,
+    /// The final residual.
+    pub residual: f64,
+    /// Wall time of the solve, in seconds.
+    pub seconds: f64,
+    /// The largest `|Ham|` along the shape (zero on a solution: its drift).
+    pub hamiltonian_max: Option<f64>,
+    /// The smallest distance of the meridian to itself or the axis (the height for a convex
+    /// shape; the neck for a tether).
+    pub min_gap: Option<f64>,
+    /// Whether the shape touches itself.
+    pub self_contact: Option<bool>,
+    /// Its height (to tell the prolate from the sphere).
+    pub height: Option<f64>,
+}
+
+/// Solves a hard case once.
+pub fn hard(case: &HardCase) -> HardResult {
+    let report = solve(&case.run);
+    let o = report.converged_shape().map(|s| &s.observables);
+    HardResult {
+        case: case.name.to_string(),
+        what: case.what.to_string(),
+        converged: report.converged(),
+        iterations: report.iterations,
+        continuation_steps: report.continuation_steps,
+        residual: report.residual,
+        seconds: report.wall_seconds,
+        hamiltonian_max: o.map(|o| o.hamiltonian_max),
+        min_gap: o.map(|o| o.min_gap),
+        self_contact: o.map(|o| o.self_contact),
+        height: o.map(|o| o.height),
+    }
+}
+
+/// A perturbed start of the free prolate at `nu = 0.90`, and where it went.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct BasinRow {
+    /// The starting scalar perturbed (`"all"`: every one at once).
+    pub quantity: String,
+    /// The factor it was multiplied by (its converged value times this is the start).
+    pub factor: f64,
+    /// Whether Newton converged.
+    pub converged: bool,
+    /// Whether to the same shape (energy and height within `1e-8` of the default solve's).
+    pub same_shape: bool,
+    /// Newton iterations.
+    pub iterations: u64,
+}
+
+/// The factors of [`basin`].
+pub const BASIN_FACTORS: [f64; 6] = [0.5, 0.7, 0.9, 1.1, 1.5, 2.0];
+
+/// The basin of attraction covered: the free prolate at `nu = 0.90` started from its
+/// converged pole slope, tension, pressure and length each scaled by [`BASIN_FACTORS`] (the
+/// others at their converged values, the nodes from the spheroid), and all four at once.
+pub fn basin() -> Vec<BasinRow> {
+    let run = config::default_run();
+    let report = solve(&run);
+    let o = report
+        .converged_shape()
+        .expect("the default converges")
+        .observables
+        .clone();
+    let exact = [
+        ("pole_slope", o.pole_slope),
+        ("tension", o.tension),
+        ("pressure", o.pressure),
+        ("length", o.length),
+    ];
+    let mut rows = Vec::new();
+    for which in ["pole_slope", "tension", "pressure", "length", "all"] {
+        for &factor in &BASIN_FACTORS {
+            let value = |q: &str| {
+                let v = exact.iter().find(|e| e.0 == q).expect("a scalar").1;
+                if which == q || which == "all" {
+                    v * factor
+                } else {
+                    v
+                }
+            };
+            let mut start = run.clone();
+            start.guess.pole_slope = Some(value("pole_slope"));
+            start.guess.tension = Some(value("tension"));
+            start.guess.pressure = Some(value("pressure"));
+            start.guess.length = Some(value("length"));
+            let r = solve(&start);
+            let same = r.converged_shape().is_some_and(|s| {
+                (s.observables.energy - o.energy).abs() < 1e-8
+                    && (s.observables.height - o.height).abs() < 1e-8
+            });
+            rows.push(BasinRow {
+                quantity: which.to_string(),
+                factor,
+                converged: r.converged(),
+                same_shape: same,
+                iterations: r.iterations,
+            });
+        }
+    }
+    rows
+}
+
 /// One point of the study.
 #[derive(Clone, Debug, PartialEq, Serialize)]
 pub struct BenchPoint {

@@ -350,6 +350,18 @@ pub fn solve(run: &Run) -> SolveReport {
         let what = format!("the continuation from {parameter} = {from}");
         return by_continuation(run, &start, parameter, &what, started);
     }
+    if let Some(anchor) = curvature_target(run) {
+        let parameter = Parameter::SpontaneousCurvature;
+        let start = Run {
+            scene: run
+                .scene
+                .with(parameter, anchor)
+                .expect("a free scene at the anchor"),
+            ..run.clone()
+        };
+        let what = format!("the continuation in C0 from its anchor C0 = {anchor}");
+        return by_continuation(run, &start, parameter, &what, started);
+    }
     match family_target(run) {
         Some(anchor) => {
             let parameter = Parameter::Fixed(Quantity::ReducedVolume);
@@ -379,6 +391,22 @@ pub fn family_anchor(family: Family) -> f64 {
         Family::Prolate => 0.60,
         Family::Oblate => 0.65,
     }
+}
+
+/// The largest spontaneous curvature a free vesicle is solved at directly from its spheroid:
+/// beyond it the spheroid start fails at some reduced volumes (`C0 = 2.5` at `nu = 0.65`,
+/// `C0 = 3` at `0.65` and `0.80`), and spindle solves at `C0 = +-2` and follows the family in
+/// `C0` (`tests/hard_cases.rs`).
+pub const CURVATURE_ANCHOR: f64 = 2.0;
+
+/// For a free vesicle with `|C0|` beyond [`CURVATURE_ANCHOR`], started by spindle (no
+/// `[guess]`): the anchor of its sign.
+fn curvature_target(run: &Run) -> Option<f64> {
+    let c0 = run.scene.c0;
+    let free = run.scene.get(Quantity::ReducedVolume).is_some()
+        && run.scene.get(Quantity::Force) == Some(0.0);
+    (free && run.guess.is_default() && c0.abs() > CURVATURE_ANCHOR)
+        .then(|| CURVATURE_ANCHOR.copysign(c0))
 }
 
 /// For a free vesicle below its family's anchor, started by spindle (no `[guess]`): the

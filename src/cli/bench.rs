@@ -9,6 +9,9 @@ use std::io::IsTerminal;
 use std::process::ExitCode;
 
 pub fn run(args: &BenchArgs) -> anyhow::Result<ExitCode> {
+    if args.hard {
+        return hard(args);
+    }
     let repeats = args.repeats.unwrap_or(if args.quick { 3 } else { 5 });
     if repeats == 0 {
         anyhow::bail!("--repeats 0: give at least one solve per point");
@@ -103,4 +106,57 @@ fn table(points: &[BenchPoint], one_shot: f64, repeats: usize) -> String {
         );
     }
     s
+}
+
+/// `spindle bench --hard`: each hard case solved once from its config, then the basin.
+fn hard(args: &BenchArgs) -> anyhow::Result<ExitCode> {
+    let prepared = match &args.out {
+        Some(dir) => output::prepare(dir, &output::bench::HARD_FILES)?,
+        None => output::Prepared::default(),
+    };
+    signals::install(signals::Mode::Exit, prepared);
+    let cases = bench::hard_cases();
+    let bar = if std::io::stderr().is_terminal() {
+        indicatif::ProgressBar::new(cases.len() as u64 + 1)
+    } else {
+        indicatif::ProgressBar::hidden()
+    };
+    let results: Vec<bench::HardResult> = cases
+        .iter()
+        .map(|c| {
+            bar.set_message(c.name);
+            let r = bench::hard(c);
+            bar.inc(1);
+            r
+        })
+        .collect();
+    let basin = bench::basin();
+    bar.finish_and_clear();
+    if let Some(dir) = &args.out {
+        signals::writing(|| output::write_set(dir, &output::bench::hard_files(&results, &basin)))?;
+    } else {
+        signals::nothing_to_write();
+    }
+    let text = if args.json {
+        serde_json::to_string(&serde_json::json!({ "cases": results, "basin": basin }))
+            .context("serialising")?
+            + "\n"
+    } else {
+        output::bench::hard_table(&results, &basin)
+    };
+    let failed: Vec<&str> = results
+        .iter()
+        .filter(|r| !r.converged)
+        .map(|r| r.case.as_str())
+        .collect();
+    let code = if failed.is_empty() {
+        exit::OK
+    } else {
+        exit::NUMERICS
+    };
+    let delivered = deliver(&text, code, args.out.is_some())?;
+    if !failed.is_empty() {
+        super::warn(&format!("not converged: {}", failed.join(", ")));
+    }
+    Ok(delivered)
 }

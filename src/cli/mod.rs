@@ -51,6 +51,10 @@ pub struct BenchArgs {
     /// Solves per point (the median is reported; default 5, with --quick 3).
     #[arg(long, value_name = "N")]
     pub repeats: Option<usize>,
+    /// Instead: the hard cases of shooting (tethers, near self-contact, the sphere's
+    /// bifurcation, large C0 and force), and the basin of attraction of the free prolate.
+    #[arg(long, conflicts_with = "quick")]
+    pub hard: bool,
 }
 
 /// Arguments of `spindle map`.

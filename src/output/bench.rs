@@ -3,7 +3,7 @@
 
 use super::FileSet;
 use super::plot::{self, Series};
-use crate::bench::BenchPoint;
+use crate::bench::{BasinRow, BenchPoint, HardResult};
 use serde_json::{Value, json};
 use std::fmt::Write as _;
 
@@ -95,6 +95,115 @@ pub fn files(points: &[BenchPoint], one_shot: f64) -> FileSet {
             "points": rows(points, one_shot),
             "spindle_version": env!("CARGO_PKG_VERSION"),
         }),
+        run_id: None,
+    }
+}
+
+/// The files of `spindle bench --hard --out`, the index last.
+pub const HARD_FILES: [&str; 3] = ["hard_cases.csv", "basin.csv", "hard.json"];
+
+fn or_dash(x: Option<f64>) -> String {
+    x.map(|v| format!("{v:.3e}")).unwrap_or_else(|| "-".into())
+}
+
+/// The hard cases as a Markdown table, then the basin as one.
+pub fn hard_table(results: &[HardResult], basin: &[BasinRow]) -> String {
+    let mut s = String::from(
+        "| case | what | converged | iterations | continuation steps | residual | seconds | max abs(Ham) | min gap | height |\n|---|---|---|---|---|---|---|---|---|---|\n",
+    );
+    for r in results {
+        let _ = writeln!(
+            s,
+            "| `{}` | {} | {} | {} | {} | {:.1e} | {:.3} | {} | {} | {} |",
+            r.case,
+            r.what,
+            if r.converged { "yes" } else { "NO" },
+            r.iterations,
+            r.continuation_steps,
+            r.residual,
+            r.seconds,
+            or_dash(r.hamiltonian_max),
+            or_dash(r.min_gap),
+            r.height
+                .map(|h| format!("{h:.5}"))
+                .unwrap_or_else(|| "-".into()),
+        );
+    }
+    s.push_str("\nThe free prolate at nu = 0.90 from perturbed starts (the converged scalar times the factor; `same` = the same shape, `other` = converged elsewhere, `-` = not converged):\n\n");
+    let factors: Vec<f64> = {
+        let mut f: Vec<f64> = basin.iter().map(|b| b.factor).collect();
+        f.dedup();
+        f.truncate(crate::bench::BASIN_FACTORS.len());
+        f
+    };
+    let _ = writeln!(
+        s,
+        "| start | {} |\n|---|{}",
+        factors
+            .iter()
+            .map(|f| format!("x {f}"))
+            .collect::<Vec<_>>()
+            .join(" | "),
+        "---|".repeat(factors.len())
+    );
+    let mut quantities: Vec<&str> = Vec::new();
+    for b in basin {
+        if !quantities.contains(&b.quantity.as_str()) {
+            quantities.push(&b.quantity);
+        }
+    }
+    for q in quantities {
+        let cells: Vec<String> = basin
+            .iter()
+            .filter(|b| b.quantity == q)
+            .map(|b| match (b.converged, b.same_shape) {
+                (true, true) => format!("same ({})", b.iterations),
+                (true, false) => "other".into(),
+                _ => "-".into(),
+            })
+            .collect();
+        let _ = writeln!(s, "| `{q}` | {} |", cells.join(" | "));
+    }
+    s
+}
+
+/// The set of `spindle bench --hard --out`.
+pub fn hard_files(results: &[HardResult], basin: &[BasinRow]) -> FileSet {
+    let mut cases = String::from(
+        "case,converged,iterations,continuation_steps,residual,seconds,hamiltonian_max,min_gap,self_contact,height\n",
+    );
+    for r in results {
+        let cell = |x: Option<f64>| x.map(|v| format!("{v:e}")).unwrap_or_default();
+        let _ = writeln!(
+            cases,
+            "{},{},{},{},{:e},{:e},{},{},{},{}",
+            r.case,
+            r.converged,
+            r.iterations,
+            r.continuation_steps,
+            r.residual,
+            r.seconds,
+            cell(r.hamiltonian_max),
+            cell(r.min_gap),
+            r.self_contact.map(|b| b.to_string()).unwrap_or_default(),
+            cell(r.height)
+        );
+    }
+    let mut basin_csv = String::from("quantity,factor,converged,same_shape,iterations\n");
+    for b in basin {
+        let _ = writeln!(
+            basin_csv,
+            "{},{},{},{},{}",
+            b.quantity, b.factor, b.converged, b.same_shape, b.iterations
+        );
+    }
+    FileSet {
+        files: vec![
+            ("hard_cases.csv".into(), cases),
+            ("basin.csv".into(), basin_csv),
+        ],
+        index: "hard.json".into(),
+        object: json!({ "cases": results, "basin": basin, "spindle_version": env!("CARGO_PKG_VERSION") }),
         run_id: None,
     }
 }

@@ -1,0 +1,83 @@
+//! The hard cases of shooting (issue 8), each from its config alone (`spindle bench --hard`
+//! prints this table): tethers, shapes near self-contact, the sphere's bifurcation, large
+//! spontaneous curvature, a large pole force; and the basin of attraction of the free prolate.
+
+use spindle::bench::{BASIN_FACTORS, basin, hard, hard_cases};
+
+#[test]
+fn every_hard_case_converges_to_the_shape_it_should() {
+    for case in hard_cases() {
+        let r = hard(&case);
+        assert!(r.converged, "{}: {r:?}", case.name);
+        assert!(
+            r.residual <= case.run.solver.tolerance,
+            "{}: {r:?}",
+            case.name
+        );
+        assert!(r.hamiltonian_max.unwrap() < 1e-9, "{}: {r:?}", case.name);
+        assert_eq!(r.self_contact, Some(false), "{}: {r:?}", case.name);
+        let height = r.height.unwrap();
+        match case.name {
+            // The prolate near the sphere, height 2 + 2.58 sqrt(1 - nu) (README, Conventions),
+            // not the sphere (height 2) it bifurcates from.
+            "sphere-0.999" | "sphere-0.9999" => {
+                let nu = case
+                    .run
+                    .scene
+                    .get(spindle::scene::Quantity::ReducedVolume)
+                    .unwrap();
+                let prolate = 2.0 + 2.58 * (1.0 - nu).sqrt();
+                assert!(
+                    (height - prolate).abs() < 0.02 * (prolate - 2.0),
+                    "{}: {height}",
+                    case.name
+                );
+            }
+            // Tethers: the neck thins as the tension grows.
+            "tether-2614" => assert!((r.min_gap.unwrap() - 0.0185).abs() < 1e-3),
+            "tether-10000" => assert!(r.min_gap.unwrap() < 0.0095, "{r:?}"),
+            // Near self-contact: the poles (rows f, g) almost touch.
+            "contact-f" => assert!(height < 0.17),
+            "contact-g" => assert!(r.min_gap.unwrap() < 0.02),
+            _ => {}
+        }
+    }
+}
+
+#[test]
+fn a_large_positive_spontaneous_curvature_follows_its_family_from_c0_2() {
+    // C0 = 3 fails from the spheroid; spindle solves at C0 = 2 and continues, and C0 = -3,
+    // which converges from the spheroid too, lands on the same shape either way.
+    let cases = hard_cases();
+    let find = |name: &str| cases.iter().find(|c| c.name == name).unwrap();
+    let r = hard(find("c0+3-0.80"));
+    assert!(r.converged && r.continuation_steps > 0, "{r:?}");
+    let through = spindle::solve::solve(&find("c0-3-0.80").run);
+    let mut direct_run = find("c0-3-0.80").run.clone();
+    direct_run.guess.profile = Some(spindle::run::Profile::Spheroid);
+    let direct = spindle::solve::solve(&direct_run);
+    assert!(direct.converged() && direct.continuation_steps == 0);
+    let e = |r: &spindle::solve::SolveReport| r.converged_shape().unwrap().observables.energy;
+    assert!(
+        (e(&through) - e(&direct)).abs() < 1e-8,
+        "{} {}",
+        e(&through),
+        e(&direct)
+    );
+}
+
+#[test]
+fn the_free_prolate_converges_to_itself_from_starts_ten_percent_off() {
+    let rows = basin();
+    assert_eq!(rows.len(), 5 * BASIN_FACTORS.len());
+    for r in &rows {
+        // Every scalar 0.9 to 1.5 times its value, one at a time or all at once.
+        if (0.9..=1.5).contains(&r.factor) {
+            assert!(r.converged && r.same_shape, "{r:?}");
+        }
+        // The multipliers and the pole slope from half to twice their values.
+        if r.quantity != "length" && r.quantity != "all" {
+            assert!(r.same_shape, "{r:?}");
+        }
+    }
+}
