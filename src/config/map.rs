@@ -135,7 +135,7 @@ impl Checker<'_> {
                 ));
             }
             let steps = ((r.to - r.from) / r.step + 1e-9).floor();
-            if !(steps < MAX_BRANCHES as f64) {
+            if steps.is_nan() || steps >= MAX_BRANCHES as f64 {
                 return bad(format!(
                     "{} values: a map holds at most {MAX_BRANCHES} branches; use a larger step",
                     show(steps + 1.0)

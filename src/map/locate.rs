@@ -363,15 +363,16 @@ impl Locator<'_> {
                     let extreme = (anchor..j)
                         .max_by(|&x, &y| (trend * value(x)).total_cmp(&(trend * value(y))))
                         .expect("points");
-                    if extreme > i && extreme + 1 < end {
-                        if let Some(b) = self.extremum(
+                    if extreme > i
+                        && extreme + 1 < end
+                        && let Some(b) = self.extremum(
                             (walked[extreme - 1], walked[extreme], walked[extreme + 1]),
                             &points[extreme],
                             quantity,
                             kind,
-                        ) {
-                            out.push(b);
-                        }
+                        )
+                    {
+                        out.push(b);
                     }
                 }
                 trend = d.signum();
