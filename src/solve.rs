@@ -334,52 +334,45 @@ pub fn finish(
 /// Solves one shape.
 pub fn solve(run: &Run) -> SolveReport {
     let started = Instant::now();
+    match continuation_start(run) {
+        Some((start, parameter, what)) => by_continuation(run, &start, parameter, &what, started),
+        None => solve_prepared(run, &prepare(run), started),
+    }
+}
+
+/// The run a solve reaches its scene from by continuation, the parameter it follows and how
+/// messages name that path, if it takes one: the config's `guess.continue_from`; else, for a
+/// free vesicle spindle starts itself, the curvature anchor beyond `|C0| = 2`, then the
+/// family's anchor below it in `nu`.
+fn continuation_start(run: &Run) -> Option<(Run, Parameter, String)> {
+    let at = |parameter: Parameter, value: f64, guess: Guess| Run {
+        scene: run
+            .scene
+            .with(parameter, value)
+            .expect("checked by the config, or a free scene at an anchor"),
+        guess,
+        ..run.clone()
+    };
     if let Some((parameter, from)) = run.guess.continue_from {
         let guess = Guess {
             continue_from: None,
             ..run.guess.clone()
         };
-        let start = Run {
-            scene: run
-                .scene
-                .with(parameter, from)
-                .expect("checked by the config"),
-            guess,
-            ..run.clone()
-        };
         let what = format!("the continuation from {parameter} = {from}");
-        return by_continuation(run, &start, parameter, &what, started);
+        return Some((at(parameter, from, guess), parameter, what));
     }
     if let Some(anchor) = curvature_target(run) {
         let parameter = Parameter::SpontaneousCurvature;
-        let start = Run {
-            scene: run
-                .scene
-                .with(parameter, anchor)
-                .expect("a free scene at the anchor"),
-            ..run.clone()
-        };
         let what = format!("the continuation in C0 from its anchor C0 = {anchor}");
-        return by_continuation(run, &start, parameter, &what, started);
+        return Some((at(parameter, anchor, run.guess.clone()), parameter, what));
     }
-    match family_target(run) {
-        Some(anchor) => {
-            let parameter = Parameter::Fixed(Quantity::ReducedVolume);
-            let start = Run {
-                scene: run
-                    .scene
-                    .with(parameter, anchor)
-                    .expect("a free scene at the anchor"),
-                ..run.clone()
-            };
-            let what = format!(
-                "the {} family from its anchor nu = {anchor}",
-                family_name(run.family)
-            );
-            by_continuation(run, &start, parameter, &what, started)
-        }
-        None => solve_prepared(run, &prepare(run), started),
-    }
+    let anchor = family_target(run)?;
+    let parameter = Parameter::Fixed(Quantity::ReducedVolume);
+    let what = format!(
+        "the {} family from its anchor nu = {anchor}",
+        family_name(run.family)
+    );
+    Some((at(parameter, anchor, run.guess.clone()), parameter, what))
 }
 
 /// The reduced volume down to which a free vesicle of `family` is solved directly from its
@@ -403,19 +396,22 @@ pub const CURVATURE_ANCHOR: f64 = 2.0;
 /// `[guess]`): the anchor of its sign.
 fn curvature_target(run: &Run) -> Option<f64> {
     let c0 = run.scene.c0;
-    let free = run.scene.get(Quantity::ReducedVolume).is_some()
-        && run.scene.get(Quantity::Force) == Some(0.0);
-    (free && run.guess.is_default() && c0.abs() > CURVATURE_ANCHOR)
-        .then(|| CURVATURE_ANCHOR.copysign(c0))
+    (started_free(run) && c0.abs() > CURVATURE_ANCHOR).then(|| CURVATURE_ANCHOR.copysign(c0))
 }
 
 /// For a free vesicle below its family's anchor, started by spindle (no `[guess]`): the
 /// anchor.
 fn family_target(run: &Run) -> Option<f64> {
     let nu = run.scene.get(Quantity::ReducedVolume)?;
-    let free = run.scene.get(Quantity::Force) == Some(0.0);
     let anchor = family_anchor(run.family);
-    (free && run.guess.is_default() && nu < anchor).then_some(anchor)
+    (started_free(run) && nu < anchor).then_some(anchor)
+}
+
+/// A free vesicle (reduced volume and zero force fixed) that spindle starts itself.
+fn started_free(run: &Run) -> bool {
+    run.scene.get(Quantity::ReducedVolume).is_some()
+        && run.scene.get(Quantity::Force) == Some(0.0)
+        && run.guess.is_default()
 }
 
 /// Whether a branch point's shape touches itself, to the run's tolerance. The last shape is
