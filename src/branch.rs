@@ -29,23 +29,24 @@ pub struct Point {
     pub segments: usize,
     /// Corrector iterations that found it.
     pub iterations: u64,
-    /// The watched quantities with their slopes along the arm.
-    pub readings: Vec<Reading>,
-    /// The unknowns of the square problem of the point's scene (the run's scene with the
-    /// parameter at its value) on `segments` segments: a start for a solve there.
-    pub unknowns: DVector<f64>,
     /// Observables and contour.
     pub shape: Shape,
     /// The point as the continuation has it (the released unknowns, the tangent, the
-    /// problem): for locating what lies between two points afterwards
-    /// ([`continuation::Section`]).
+    /// problem, the watched quantities' readings): for locating what lies between two
+    /// points afterwards ([`continuation::Section`]).
     pub on_branch: BranchPoint,
 }
 
 impl Point {
-    /// The reading of a watched quantity at this point.
+    /// The reading of a watched quantity at this point: its value and slope along the arm.
     pub fn reading(&self, quantity: Monitored) -> Option<&Reading> {
-        self.readings.iter().find(|r| r.quantity == quantity)
+        self.on_branch.reading(quantity)
+    }
+
+    /// The unknowns of the square problem of the point's scene (the run's scene with the
+    /// parameter at its value) on `segments` segments: a start for a solve there.
+    pub fn unknowns(&self) -> DVector<f64> {
+        self.on_branch.square_unknowns()
     }
 }
 
@@ -157,8 +158,6 @@ impl Observer for Recorder<'_> {
             parameter: point.parameter,
             segments: point.problem.layout.segments,
             iterations: point.iterations,
-            readings: point.readings.clone(),
-            unknowns: point.square_unknowns(),
             shape,
             on_branch: point.clone(),
         };

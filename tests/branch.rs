@@ -114,7 +114,7 @@ fn smallest_singular_ratio(p: &Point) -> f64 {
         .unwrap()
     };
     let by_pressure = Layout::new(&fixed(Quantity::Pressure, o.pressure), p.segments);
-    let mut point = by_pressure.decode(&p.unknowns);
+    let mut point = by_pressure.decode(&p.unknowns());
     let run = Run::new(fixed(Quantity::ReducedVolume, o.reduced_volume));
     let problem = spindle::solve::problem_for(&run, p.segments);
     point.target_volume = Some(o.reduced_volume);
