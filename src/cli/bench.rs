@@ -22,15 +22,7 @@ pub fn run(args: &BenchArgs) -> anyhow::Result<ExitCode> {
     };
     signals::install(signals::Mode::Exit, prepared);
     let cases = bench::cases(args.quick);
-    let bar = if std::io::stderr().is_terminal() {
-        indicatif::ProgressBar::new((cases.len() * (TOLERANCES.len() + 1)) as u64)
-    } else {
-        indicatif::ProgressBar::hidden()
-    };
-    bar.set_style(
-        indicatif::ProgressStyle::with_template("{bar:30} {pos}/{len} {elapsed} {msg}")
-            .expect("a valid template"),
-    );
+    let bar = progress(cases.len() * (TOLERANCES.len() + 1));
     let one_shot = bench::one_shot_seconds(if args.quick { 200 } else { 1000 });
     let mut points: Vec<BenchPoint> = Vec::new();
     for case in &cases {
@@ -44,68 +36,57 @@ pub fn run(args: &BenchArgs) -> anyhow::Result<ExitCode> {
         }
     }
     bar.finish_and_clear();
-    if let Some(dir) = &args.out {
-        signals::writing(|| output::write_set(dir, &output::bench::files(&points, one_shot)))?;
-    } else {
-        signals::nothing_to_write();
-    }
     let text = if args.json {
         serde_json::to_string(&output::bench::rows(&points, one_shot)).context("serialising")?
             + "\n"
     } else {
-        table(&points, one_shot, repeats)
+        output::bench::table(&points, one_shot, repeats)
     };
-    let failed: Vec<String> = points
+    let failed = points
         .iter()
         .filter(|p| !p.converged)
         .map(|p| format!("{} at {:e}", p.case, p.tolerance))
         .collect();
+    finish(args, output::bench::files(&points, one_shot), &text, failed)
+}
+
+/// Writes `set` if `--out` asked for it, prints `text`, and exits `1` (naming them) if any
+/// of `failed` did not converge.
+fn finish(
+    args: &BenchArgs,
+    set: output::FileSet,
+    text: &str,
+    failed: Vec<String>,
+) -> anyhow::Result<ExitCode> {
+    if let Some(dir) = &args.out {
+        signals::writing(|| output::write_set(dir, &set))?;
+    } else {
+        signals::nothing_to_write();
+    }
     let code = if failed.is_empty() {
         exit::OK
     } else {
         exit::NUMERICS
     };
-    let delivered = deliver(&text, code, args.out.is_some())?;
+    let delivered = deliver(text, code, args.out.is_some())?;
     if !failed.is_empty() {
         super::warn(&format!("not converged: {}", failed.join(", ")));
     }
     Ok(delivered)
 }
 
-fn table(points: &[BenchPoint], one_shot: f64, repeats: usize) -> String {
-    use std::fmt::Write;
-    let mut s = String::new();
-    let _ = writeln!(
-        s,
-        "spindle bench: median of {repeats} solves per point; one plain pole-to-equator shot of the free prolate (nu = 0.90, 1e-10) takes {:.2} us",
-        one_shot * 1e6
+/// A progress bar of `len` steps on a terminal's stderr, else a hidden one.
+fn progress(len: usize) -> indicatif::ProgressBar {
+    let bar = if std::io::stderr().is_terminal() {
+        indicatif::ProgressBar::new(len as u64)
+    } else {
+        indicatif::ProgressBar::hidden()
+    };
+    bar.set_style(
+        indicatif::ProgressStyle::with_template("{bar:30} {pos}/{len} {elapsed} {msg}")
+            .expect("a valid template"),
     );
-    let _ = writeln!(
-        s,
-        "{:<22} {:>9} {:>11} {:>8} {:>10} {:>6} {:>10}  worst",
-        "case", "tolerance", "seconds", "shots", "rhs evals", "iters", "error"
-    );
-    for p in points {
-        let _ = writeln!(
-            s,
-            "{:<22} {:>9.0e} {:>11.3e} {:>8.1} {:>10} {:>6} {:>10}  {}",
-            p.case,
-            p.tolerance,
-            p.seconds,
-            p.seconds / one_shot,
-            p.rhs_evaluations,
-            p.iterations,
-            p.error
-                .map(|e| format!("{e:.2e}"))
-                .unwrap_or_else(|| if p.converged {
-                    "-".into()
-                } else {
-                    "failed".into()
-                }),
-            p.worst.as_deref().unwrap_or("")
-        );
-    }
-    s
+    bar
 }
 
 /// `spindle bench --hard`: each hard case solved once from its config, then the basin.
@@ -116,11 +97,8 @@ fn hard(args: &BenchArgs) -> anyhow::Result<ExitCode> {
     };
     signals::install(signals::Mode::Exit, prepared);
     let cases = bench::hard_cases();
-    let bar = if std::io::stderr().is_terminal() {
-        indicatif::ProgressBar::new(cases.len() as u64 + 1)
-    } else {
-        indicatif::ProgressBar::hidden()
-    };
+    // (the hard cases, then the basin)
+    let bar = progress(cases.len() + 1);
     let results: Vec<bench::HardResult> = cases
         .iter()
         .map(|c| {
@@ -130,13 +108,10 @@ fn hard(args: &BenchArgs) -> anyhow::Result<ExitCode> {
             r
         })
         .collect();
+    bar.set_message("basin of attraction");
     let basin = bench::basin();
+    bar.inc(1);
     bar.finish_and_clear();
-    if let Some(dir) = &args.out {
-        signals::writing(|| output::write_set(dir, &output::bench::hard_files(&results, &basin)))?;
-    } else {
-        signals::nothing_to_write();
-    }
     let text = if args.json {
         serde_json::to_string(&serde_json::json!({ "cases": results, "basin": basin }))
             .context("serialising")?
@@ -144,19 +119,15 @@ fn hard(args: &BenchArgs) -> anyhow::Result<ExitCode> {
     } else {
         output::bench::hard_table(&results, &basin)
     };
-    let failed: Vec<&str> = results
+    let failed = results
         .iter()
         .filter(|r| !r.converged)
-        .map(|r| r.case.as_str())
+        .map(|r| r.case.clone())
         .collect();
-    let code = if failed.is_empty() {
-        exit::OK
-    } else {
-        exit::NUMERICS
-    };
-    let delivered = deliver(&text, code, args.out.is_some())?;
-    if !failed.is_empty() {
-        super::warn(&format!("not converged: {}", failed.join(", ")));
-    }
-    Ok(delivered)
+    finish(
+        args,
+        output::bench::hard_files(&results, &basin),
+        &text,
+        failed,
+    )
 }

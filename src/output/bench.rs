@@ -99,6 +99,42 @@ pub fn files(points: &[BenchPoint], one_shot: f64) -> FileSet {
     }
 }
 
+/// The study as a table, with the one-shot unit in its heading.
+pub fn table(points: &[BenchPoint], one_shot: f64, repeats: usize) -> String {
+    let mut s = String::new();
+    let _ = writeln!(
+        s,
+        "spindle bench: median of {repeats} solves per point; one plain pole-to-equator shot of the free prolate (nu = 0.90, 1e-10) takes {:.2} us",
+        one_shot * 1e6
+    );
+    let _ = writeln!(
+        s,
+        "{:<22} {:>9} {:>11} {:>8} {:>10} {:>6} {:>10}  worst",
+        "case", "tolerance", "seconds", "shots", "rhs evals", "iters", "error"
+    );
+    for p in points {
+        let _ = writeln!(
+            s,
+            "{:<22} {:>9.0e} {:>11.3e} {:>8.1} {:>10} {:>6} {:>10}  {}",
+            p.case,
+            p.tolerance,
+            p.seconds,
+            p.seconds / one_shot,
+            p.rhs_evaluations,
+            p.iterations,
+            p.error
+                .map(|e| format!("{e:.2e}"))
+                .unwrap_or_else(|| if p.converged {
+                    "-".into()
+                } else {
+                    "failed".into()
+                }),
+            p.worst.as_deref().unwrap_or("")
+        );
+    }
+    s
+}
+
 /// The files of `spindle bench --hard --out`, the index last.
 pub const HARD_FILES: [&str; 3] = ["hard_cases.csv", "basin.csv", "hard.json"];
 
