@@ -465,6 +465,7 @@ fn by_continuation(
     started: Instant,
 ) -> SolveReport {
     let target = parameter.value_in(&run.scene).expect("the scene fixes it");
+    let start = &on_the_way(start);
     let first = solve(start);
     if !first.converged() {
         let hint = format!(
@@ -480,12 +481,12 @@ fn by_continuation(
     }
     let problem = problem_for(start, first.segments);
     let settings = continuation::Settings::towards(parameter, target);
-    let mut watch = ContactWatch::new(run.solver.tolerance);
+    let mut watch = ContactWatch::new(start.solver.tolerance);
     let branch = continuation::continue_branch(
         &problem,
         &first.unknowns,
         &settings,
-        &run.solver,
+        &start.solver,
         &mut watch,
     );
     let steps = first.continuation_steps
@@ -550,6 +551,22 @@ fn by_continuation(
     let mut report = finish(run, &prepared.problem, outcome, counts, started);
     report.continuation_steps = steps;
     report
+}
+
+/// The tolerance a continuation that only leads to a run's scene walks at, when the run asks
+/// for a finer one: the points on the way are not reported, and the point landed at the
+/// scene is solved again at the run's own tolerance (from a residual of this size, one or two
+/// Newton steps), so the walk's accuracy only has to keep its steps on the branch. Walking
+/// at `1e-10` instead costs Table 1 row a (a tether reached from the prolate in the
+/// pressure) four times as much for the same answer (`spindle bench`).
+pub const PATH_TOLERANCE: f64 = 1e-6;
+
+/// The start of a continuation that leads to a run's scene, at [`PATH_TOLERANCE`] if the run
+/// asks for a finer tolerance.
+fn on_the_way(start: &Run) -> Run {
+    let mut walk = start.clone();
+    walk.solver.tolerance = walk.solver.tolerance.max(PATH_TOLERANCE);
+    walk
 }
 
 fn family_name(family: Family) -> &'static str {
@@ -700,6 +717,39 @@ mod tests {
         assert!(all_finite(shape));
         // The unknown vector is the iterate the shape was recorded from.
         assert_eq!(report.unknowns.len(), run_layout(&run).dimension());
+    }
+
+    #[test]
+    fn a_continuation_walks_at_the_path_tolerance_and_lands_at_the_run_s() {
+        // Table 1 row c, reached from the prolate by continuation in the pressure.
+        let at = |tolerance: f64| {
+            let mut r = run(include_str!("../configs/table1-c.toml"));
+            r.solver.tolerance = tolerance;
+            solve(&r)
+        };
+        let (walk, fine, finer) = (at(PATH_TOLERANCE), at(1e-10), at(1e-12));
+        for report in [&walk, &fine, &finer] {
+            assert!(report.converged(), "{:?}", report.hint);
+        }
+        // The same walk, whatever the run's tolerance below the path's...
+        assert_eq!(walk.continuation_steps, fine.continuation_steps);
+        assert_eq!(walk.continuation_steps, finer.continuation_steps);
+        // ...and the landed point solved again to the run's: 1e-10 agrees with 1e-12 far
+        // beyond what the walk's 1e-6 gives.
+        let scalars = |r: &SolveReport| {
+            let o = &r.converged_shape().expect("converged").observables;
+            [o.length, o.tension, o.force, o.energy, o.height]
+        };
+        let gap = |a: &SolveReport, b: &SolveReport| {
+            scalars(a)
+                .iter()
+                .zip(scalars(b))
+                .map(|(x, y)| (x - y).abs() / y.abs().max(1.0))
+                .fold(0.0, f64::max)
+        };
+        assert!(gap(&fine, &finer) < 1e-10, "{:e}", gap(&fine, &finer));
+        assert!(gap(&walk, &finer) > 1e-10, "{:e}", gap(&walk, &finer));
+        assert!(fine.residual <= 1e-10);
     }
 
     fn run_layout(run: &Run) -> Layout {
