@@ -437,7 +437,9 @@ impl Locator<'_> {
         let bracket = pts[2].0 - pts[0].0;
         let mut width = bracket;
         let mut settled = false;
-        for _ in 0..12 {
+        // A shallow extremum takes more steps to settle than a sharp one (the pressure's
+        // at nu = 0.827 on the deflating arm from the free prolate at 0.9 needs more than 12).
+        for _ in 0..40 {
             let [(a, fa, _), (b, fb, _), (c, fc, _)] = &pts;
             let (a, fa, b, fb, c, fc) = (*a, *fa, *b, *fb, *c, *fc);
             let num = (b - a).powi(2) * (fb - fc) - (b - c).powi(2) * (fb - fa);
