@@ -322,6 +322,8 @@ pub struct BenchPoint {
     pub error: Option<f64>,
     /// The quantity with that error.
     pub worst: Option<String>,
+    /// The solve's own estimate of its error ([`crate::accuracy`]).
+    pub estimate: Option<f64>,
 }
 
 /// The reference of a case: at tolerance `1e-13` on twice the segments of the `1e-12` solve.
@@ -411,6 +413,7 @@ pub fn measure(
         converged: report.converged(),
         error: measured.map(|m| m.0),
         worst: measured.map(|m| m.1.to_string()),
+        estimate: report.error_estimate,
     }
 }
 

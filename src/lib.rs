@@ -50,6 +50,7 @@
 //! assert!((shape.observables.tension + 5.105).abs() < 1e-3);
 //! ```
 
+pub mod accuracy;
 pub mod bench;
 pub mod branch;
 pub mod config;

@@ -133,6 +133,9 @@ pub struct SolveReport {
     /// system ([`crate::root::condition_estimate`]): a residual `r` bounds the relative error
     /// of the unknowns by about `condition * r`. `None` without a Jacobian.
     pub jacobian_condition: Option<f64>,
+    /// The estimated relative error of the converged unknowns, from one evaluation of the
+    /// residual a hundred times more accurate ([`crate::accuracy`]); `None` unless converged.
+    pub error_estimate: Option<f64>,
 }
 
 impl SolveReport {
@@ -273,9 +276,18 @@ pub fn finish(
     run: &Run,
     problem: &ShootingProblem,
     outcome: NewtonOutcome,
-    counts: Counts,
+    mut counts: Counts,
     started: Instant,
 ) -> SolveReport {
+    let held = crate::accuracy::hold(
+        run.solver.tolerance,
+        problem,
+        outcome,
+        newton_settings(run),
+        run.solver.max_iterations,
+    );
+    counts += held.counts;
+    let (problem, outcome) = (&held.problem, held.outcome);
     let recorded = problem.record(&outcome.x);
     let record_work: u64 = recorded
         .as_ref()
@@ -314,6 +326,7 @@ pub fn finish(
         .and_then(crate::root::condition_estimate);
     SolveReport {
         jacobian_condition,
+        error_estimate: held.estimate.filter(|_| status == SolveStatus::Converged),
         status,
         segments: problem.layout.segments,
         continuation_steps: 0,
@@ -530,6 +543,7 @@ fn by_continuation(
             )),
             shape: None,
             jacobian_condition: None,
+            error_estimate: None,
             // The run's own scene was never solved: no iterations, no residual of it.
             iterations: 0,
             residual: f64::INFINITY,

@@ -50,6 +50,9 @@ fn json_has_every_required_field() {
     // The config leaves the segments to spindle (null); the report says how many it used.
     assert_eq!(v["config"]["solver"]["segments"], serde_json::Value::Null);
     assert_eq!(v["segments"], 8);
+    // The solve's own estimate of its error: within the tolerance it asked for (1e-10).
+    let estimate = v["error_estimate"].as_f64().expect("an error estimate");
+    assert!(estimate > 0.0 && estimate <= 1e-10, "{estimate:e}");
 }
 
 #[test]

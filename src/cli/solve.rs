@@ -74,6 +74,13 @@ pub fn run(args: &SolveArgs) -> anyhow::Result<ExitCode> {
             shape.observables.min_gap, run.solver.tolerance
         ));
     }
+    if let Some(estimate) = report.error_estimate.filter(|e| *e > run.solver.tolerance) {
+        super::warn(&format!(
+            "the estimated error of the shape, {estimate:.1e} (error_estimate), exceeds the tolerance {} even after refining the integration to round-off: lower solver.tolerance, or raise solver.segments (now {})",
+            spindle::display::show(run.solver.tolerance),
+            report.segments
+        ));
+    }
     if report.ill_conditioned(run.solver.tolerance) {
         super::warn(&format!(
             "the shooting Jacobian's condition number is about {:.1e} (jacobian_condition): the tolerance {} bounds the shape's relative error only by about {:.0e}; lower solver.tolerance, or raise solver.segments (now {}), which shortens the shots",
@@ -201,5 +208,8 @@ fn summary_text(report: &SolveReport, run: &Run, default: bool) -> String {
     };
     let _ = writeln!(s, "  {:<20} {:>18.3e}{contact}", "min gap", o.min_gap);
     let _ = writeln!(s, "  {:<20} {:>18.3e}", "pole offset s0", o.pole_offset);
+    if let Some(e) = report.error_estimate {
+        let _ = writeln!(s, "  {:<20} {e:>18.3e}", "estimated error");
+    }
     s
 }

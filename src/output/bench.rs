@@ -27,12 +27,12 @@ pub fn rows(points: &[BenchPoint], one_shot: f64) -> Value {
 /// `work_precision.csv`.
 pub fn csv(points: &[BenchPoint], one_shot: f64) -> String {
     let mut out = String::from(
-        "case,tolerance,seconds,shots,rhs_evaluations,iterations,continuation_steps,converged,error,worst\n",
+        "case,tolerance,seconds,shots,rhs_evaluations,iterations,continuation_steps,converged,error,worst,estimate\n",
     );
     for p in points {
         let _ = writeln!(
             out,
-            "{},{:e},{:e},{},{},{},{},{},{},{}",
+            "{},{:e},{:e},{},{},{},{},{},{},{},{}",
             p.case,
             p.tolerance,
             p.seconds,
@@ -42,10 +42,11 @@ pub fn csv(points: &[BenchPoint], one_shot: f64) -> String {
             p.continuation_steps,
             p.converged,
             p.error.map(|e| format!("{e:e}")).unwrap_or_default(),
-            p.worst.as_deref().unwrap_or("")
+            p.worst.as_deref().unwrap_or(""),
+            p.estimate.map(|e| format!("{e:e}")).unwrap_or_default()
         );
     }
-    let _ = writeln!(out, "one-shot,1e-10,{one_shot:e},1,,,,,,");
+    let _ = writeln!(out, "one-shot,1e-10,{one_shot:e},1,,,,,,,");
     out
 }
 
@@ -109,13 +110,13 @@ pub fn table(points: &[BenchPoint], one_shot: f64, repeats: usize) -> String {
     );
     let _ = writeln!(
         s,
-        "{:<22} {:>9} {:>11} {:>8} {:>10} {:>6} {:>10}  worst",
-        "case", "tolerance", "seconds", "shots", "rhs evals", "iters", "error"
+        "{:<22} {:>9} {:>11} {:>8} {:>10} {:>6} {:>10} {:>10}  worst",
+        "case", "tolerance", "seconds", "shots", "rhs evals", "iters", "error", "estimate"
     );
     for p in points {
         let _ = writeln!(
             s,
-            "{:<22} {:>9.0e} {:>11.3e} {:>8.1} {:>10} {:>6} {:>10}  {}",
+            "{:<22} {:>9.0e} {:>11.3e} {:>8.1} {:>10} {:>6} {:>10} {:>10}  {}",
             p.case,
             p.tolerance,
             p.seconds,
@@ -129,6 +130,9 @@ pub fn table(points: &[BenchPoint], one_shot: f64, repeats: usize) -> String {
                 } else {
                     "failed".into()
                 }),
+            p.estimate
+                .map(|e| format!("{e:.2e}"))
+                .unwrap_or_else(|| "-".into()),
             p.worst.as_deref().unwrap_or("")
         );
     }

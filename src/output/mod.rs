@@ -171,6 +171,7 @@ pub fn summary(report: &SolveReport, run: &Run) -> Value {
         "continuation_steps": report.continuation_steps,
         "residual": finite_or_null(report.residual),
         "jacobian_condition": report.jacobian_condition.map_or(Value::Null, finite_or_null),
+        "error_estimate": report.error_estimate.map_or(Value::Null, finite_or_null),
         "iterations": report.iterations,
         "rhs_evaluations": report.rhs_evaluations,
         "residual_evaluations": report.residual_evaluations,

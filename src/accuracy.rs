@@ -1,0 +1,267 @@
+//! An a posteriori estimate of a converged solve's error: how far its unknowns are from the
+//! exact shape's, measured, not bounded.
+//!
+//! A converged solve `x` is the root of the shooting residual as it is *computed*: integrated
+//! by Dop853 at the run's integrator tolerance, started from the pole series at the offset the
+//! tolerance chose, and driven by Newton to a residual of at most the tolerance. Each of the
+//! three leaves an error in `x`, and none of the tolerances says how large: Dop853 controls
+//! a local estimate of a lower order than the solution it propagates, so its global error is
+//! anywhere from `1e-3` to `10` times its tolerance depending on the shape's conditioning
+//! (`validation/bench/`), and Newton's last step lands well below its stopping test.
+//!
+//! The estimate evaluates the residual once more at `x` with the integrator and the pole
+//! series [`REFINEMENT`] times tighter, `F_fine(x)`, and takes the Newton correction
+//! `dx = J^{-1} F_fine(x)` with the solve's last Jacobian `J`: `x - dx` is the root of the
+//! refined residual to first order, so `|dx|` is the error of `x` relative to a solution
+//! `REFINEMENT` times more accurate, which is the error of `x` itself to about `1 /
+//! REFINEMENT`. The row scales do not matter (`(D J)^{-1} D F = J^{-1} F`), and a Jacobian a
+//! step away from `x` changes `dx` only in its second order. The reported figure is the
+//! largest relative change over the unknowns, `max_i |dx_i| / max(|x_i|, 1)`: the measure
+//! `spindle bench` reports errors in.
+//!
+//! It costs one residual evaluation at the refined accuracy and one LU solve.
+//!
+//! # The tolerance holds
+//! [`hold`] makes the estimate a guarantee: a converged solve whose estimate exceeds the
+//! tolerance is refined. Below [`LINEAR`] the estimate's correction is that refinement:
+//! `x - dx` is the refined problem's Newton step from `x`, so it is taken, and the shape is
+//! recorded on the refined problem, at no further evaluation. Above it, the solve is
+//! repeated on the refined problem from where it stands (Newton with its last Jacobian) and
+//! estimated again, up to [`MAX_REFINEMENTS`] times or until the refinement reaches
+//! round-off. The free prolate at the default `1e-10` is `1.2e-10` from the exact shape
+//! after Newton's last step (residual `5e-11`); Table 1 row j at `1e-7`, reached by a
+//! continuation walked at `1e-6`, lands on a point that meets the residual test at `1e-7` but
+//! is `4.4e-7` away. Both are corrected.
+
+use crate::root::{self, Counts, NewtonOutcome, NewtonSettings, Start, StartJacobian, StopReason};
+use crate::shooting::ShootingProblem;
+use nalgebra::{DMatrix, DVector};
+
+/// How much tighter the refined evaluation is than the solve's own.
+pub const REFINEMENT: f64 = 100.0;
+
+/// The finest integrator tolerance the refined evaluation uses (Dop853 above round-off).
+pub const FINEST_INTEGRATOR: f64 = 1e-14;
+
+/// The finest pole-series truncation target the refined evaluation uses.
+pub const FINEST_SERIES: f64 = 1e-15;
+
+/// How many times [`hold`] refines a solve whose estimate exceeds the tolerance.
+pub const MAX_REFINEMENTS: usize = 2;
+
+/// The largest estimated error [`hold`] corrects with the estimate's own Newton step; a
+/// larger one is solved again on the refined problem.
+pub const LINEAR: f64 = 1e-3;
+
+/// A converged solve held to its tolerance.
+#[derive(Clone, Debug)]
+pub struct Held {
+    /// The problem of the last solve (refined if the first one's estimate was too large).
+    pub problem: ShootingProblem,
+    /// Its outcome.
+    pub outcome: NewtonOutcome,
+    /// The error estimate of the last solve (`None` if it did not converge, or could not be
+    /// estimated).
+    pub estimate: Option<f64>,
+    /// The evaluations the estimates and refinements took.
+    pub counts: Counts,
+    /// How many refinements were made.
+    pub refinements: usize,
+}
+
+/// Estimates the error of a solve and, while it exceeds `tolerance`, refines it (module
+/// docs). `newton` and `max_iterations` are the solve's own. A refinement that does not
+/// converge is dropped: the solve before it is returned, with its estimate above the
+/// tolerance.
+pub fn hold(
+    tolerance: f64,
+    problem: &ShootingProblem,
+    outcome: NewtonOutcome,
+    newton: NewtonSettings,
+    max_iterations: u64,
+) -> Held {
+    let mut held = Held {
+        problem: problem.clone(),
+        outcome,
+        estimate: None,
+        counts: Counts::default(),
+        refinements: 0,
+    };
+    while held.outcome.stop == StopReason::Converged {
+        let Some(jacobian) = held.outcome.jacobian.clone() else {
+            break;
+        };
+        let Some(e) = error_estimate(&held.problem, &held.outcome.x, &jacobian) else {
+            held.estimate = None;
+            break;
+        };
+        held.estimate = Some(e.error);
+        held.counts.work += e.work;
+        held.counts.residuals += 1;
+        let fine = refined(&held.problem);
+        if e.error <= tolerance
+            || held.refinements == MAX_REFINEMENTS
+            || fine.integrator == held.problem.integrator
+        {
+            break;
+        }
+        held.refinements += 1;
+        if e.error <= LINEAR {
+            // The estimate has taken the refined problem's Newton step already: `x - dx`.
+            // Its error is the refined problem's own (the error is proportional to the
+            // integrator tolerance: a hundredth) and the step's second order.
+            held.outcome.x -= &e.correction;
+            held.problem = fine;
+            held.estimate = Some(e.error / REFINEMENT + e.error * e.error);
+            break;
+        }
+        // Far from the refined root: Newton on the refined problem, asked for a residual as
+        // many times smaller than it has now as the error must shrink, and a tenth more.
+        let settings = NewtonSettings {
+            tolerance: newton
+                .tolerance
+                .min(e.fine_residual * tolerance / (10.0 * e.error)),
+            ..newton
+        };
+        let start = Start {
+            x: held.outcome.x.clone(),
+            jacobian: Some(StartJacobian::Nearby(jacobian)),
+        };
+        let next = root::solve(&fine, start, settings, max_iterations);
+        held.counts += next.counts;
+        if next.stop != StopReason::Converged {
+            break;
+        }
+        held.problem = fine;
+        held.outcome = next;
+    }
+    held
+}
+
+/// The same problem with its integrator and pole series [`REFINEMENT`] times tighter (never
+/// past [`FINEST_INTEGRATOR`] and [`FINEST_SERIES`]).
+pub fn refined(problem: &ShootingProblem) -> ShootingProblem {
+    let mut fine = problem.clone();
+    let tighter = |t: f64, floor: f64| (t / REFINEMENT).max(floor).min(t);
+    fine.integrator.rtol = tighter(problem.integrator.rtol, FINEST_INTEGRATOR);
+    fine.integrator.atol = tighter(problem.integrator.atol, FINEST_INTEGRATOR);
+    if problem.offset.fixed.is_none() {
+        fine.offset.tolerance = tighter(problem.offset.tolerance, FINEST_SERIES);
+    }
+    fine
+}
+
+/// An error estimate and what it was made from.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Estimate {
+    /// `max_i |dx_i| / max(|x_i|, 1)` over the scalar unknowns.
+    pub error: f64,
+    /// `max |F_fine(x)|`: the residual of `x` on the refined problem.
+    pub fine_residual: f64,
+    /// Right-hand-side evaluations it took.
+    pub work: u64,
+    /// The correction `dx = J^{-1} F_fine(x)` itself.
+    pub correction: DVector<f64>,
+}
+
+/// The estimated error of the converged unknowns `x` of `problem`: `max_i |dx_i| /
+/// max(|x_i|, 1)` over its scalar unknowns (slopes, multipliers, length: what the
+/// observables are made of) with `dx = J^{-1} F_fine(x)` (module docs); `None` if the refined
+/// residual cannot be evaluated or `jacobian` does not factorise.
+///
+/// The node components are left out: at a tether's neck `psi_s` at a node moves by more,
+/// relatively, than any reported quantity (Table 1 row a: the estimate over every unknown is
+/// 20 to 100 times the error of the observables, over the scalars 1 to 5 times).
+pub fn error_estimate(
+    problem: &ShootingProblem,
+    x: &DVector<f64>,
+    jacobian: &DMatrix<f64>,
+) -> Option<Estimate> {
+    let fine = refined(problem);
+    let evaluation = fine.evaluate(x, fine.integrator.rtol, false).ok()?;
+    let dx = jacobian.clone().lu().solve(&evaluation.residual)?;
+    let error = problem
+        .layout
+        .scalar_columns()
+        .map(|(i, _)| dx[i].abs() / x[i].abs().max(1.0))
+        .fold(0.0, f64::max);
+    error.is_finite().then_some(Estimate {
+        error,
+        fine_residual: evaluation.residual.amax(),
+        work: evaluation.rhs_evaluations,
+        correction: dx,
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::config::parse;
+    use crate::solve::{problem_for, solve};
+
+    #[test]
+    fn the_refined_problem_is_a_hundred_times_tighter_down_to_round_off() {
+        let mut run = parse("[fixed]\nreduced_volume = 0.9\nforce = 0.0\n", "t").unwrap();
+        for (tolerance, integrator) in [(1e-6, 1e-9), (1e-10, 1e-13), (1e-12, 1e-14)] {
+            run.solver.tolerance = tolerance;
+            let problem = problem_for(&run, 8);
+            let fine = refined(&problem);
+            let rtol = fine.integrator.rtol;
+            assert!(
+                (rtol / integrator - 1.0).abs() < 1e-12,
+                "{tolerance}: {rtol:e}"
+            );
+            assert!(fine.offset.tolerance < problem.offset.tolerance);
+            assert_eq!(fine.layout.dimension(), problem.layout.dimension());
+        }
+    }
+
+    #[test]
+    fn a_solve_whose_estimate_exceeds_the_tolerance_is_refined_until_it_holds() {
+        // Table 1 row j at 1e-7: the point a continuation walked at 1e-6 lands on meets the
+        // residual test at 1e-7, but is about 4e-7 from the exact shape (spindle bench).
+        let mut run = parse(include_str!("../configs/table1-j.toml"), "j").unwrap();
+        run.solver.tolerance = 1e-7;
+        let report = solve(&run);
+        assert!(report.converged(), "{:?}", report.hint);
+        let estimate = report.error_estimate.expect("an estimate");
+        assert!(estimate <= 1e-7, "{estimate:e}");
+        run.solver.tolerance = 1e-12;
+        let reference = solve(&run);
+        let (o, r) = (
+            &report.converged_shape().unwrap().observables,
+            &reference.converged_shape().unwrap().observables,
+        );
+        let error = [
+            (o.force, r.force),
+            (o.energy, r.energy),
+            (o.pressure, r.pressure),
+            (o.tension, r.tension),
+            (o.length, r.length),
+        ]
+        .iter()
+        .map(|(x, y)| (x - y).abs() / y.abs().max(1.0))
+        .fold(0.0, f64::max);
+        assert!(error <= 1e-7, "{error:e}");
+    }
+
+    #[test]
+    fn the_estimate_of_a_converged_prolate_is_its_distance_to_a_finer_solve() {
+        // Solved at 1e-6 and at 1e-12 (the reference): the estimate of the first must be
+        // within a factor of 10 of its measured distance to the second.
+        let text = "[fixed]\nreduced_volume = 0.9\nforce = 0.0\n[solver]\ntolerance = 1e-6\nsegments = 8\n";
+        let coarse = solve(&parse(text, "t").unwrap());
+        let fine = solve(&parse(&text.replace("1e-6", "1e-12"), "t").unwrap());
+        let (x, y) = (&coarse.unknowns, &fine.unknowns);
+        let distance = x
+            .iter()
+            .zip(y.iter())
+            .map(|(a, b)| (a - b).abs() / b.abs().max(1.0))
+            .fold(0.0, f64::max);
+        let estimate = coarse.error_estimate.expect("an estimate");
+        assert!(
+            (0.1..10.0).contains(&(estimate / distance)),
+            "estimate {estimate:e}, distance {distance:e}"
+        );
+    }
+}
