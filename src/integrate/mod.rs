@@ -1,18 +1,21 @@
-//! One place that drives `ode_solvers`' Dop853 (explicit Runge–Kutta 8(5,3)): plain shots of
-//! the shape equations, shots with their variational equations, and recorded shots for output.
+//! One place that integrates the shape equations, with spindle's own lean Dormand–Prince 8(5,3)
+//! stepper ([`dop853`], Hairer's DOP853): plain shots of the shape equations, shots with their
+//! variational equations, and recorded shots for output.
 //!
-//! Dop853 is run with sparse output (one sample per accepted step; its dense output misbehaves
-//! when integrating backwards, and spindle never needs it: every shot runs forward, from a pole
-//! or a shooting node), its stiffness test disabled (the shape equations are not stiff away from
-//! the poles, and the test misfires on thin tethers) and a stop hook that ends a shot as soon as
-//! the state leaves the physical domain (`r <= 0` or a non-finite component), which a wild
-//! Newton iterate can cause.
+//! The stepper keeps one sample per accepted step only when recording (spindle never needs dense
+//! output: every shot runs forward, from a pole or a shooting node), has no stiffness test (the
+//! shape equations are not stiff away from the poles, and `ode_solvers`' test misfired on thin
+//! tethers; it was always switched off) and stops a shot as soon as the state leaves the
+//! physical domain (`r <= 0` or a non-finite component), which a wild Newton iterate can cause.
+//! It replaces `ode_solvers`' `Dop853`, whose per-step overhead was half the cost of a
+//! variational shot; `ode_solvers` stays as the reference the tests compare it with, step for
+//! step (see [`dop853`]).
+
+pub mod dop853;
 
 use crate::model::variational::{Extended, extended_rhs};
 use crate::model::{Parameters, State, idx, rhs};
 use nalgebra::SVector;
-use ode_solvers::dop_shared::{IntegrationError, SolverResult};
-use ode_solvers::{Dop853, OutputType, System};
 
 /// Tolerances and limits of one shot.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -63,7 +66,7 @@ pub enum ShotError {
         /// What was wrong.
         reason: &'static str,
     },
-    /// Dop853 gave up.
+    /// The integrator gave up (too many steps, or the step size underflowed).
     #[error("the integrator stopped at s = {}: {message}", arclength(*s))]
     Integrator {
         /// Arclength at which the shot stopped.
@@ -104,79 +107,74 @@ pub struct Path {
     pub rhs_evaluations: u64,
 }
 
-/// The shape equations as an `ode_solvers` system, with a stop hook for unphysical states.
-struct Equations<'a, const N: usize> {
-    params: &'a Parameters,
-    field: fn(&SVector<f64, N>, &Parameters) -> SVector<f64, N>,
+/// The stop rule of a shot: the state left the physical domain.
+fn unphysical<const N: usize>(y: &SVector<f64, N>) -> bool {
+    y[idx::R] <= 0.0 || !y.iter().all(|v| v.is_finite())
 }
 
-impl<const N: usize> System<f64, SVector<f64, N>> for Equations<'_, N> {
-    fn system(&self, _s: f64, y: &SVector<f64, N>, dy: &mut SVector<f64, N>) {
-        *dy = (self.field)(y, self.params);
-    }
-
-    fn solout(&mut self, _s: f64, y: &SVector<f64, N>, _dy: &SVector<f64, N>) -> bool {
-        y[idx::R] <= 0.0 || !y.iter().all(|v| v.is_finite())
-    }
+/// A shot that reached its end.
+struct Finished<const N: usize> {
+    /// The state at the end.
+    end: SVector<f64, N>,
+    /// Right-hand-side evaluations spent.
+    evaluations: u64,
+    /// The last full step.
+    last_step: f64,
+    /// Accepted steps (for the tests' comparison with `ode_solvers`).
+    #[cfg_attr(not(test), allow(dead_code))]
+    accepted: u32,
 }
 
-/// The accepted-step samples of a finished shot.
-type Samples<const N: usize> = SolverResult<f64, SVector<f64, N>>;
-
-/// Runs Dop853 from `s_start` to `s_end`; returns the accepted-step samples.
+/// Runs the stepper from `s_start` to `s_end`; `keep(s, y)` sees every accepted step.
 fn run<const N: usize>(
-    field: fn(&SVector<f64, N>, &Parameters) -> SVector<f64, N>,
+    field: impl Fn(&SVector<f64, N>, &Parameters) -> SVector<f64, N>,
     params: &Parameters,
     y0: SVector<f64, N>,
     s_start: f64,
     s_end: f64,
     settings: &IntegratorSettings,
-) -> Result<(Samples<N>, u64), ShotError> {
+    mut keep: impl FnMut(f64, &SVector<f64, N>),
+) -> Result<Finished<N>, ShotError> {
     if s_end.partial_cmp(&s_start) != Some(std::cmp::Ordering::Greater) {
         return Err(ShotError::Unphysical {
             s: s_start,
             reason: "empty segment (the pole offset reaches past the first node)",
         });
     }
-    let mut stepper = Dop853::from_param(
-        Equations { params, field },
+    let control = dop853::Control {
+        rtol: settings.rtol,
+        atol: settings.atol,
+        h_max: s_end - s_start,
+        initial_step: settings.initial_step,
+        max_steps: settings.max_steps,
+    };
+    let outcome = dop853::integrate(
+        |y| field(y, params),
         s_start,
         s_end,
-        0.0,
         y0,
-        settings.rtol,
-        settings.atol,
-        0.9,
-        0.0,
-        0.333,
-        6.0,
-        s_end - s_start,
-        settings.initial_step,
-        settings.max_steps,
-        u32::MAX,
-        OutputType::Sparse,
-    );
-    let outcome = stepper.integrate();
-    let samples: Samples<N> = stepper.into();
-    let (s, y) = samples.get();
-    let s_last = s.last().copied().unwrap_or(s_start);
-    let stats = outcome.map_err(|e| ShotError::Integrator {
-        s: s_last,
-        message: match e {
-            IntegrationError::MaxNumStepReached { n_step, .. } => {
-                format!("more than {n_step} steps were needed")
-            }
-            IntegrationError::StepSizeUnderflow { .. } => {
-                "the step size underflowed (the solution is singular there)".to_string()
-            }
-            IntegrationError::StiffnessDetected { .. } => "the problem became stiff".to_string(),
+        &control,
+        |s, y| {
+            keep(s, y);
+            unphysical(y)
         },
-    })?;
-    // The stop hook ends the shot early; its reason is re-derived from the last sample.
-    let last = y.last().ok_or(ShotError::Unphysical {
-        s: s_start,
-        reason: "no accepted step",
-    })?;
+    );
+    let s_last = outcome.x;
+    if let Some(failure) = outcome.failure {
+        return Err(ShotError::Integrator {
+            s: s_last,
+            message: match failure {
+                dop853::Failure::TooManySteps { n_step } => {
+                    format!("more than {n_step} steps were needed")
+                }
+                dop853::Failure::StepSizeUnderflow => {
+                    "the step size underflowed (the solution is singular there)".to_string()
+                }
+            },
+        });
+    }
+    // The stop rule ends the shot early; its reason is re-derived from the last state.
+    let last = &outcome.y;
     if !last.iter().all(|v| v.is_finite()) {
         return Err(ShotError::Unphysical {
             s: s_last,
@@ -195,7 +193,12 @@ fn run<const N: usize>(
             reason: "stopped before the end of the segment",
         });
     }
-    Ok((samples, u64::from(stats.num_eval)))
+    Ok(Finished {
+        end: outcome.y,
+        evaluations: outcome.evaluations,
+        last_step: last_full_step(outcome.recent_points()),
+        accepted: outcome.accepted,
+    })
 }
 
 /// The step before the last (which is cut to land on the end), or the only step.
@@ -215,11 +218,11 @@ pub fn shoot(
     s_end: f64,
     settings: &IntegratorSettings,
 ) -> Result<Shot<State>, ShotError> {
-    let (samples, evals) = run(rhs, params, y0, s_start, s_end, settings)?;
+    let done = run(rhs, params, y0, s_start, s_end, settings, |_, _| {})?;
     Ok(Shot {
-        end: *samples.get().1.last().expect("a finished shot has samples"),
-        rhs_evaluations: evals,
-        last_step: last_full_step(samples.get().0),
+        end: done.end,
+        rhs_evaluations: done.evaluations,
+        last_step: done.last_step,
     })
 }
 
@@ -231,11 +234,19 @@ pub fn shoot_variational(
     s_end: f64,
     settings: &IntegratorSettings,
 ) -> Result<Shot<Extended>, ShotError> {
-    let (samples, evals) = run(extended_rhs, params, y0, s_start, s_end, settings)?;
+    let done = run(
+        extended_rhs,
+        params,
+        y0,
+        s_start,
+        s_end,
+        settings,
+        |_, _| {},
+    )?;
     Ok(Shot {
-        end: *samples.get().1.last().expect("a finished shot has samples"),
-        rhs_evaluations: evals,
-        last_step: last_full_step(samples.get().0),
+        end: done.end,
+        rhs_evaluations: done.evaluations,
+        last_step: done.last_step,
     })
 }
 
@@ -247,19 +258,180 @@ pub fn record(
     s_end: f64,
     settings: &IntegratorSettings,
 ) -> Result<Path, ShotError> {
-    let (samples, evals) = run(rhs, params, y0, s_start, s_end, settings)?;
-    let (s, states) = samples.get();
+    let (mut s, mut states) = (vec![s_start], vec![y0]);
+    let done = run(rhs, params, y0, s_start, s_end, settings, |si, yi| {
+        s.push(si);
+        states.push(*yi);
+    })?;
     Ok(Path {
-        s: s.clone(),
-        states: states.clone(),
-        rhs_evaluations: evals,
+        s,
+        states,
+        rhs_evaluations: done.evaluations,
     })
+}
+
+/// The reference the stepper is checked against: the shots as spindle ran them with
+/// `ode_solvers`' `Dop853` (0.6.2) and the settings it passed (safety 0.9, beta 0, fac1 0.333,
+/// fac2 6.0, `h_max` the span, sparse output, the stiffness test off).
+#[cfg(test)]
+mod reference {
+    use super::*;
+    use ode_solvers::dop_shared::{IntegrationError, SolverResult, Stats};
+    use ode_solvers::{Dop853, OutputType, System};
+
+    struct Equations<'a, const N: usize> {
+        params: &'a Parameters,
+        field: fn(&SVector<f64, N>, &Parameters) -> SVector<f64, N>,
+    }
+
+    impl<const N: usize> System<f64, SVector<f64, N>> for Equations<'_, N> {
+        fn system(&self, _s: f64, y: &SVector<f64, N>, dy: &mut SVector<f64, N>) {
+            *dy = (self.field)(y, self.params);
+        }
+
+        fn solout(&mut self, _s: f64, y: &SVector<f64, N>, _dy: &SVector<f64, N>) -> bool {
+            unphysical(y)
+        }
+    }
+
+    /// The samples (start and accepted steps) and the statistics, or how it gave up.
+    pub type Outcome<const N: usize> = (
+        SolverResult<f64, SVector<f64, N>>,
+        Result<Stats, IntegrationError>,
+    );
+
+    pub fn run<const N: usize>(
+        field: fn(&SVector<f64, N>, &Parameters) -> SVector<f64, N>,
+        params: &Parameters,
+        y0: SVector<f64, N>,
+        s_start: f64,
+        s_end: f64,
+        settings: &IntegratorSettings,
+    ) -> Outcome<N> {
+        let mut stepper = Dop853::from_param(
+            Equations { params, field },
+            s_start,
+            s_end,
+            0.0,
+            y0,
+            settings.rtol,
+            settings.atol,
+            0.9,
+            0.0,
+            0.333,
+            6.0,
+            s_end - s_start,
+            settings.initial_step,
+            settings.max_steps,
+            u32::MAX,
+            OutputType::Sparse,
+        );
+        let stats = stepper.integrate();
+        (stepper.into(), stats)
+    }
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::model::variational::{initial_sensitivity, pack};
+    use crate::series::{OffsetRule, pole_start_value};
     use approx::assert_relative_eq;
+    use ode_solvers::dop_shared::IntegrationError;
+
+    /// Runs both steppers and checks that they agree to the last bit: every sample, the number
+    /// of accepted steps and of evaluations, and how the shot ended. Returns the accepted steps.
+    fn agrees_with_ode_solvers<const N: usize>(
+        field: fn(&SVector<f64, N>, &Parameters) -> SVector<f64, N>,
+        params: &Parameters,
+        y0: SVector<f64, N>,
+        (s_start, s_end): (f64, f64),
+        settings: &IntegratorSettings,
+    ) -> u32 {
+        let (samples, stats) = reference::run(field, params, y0, s_start, s_end, settings);
+        let (ref_s, ref_y) = samples.get();
+        let control = dop853::Control {
+            rtol: settings.rtol,
+            atol: settings.atol,
+            h_max: s_end - s_start,
+            initial_step: settings.initial_step,
+            max_steps: settings.max_steps,
+        };
+        let (mut s, mut y) = (vec![s_start], vec![y0]);
+        let lean = dop853::integrate(
+            |y| field(y, params),
+            s_start,
+            s_end,
+            y0,
+            &control,
+            |si, yi| {
+                s.push(si);
+                y.push(*yi);
+                unphysical(yi)
+            },
+        );
+        assert_eq!(&s, ref_s, "sample points");
+        assert_eq!(&y, ref_y, "sample states");
+        assert_eq!(lean.x, *ref_s.last().unwrap());
+        assert_eq!(lean.y, *ref_y.last().unwrap());
+        assert_eq!(
+            lean.recent_points(),
+            &ref_s[ref_s.len().saturating_sub(3)..]
+        );
+        match stats {
+            Ok(stats) => {
+                assert_eq!(lean.failure, None);
+                assert_eq!(lean.accepted, stats.accepted_steps, "accepted steps");
+                assert_eq!(lean.rejected, stats.rejected_steps, "rejected steps");
+                assert_eq!(lean.evaluations, u64::from(stats.num_eval), "evaluations");
+            }
+            Err(IntegrationError::MaxNumStepReached { n_step, .. }) => {
+                assert_eq!(lean.failure, Some(dop853::Failure::TooManySteps { n_step }));
+            }
+            Err(IntegrationError::StepSizeUnderflow { .. }) => {
+                assert_eq!(lean.failure, Some(dop853::Failure::StepSizeUnderflow));
+            }
+            Err(e) => panic!(
+                "the reference failed ({e}); the lean stepper: {:?}",
+                lean.failure
+            ),
+        }
+        eprintln!(
+            "N = {N}, tolerance {:e}: {} accepted, {} rejected, {} evaluations, {:?}; bit-identical",
+            settings.rtol, lean.accepted, lean.rejected, lean.evaluations, lean.failure
+        );
+        lean.accepted
+    }
+
+    /// The converged free prolate at nu = 0.90 (as in `benches/solve.rs`): its parameters, its
+    /// pole start and the equator.
+    fn prolate() -> (Parameters, f64, State, f64) {
+        let p = Parameters {
+            eta: 0.0,
+            sigma: -5.105367638721652,
+            pressure: 11.345261419381458,
+            c0: 0.0,
+        };
+        let (a, length) = (1.6303109701839156, 3.619846757803933);
+        let rule = OffsetRule {
+            series_order: 7,
+            tolerance: 1e-11,
+            fixed: None,
+            s_min: 1e-7,
+            s_max: 0.1,
+        };
+        let (s0, y0, _) = pole_start_value(a, &p, &rule);
+        (p, s0, y0, 0.5 * length)
+    }
+
+    fn sphere_start(sigma: f64, s0: f64) -> State {
+        let mut y0 = State::zeros();
+        y0[idx::PSI] = s0;
+        y0[idx::PSI_S] = 1.0;
+        y0[idx::GAMMA] = 0.5 * sigma * (2.0 * s0).sin();
+        y0[idx::R] = s0.sin();
+        y0
+    }
 
     fn sphere_params(sigma: f64) -> Parameters {
         Parameters {
@@ -296,9 +468,79 @@ mod tests {
         y0[idx::R] = 0.2;
         let settings = IntegratorSettings::with_tolerance(1e-10);
         let err = shoot(&sphere_params(0.0), y0, 0.0, 1.0, &settings).unwrap_err();
+        agrees_with_ode_solvers(rhs, &sphere_params(0.0), y0, (0.0, 1.0), &settings);
         match err {
             ShotError::Unphysical { s, .. } => assert!(s > 0.2 && s < 1.0, "stopped at {s}"),
             other => panic!("unexpected {other}"),
         }
+    }
+
+    #[test]
+    fn the_sphere_agrees_with_ode_solvers() {
+        let p = sphere_params(2.0);
+        let y0 = sphere_start(2.0, 0.1);
+        for tolerance in [1e-6, 1e-10, 1e-12] {
+            let settings = IntegratorSettings::with_tolerance(tolerance);
+            let steps = agrees_with_ode_solvers(rhs, &p, y0, (0.1, 2.5), &settings);
+            assert!(steps > 3, "{steps} steps at {tolerance:e}");
+            // A given first step (a chain's segments pass theirs on).
+            let given = settings.starting_with(0.05, 2.4);
+            agrees_with_ode_solvers(rhs, &p, y0, (0.1, 2.5), &given);
+        }
+    }
+
+    #[test]
+    fn the_prolate_agrees_with_ode_solvers() {
+        let (p, s0, y0, equator) = prolate();
+        let ext = pack(&y0, &initial_sensitivity());
+        for tolerance in [1e-6, 1e-10] {
+            let settings = IntegratorSettings::with_tolerance(tolerance);
+            agrees_with_ode_solvers(rhs, &p, y0, (s0, equator), &settings);
+            let steps = agrees_with_ode_solvers(extended_rhs, &p, ext, (s0, equator), &settings);
+            assert!(steps > 5, "{steps} variational steps at {tolerance:e}");
+        }
+        // A wrong pressure: the contour turns back to the axis, where the step size underflows.
+        let wild = Parameters {
+            pressure: 40.0,
+            ..p
+        };
+        let settings = IntegratorSettings::with_tolerance(1e-10);
+        agrees_with_ode_solvers(extended_rhs, &wild, ext, (s0, 3.0 * equator), &settings);
+        assert!(shoot_variational(&wild, ext, s0, 3.0 * equator, &settings).is_err());
+    }
+
+    #[test]
+    fn the_public_shots_agree_with_ode_solvers() {
+        let (p, s0, y0, equator) = prolate();
+        let settings = IntegratorSettings::with_tolerance(1e-10);
+        let (samples, stats) = reference::run(rhs, &p, y0, s0, equator, &settings);
+        let evaluations = u64::from(stats.unwrap().num_eval);
+        let shot = shoot(&p, y0, s0, equator, &settings).unwrap();
+        assert_eq!(shot.end, *samples.get().1.last().unwrap());
+        assert_eq!(shot.rhs_evaluations, evaluations);
+        assert_eq!(shot.last_step, last_full_step(samples.get().0));
+        let path = record(&p, y0, s0, equator, &settings).unwrap();
+        assert_eq!(&path.s, samples.get().0);
+        assert_eq!(&path.states, samples.get().1);
+        assert_eq!(path.rhs_evaluations, evaluations);
+    }
+
+    #[test]
+    fn too_many_steps_are_reported() {
+        let (p, s0, y0, equator) = prolate();
+        let settings = IntegratorSettings {
+            max_steps: 5,
+            ..IntegratorSettings::with_tolerance(1e-10)
+        };
+        let (samples, stats) = reference::run(rhs, &p, y0, s0, equator, &settings);
+        assert!(stats.is_err());
+        let err = shoot(&p, y0, s0, equator, &settings).unwrap_err();
+        assert_eq!(
+            err,
+            ShotError::Integrator {
+                s: *samples.get().0.last().unwrap(),
+                message: "more than 5 steps were needed".to_string(),
+            }
+        );
     }
 }
