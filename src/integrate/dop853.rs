@@ -206,8 +206,14 @@ const E10: f64 = 0.3341791187130174790297318841E+00;
 const E11: f64 = 0.8192320648511571246570742613E-01;
 const E12: f64 = -0.2235530786388629525884427845E-01;
 
+/// The components of a state as an array (no bounds checks in the loops below).
+#[inline(always)]
+fn arr<const N: usize>(v: &SVector<f64, N>) -> &[f64; N] {
+    &v.data.0[0]
+}
+
 /// `y + k_j1 (h a_1) + k_j2 (h a_2) + ...`, summed left to right (as `ode_solvers` does): one
-/// pass over the components per term, each component's sum in the same order.
+/// pass over the components per term, so each component's sum runs in the same order.
 #[inline(always)]
 fn stage_point<const N: usize, const M: usize>(
     y: &SVector<f64, N>,
@@ -218,7 +224,7 @@ fn stage_point<const N: usize, const M: usize>(
     let mut out = *y;
     for &(j, a) in row {
         let ha = h * a;
-        for (o, kj) in out.as_mut_slice().iter_mut().zip(k[j].as_slice()) {
+        for (o, kj) in out.data.0[0].iter_mut().zip(arr(&k[j])) {
             *o += kj * ha;
         }
     }
@@ -337,33 +343,37 @@ pub fn integrate<const N: usize>(
         out.evaluations += 11;
 
         // The new state and both error norms in one pass.
-        let mut y_new = SVector::<f64, N>::zeros();
+        let mut y_new = [0.0; N];
         let (mut err5, mut err3) = (0.0, 0.0);
-        for i in 0..N {
-            let ki = |s: usize| k[s][i];
-            let slope = ki(0) * B1
-                + ki(5) * B6
-                + ki(6) * B7
-                + ki(7) * B8
-                + ki(8) * B9
-                + ki(9) * B10
-                + ki(10) * B11
-                + ki(11) * B12;
-            let yi = y[i] + slope * h;
-            y_new[i] = yi;
-            let sc = control.atol + y[i].abs().max(yi.abs()) * control.rtol;
-            let e5 = ki(0) * E1
-                + ki(5) * E6
-                + ki(6) * E7
-                + ki(7) * E8
-                + ki(8) * E9
-                + ki(9) * E10
-                + ki(10) * E11
-                + ki(11) * E12;
-            err5 += (e5 / sc) * (e5 / sc);
-            let e3 = slope - ki(0) * BHH1 - ki(8) * BHH2 - ki(11) * BHH3;
-            err3 += (e3 / sc) * (e3 / sc);
+        {
+            let y = arr(y);
+            let [k0, _, _, _, _, k5, k6, k7, k8, k9, k10, k11] = k.each_ref().map(arr);
+            for i in 0..N {
+                let slope = k0[i] * B1
+                    + k5[i] * B6
+                    + k6[i] * B7
+                    + k7[i] * B8
+                    + k8[i] * B9
+                    + k9[i] * B10
+                    + k10[i] * B11
+                    + k11[i] * B12;
+                let yi = y[i] + slope * h;
+                y_new[i] = yi;
+                let sc = control.atol + y[i].abs().max(yi.abs()) * control.rtol;
+                let e5 = k0[i] * E1
+                    + k5[i] * E6
+                    + k6[i] * E7
+                    + k7[i] * E8
+                    + k8[i] * E9
+                    + k9[i] * E10
+                    + k10[i] * E11
+                    + k11[i] * E12;
+                err5 += (e5 / sc) * (e5 / sc);
+                let e3 = slope - k0[i] * BHH1 - k8[i] * BHH2 - k11[i] * BHH3;
+                err3 += (e3 / sc) * (e3 / sc);
+            }
         }
+        let y_new = SVector::from(y_new);
         let mut deno = err5 + 0.01 * err3;
         if deno <= 0.0 {
             deno = 1.0;

@@ -109,7 +109,7 @@ pub struct Path {
 
 /// The stop rule of a shot: the state left the physical domain.
 fn unphysical<const N: usize>(y: &SVector<f64, N>) -> bool {
-    y[idx::R] <= 0.0 || !y.iter().all(|v| v.is_finite())
+    y[idx::R] <= 0.0 || !y.as_slice().iter().all(|v| v.is_finite())
 }
 
 /// A shot that reached its end.
