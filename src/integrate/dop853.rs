@@ -35,6 +35,10 @@
 //! The equations must be autonomous (the independent variable does not appear), as spindle's
 //! are; the stage abscissae `c_i` are therefore not needed.
 
+// The coefficients are Hairer's (and `ode_solvers`') decimal literals verbatim, digits beyond
+// f64 included: the same text gives the same f64s, which the step-for-step comparison needs.
+#![allow(clippy::excessive_precision)]
+
 use nalgebra::SVector;
 
 /// Step-size control of one integration.

@@ -120,9 +120,6 @@ struct Finished<const N: usize> {
     evaluations: u64,
     /// The last full step.
     last_step: f64,
-    /// Accepted steps (for the tests' comparison with `ode_solvers`).
-    #[cfg_attr(not(test), allow(dead_code))]
-    accepted: u32,
 }
 
 /// Runs the stepper from `s_start` to `s_end`; `keep(s, y)` sees every accepted step.
@@ -197,7 +194,6 @@ fn run<const N: usize>(
         end: outcome.y,
         evaluations: outcome.evaluations,
         last_step: last_full_step(outcome.recent_points()),
-        accepted: outcome.accepted,
     })
 }
 
