@@ -14,9 +14,11 @@
 //! `dx = J^{-1} F_fine(x)` with the solve's last Jacobian `J`: `x - dx` is the root of the
 //! refined residual to first order, so `|dx|` is the error of `x` relative to a solution
 //! `REFINEMENT` times more accurate, which is the error of `x` itself to about `1 /
-//! REFINEMENT`. The row scales do not matter (`(D J)^{-1} D F = J^{-1} F`), and a Jacobian a
+//! REFINEMENT` (the error is proportional to the integrator tolerance: measured in
+//! `spindle bench`, the estimate is within a factor of 3 of the error against an independent
+//! reference on most points). The row scales do not matter (`(D J)^{-1} D F = J^{-1} F`), and a Jacobian a
 //! step away from `x` changes `dx` only in its second order. The reported figure is the
-//! largest relative change over the unknowns, `max_i |dx_i| / max(|x_i|, 1)`: the measure
+//! largest relative change over the scalar unknowns, `max_i |dx_i| / max(|x_i|, 1)`: the measure
 //! `spindle bench` reports errors in.
 //!
 //! It costs one residual evaluation at the refined accuracy and one LU solve.
@@ -24,8 +26,8 @@
 //! # The tolerance holds
 //! [`hold`] makes the estimate a guarantee: a converged solve whose estimate exceeds the
 //! tolerance is refined. Below [`LINEAR`] the estimate's correction is that refinement:
-//! `x - dx` is the refined problem's Newton step from `x`, so it is taken, and the shape is
-//! recorded on the refined problem, at no further evaluation. Above it, the solve is
+//! `x - dx` is the refined problem's Newton step from `x`, so it is taken, at no further
+//! evaluation, and its estimate is a tenth of `x`'s. Above it, the solve is
 //! repeated on the refined problem from where it stands (Newton with its last Jacobian) and
 //! estimated again, up to [`MAX_REFINEMENTS`] times or until the refinement reaches
 //! round-off. The free prolate at the default `1e-10` is `1.2e-10` from the exact shape
@@ -38,7 +40,7 @@ use crate::shooting::ShootingProblem;
 use nalgebra::{DMatrix, DVector};
 
 /// How much tighter the refined evaluation is than the solve's own.
-pub const REFINEMENT: f64 = 100.0;
+pub const REFINEMENT: f64 = 10.0;
 
 /// The finest integrator tolerance the refined evaluation uses (Dop853 above round-off).
 pub const FINEST_INTEGRATOR: f64 = 1e-14;
@@ -109,9 +111,10 @@ pub fn hold(
         if e.error <= LINEAR {
             // The estimate has taken the refined problem's Newton step already: `x - dx`.
             // Its error is the refined problem's own (the error is proportional to the
-            // integrator tolerance: a hundredth) and the step's second order.
+            // integrator tolerance: a tenth) and the step's second order. The shape is
+            // recorded on the solve's own problem: the observables its integration adds carry
+            // that integration's error, which `e` exceeds by the condition number.
             held.outcome.x -= &e.correction;
-            held.problem = fine;
             held.estimate = Some(e.error / REFINEMENT + e.error * e.error);
             break;
         }
@@ -200,9 +203,9 @@ mod tests {
     use crate::solve::{problem_for, solve};
 
     #[test]
-    fn the_refined_problem_is_a_hundred_times_tighter_down_to_round_off() {
+    fn the_refined_problem_is_ten_times_tighter_down_to_round_off() {
         let mut run = parse("[fixed]\nreduced_volume = 0.9\nforce = 0.0\n", "t").unwrap();
-        for (tolerance, integrator) in [(1e-6, 1e-9), (1e-10, 1e-13), (1e-12, 1e-14)] {
+        for (tolerance, integrator) in [(1e-6, 1e-8), (1e-10, 1e-12), (1e-12, 1e-14)] {
             run.solver.tolerance = tolerance;
             let problem = problem_for(&run, 8);
             let fine = refined(&problem);

@@ -134,7 +134,7 @@ pub struct SolveReport {
     /// of the unknowns by about `condition * r`. `None` without a Jacobian.
     pub jacobian_condition: Option<f64>,
     /// The estimated relative error of the converged unknowns, from one evaluation of the
-    /// residual a hundred times more accurate ([`crate::accuracy`]); `None` unless converged.
+    /// residual ten times more accurate ([`crate::accuracy`]); `None` unless converged.
     pub error_estimate: Option<f64>,
 }
 
