@@ -70,4 +70,5 @@ pub mod scene;
 pub mod series;
 pub mod shooting;
 pub mod solve;
+pub mod spectral;
 pub mod validate;
