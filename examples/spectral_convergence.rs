@@ -6,18 +6,44 @@ use spindle::spectral::{self, SpectralSettings, Start};
 use std::path::Path;
 
 fn main() {
-    let path = std::env::args().nth(1).unwrap_or("configs/prolate-0.90.toml".into());
+    let path = std::env::args()
+        .nth(1)
+        .unwrap_or("configs/prolate-0.90.toml".into());
     let run = spindle::config::load(Path::new(&path)).expect("a valid config");
     let report = spindle::solve::solve(&run);
-    let shape = report.converged_shape().expect("the shooting solve converges");
+    let shape = report
+        .converged_shape()
+        .expect("the shooting solve converges");
     let o = &shape.observables;
-    println!("# {path}: shooting P {} Sigma {} L {} h {} E {} eta {}", o.pressure, o.tension, o.length, o.height, o.energy, o.eta);
-    println!("{:>4} {:>11} {:>9} {:>9} {:>9} {:>9} {:>9} {:>9} {:>9} {:>9} {:>9} {:>9}", "N", "status", "P", "Sigma", "L", "height", "energy", "eta", "fi_sprd", "eta_fit", "S_max", "resid");
+    println!(
+        "# {path}: shooting P {} Sigma {} L {} h {} E {} eta {}",
+        o.pressure, o.tension, o.length, o.height, o.energy, o.eta
+    );
+    println!(
+        "{:>4} {:>11} {:>9} {:>9} {:>9} {:>9} {:>9} {:>9} {:>9} {:>9} {:>9} {:>9}",
+        "N",
+        "status",
+        "P",
+        "Sigma",
+        "L",
+        "height",
+        "energy",
+        "eta",
+        "fi_sprd",
+        "eta_fit",
+        "S_max",
+        "resid"
+    );
     let start = Start::from_shape(shape).expect("a usable contour");
     let spheroid = std::env::args().any(|a| a == "--spheroid");
     for n in (15..=125).step_by(10) {
-        let start = if spheroid { Start::prolate() } else { start.clone() };
-        let rep = spectral::solve(&run.scene, &SpectralSettings::with_nodes(n), &start).expect("valid settings");
+        let start = if spheroid {
+            Start::prolate()
+        } else {
+            start.clone()
+        };
+        let rep = spectral::solve(&run.scene, &SpectralSettings::with_nodes(n), &start)
+            .expect("valid settings");
         let s = &rep.shape.observables;
         let rel = |a: f64, b: f64| (a - b).abs() / b.abs().max(1e-300);
         println!(

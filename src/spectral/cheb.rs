@@ -26,7 +26,7 @@ pub fn differentiation(n: usize) -> DMatrix<f64> {
     let x = nodes(n);
     let c = |j: usize| {
         let w = if j == 0 || j == n { 2.0 } else { 1.0 };
-        if j % 2 == 0 { w } else { -w }
+        if j.is_multiple_of(2) { w } else { -w }
     };
     let mut d = DMatrix::zeros(n + 1, n + 1);
     for i in 0..=n {
@@ -55,7 +55,7 @@ pub fn clenshaw_curtis(n: usize) -> DVector<f64> {
     let theta = |j: usize| PI * j as f64 / nf;
     let mut v = vec![1.0; n + 1];
     let interior = 1..n;
-    if n % 2 == 0 {
+    if n.is_multiple_of(2) {
         w[0] = 1.0 / (nf * nf - 1.0);
         w[n] = w[0];
         for k in 1..n / 2 {
@@ -150,7 +150,11 @@ mod tests {
         }
         // A smooth function converges spectrally: int cos(3x) = 2 sin(3)/3, to 1e-14 at n = 30.
         let (x, w) = (nodes(30), clenshaw_curtis(30));
-        let i: f64 = w.iter().zip(x.iter()).map(|(w, x)| w * (3.0 * x).cos()).sum();
+        let i: f64 = w
+            .iter()
+            .zip(x.iter())
+            .map(|(w, x)| w * (3.0 * x).cos())
+            .sum();
         assert!((i - 2.0 * 3f64.sin() / 3.0).abs() < 1e-14);
     }
 

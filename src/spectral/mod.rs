@@ -39,30 +39,33 @@
 //! residual `2 |P|`; the free prolate agreeing with the shooting solver to `1e-10` checks the
 //! sign of the bending terms against the tension (a wrong one converges to another shape).
 //!
-//! ## What is collocated: the first integral, with `eta` explicit
-//! `S` is fourth order and its solutions near a pole are `1, s^2` (regular) and
-//! `s^2 ln s`, `ln s` in the normal displacement: the `s^2 ln s` mode is the pole force, the
-//! integration constant that a polynomial cannot carry. Eliminating `gamma` between the
-//! tilt-angle `psi` equation and the Hamiltonian of [`crate::model`] gives the first integral
-//! of `S` (the axial force balance on every circle of latitude; paper Eq. `eq axial force H`
-//! at the pole):
+//! ## What is collocated, and where the pole force enters
+//! `r S` (`S` times `r`, regular at the poles) is collocated at the interior nodes, with
+//! `H_s`, `H_ss` from the third and fourth derivatives of the polynomials `r`, `z` (not from
+//! differentiating nodal `H`, whose top mode `T_N` has a derivative vanishing at every
+//! interior node). `S` is fourth order; its solutions near a pole are `1, s^2` (regular) and
+//! `s^2 ln s`, `ln s` in the normal displacement, and the `s^2 ln s` mode is the pole force:
+//! an integration constant a polynomial cannot carry. Eliminating `gamma` between the
+//! tilt-angle `psi` equation and the Hamiltonian of [`crate::model`] gives the first
+//! integral of `S` (the axial force balance on every circle of latitude; paper Eq.
+//! `eq axial force H` at the pole):
 //!
 //! ```text
-//!   eta = -2 r r_s H_s + r z_s (c2 - c1) H + (P/2) r^2 - (Sigma + C0^2/2) r z_s - C0 z_s^2,
+//!   eta = -2 r r_s H_s + r z_s (c2 - c1) H + (P/2) r^2 - (Sigma + C0^2/2) r z_s - C0 z_s^2.
 //! ```
 //!
-//! constant along every solution (`d/ds` of the right side is `-r_s r S`). At the pole
-//! (`r = 0`, `r_s = 1`) it is `-2 (r H_s)`, so `F = 2 pi kappa eta = -4 pi kappa (H_s r)` as
-//! in Eq. `eq axial force H`; on the unit sphere it is `(P/2 + Sigma + C0^2/2 - C0) sin^2 s`,
-//! zero exactly at `sphere_pressure`. The solver collocates this first integral at the
-//! interior nodes with `eta` an unknown (or fixed by a `force` scene): the paper's Eq.
-//! `Shape Eq normal` integrated once, so that the force is a quantity of the system like `P`
-//! and `Sigma` rather than something the polynomial has to carry at the poles (where it
-//! cannot). The paper's own route, the fourth-order equation with `eta` recovered from the
-//! Hamiltonian at the equator and `H_s = 0` added for a free vesicle, is reproduced as
-//! diagnostics: [`SpectralObservables::shape_residual_max`] is `max |S|` at the interior
-//! nodes of the converged shape and [`SpectralObservables::eta_equator`] the first integral
-//! at mid-arclength.
+//! At the pole (`r = 0`, `r_s = 1`) it is `-2 (r H_s)`, so `F = 2 pi kappa eta =
+//! -4 pi kappa (H_s r)` as in Eq. `eq axial force H`; on the unit sphere it is
+//! `(P/2 + Sigma + C0^2/2 - C0) sin^2 s`, zero exactly at `sphere_pressure`; the unit test
+//! `the_first_integral_is_eta_on_every_state_of_a_solution` checks it against the model's
+//! `eta`. As the paper does, `eta` is recovered from this Hamiltonian at the equator: one row
+//! sets the first integral at mid-arclength (from the interpolants) equal to `eta`, which is
+//! an unknown or fixed by a `force` scene (`force = 0` for a free vesicle, the role of the
+//! paper's `H_s = 0`). That row replaces `z_s = 0` at the south pole, which the others
+//! nearly imply ([`system`] says how this was found). Collocating the first integral itself
+//! instead of `S` fails: its highest derivative carries the factor `r_s`, which vanishes at
+//! the equator, and the collocation has a spurious odd-even mode there (tried and measured:
+//! the free prolate converged to a wrong `P`, 27% off, at `N = 25`).
 //!
 //! # Discretisation
 //! `s = L (1 - x) / 2` maps the Chebyshev–Gauss–Lobatto nodes `x_j = cos(j pi / N)` onto
@@ -72,9 +75,15 @@
 //! free. Rows: [`system::residual`]. Newton: [`newton`], dense LU, the exact Jacobian.
 //!
 //! # Convergence
-//! A smooth shape (`eta = 0`) converges spectrally in `N`; with `eta != 0` the shape has
-//! `z ~ (eta/4) s^2 ln s` at each pole, which a polynomial on Chebyshev nodes approximates
-//! only algebraically (`tests/spectral.rs` measures it).
+//! A smooth shape (`eta = 0`) converges spectrally in `N` (free prolate: `6e-5` at `N = 15`,
+//! `1e-7` at 25, `4e-11` at 35 in the tension). With `eta != 0` the shape has
+//! `z = ... + (eta/4) s^2 ln s + ...` at each pole, which a polynomial on Chebyshev nodes
+//! approximates only algebraically: Table 1 row c (`eta = 5.26`) has tension errors
+//! `4.8e-4` at `N = 65` and `8.0e-5` at 125 (order 2.7) and `eta` errors `9.5e-2`, `3.0e-2`
+//! (order 1.8); the nodal first integral oscillates about `eta` from node to node (by `O(1)`
+//! there: the third derivatives of the interpolated `s^2 ln s`), while `S` vanishes at the
+//! nodes. `cargo run --release --example spectral_convergence -- CONFIG.toml` prints the
+//! table.
 
 pub mod cheb;
 pub mod newton;
@@ -319,4 +328,3 @@ fn starting_point(
     let _ = Scalar::Length;
     Ok(layout.pack(&r, &z, [length, pressure, tension, eta]))
 }
-

@@ -81,13 +81,34 @@ pub fn solve(
     }
     for iteration in 0..settings.max_iterations {
         if residual <= settings.tolerance {
-            return finish(Status::Converged, iteration, residual, last_step, history, x);
+            return finish(
+                Status::Converged,
+                iteration,
+                residual,
+                last_step,
+                history,
+                x,
+            );
         }
         let Some(dx) = j.clone().lu().solve(&(-&f)) else {
-            return finish(Status::SingularJacobian, iteration, residual, last_step, history, x);
+            return finish(
+                Status::SingularJacobian,
+                iteration,
+                residual,
+                last_step,
+                history,
+                x,
+            );
         };
         if !dx.iter().all(|v| v.is_finite()) {
-            return finish(Status::SingularJacobian, iteration, residual, last_step, history, x);
+            return finish(
+                Status::SingularJacobian,
+                iteration,
+                residual,
+                last_step,
+                history,
+                x,
+            );
         }
         let step = dx.amax();
         let mut lambda = 1.0;
@@ -122,7 +143,14 @@ pub fn solve(
     } else {
         Status::MaxIterations
     };
-    finish(status, settings.max_iterations, residual, last_step, history, x)
+    finish(
+        status,
+        settings.max_iterations,
+        residual,
+        last_step,
+        history,
+        x,
+    )
 }
 
 #[cfg(test)]
@@ -153,7 +181,10 @@ mod tests {
     #[test]
     fn a_singular_jacobian_and_a_rootless_system_are_statuses() {
         let singular = solve(DVector::from_vec(vec![1.0]), &settings(), |x| {
-            (DVector::from_vec(vec![x[0] * 0.0 + 1.0]), DMatrix::zeros(1, 1))
+            (
+                DVector::from_vec(vec![x[0] * 0.0 + 1.0]),
+                DMatrix::zeros(1, 1),
+            )
         });
         assert_eq!(singular.status, Status::SingularJacobian);
         // x^2 + 1 = 0 has no real root: the line search fails at the minimum x = 0.

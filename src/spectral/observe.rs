@@ -134,7 +134,8 @@ pub fn shape(grid: &Grid, layout: &Layout, x: &DVector<f64>) -> SpectralShape {
     for j in 0..=n {
         let mut psi = (-alpha * f.z1[j]).atan2(alpha * f.r1[j]);
         if let Some(p) = previous {
-            psi += (2.0 * std::f64::consts::PI) * ((p - psi) / (2.0 * std::f64::consts::PI)).round();
+            psi +=
+                (2.0 * std::f64::consts::PI) * ((p - psi) / (2.0 * std::f64::consts::PI)).round();
         }
         previous = Some(psi);
         nodes.push(NodePoint {

@@ -71,7 +71,11 @@ impl Contour {
     /// `(r, z)` at `t` by four-point Lagrange interpolation in `s`.
     pub fn at(&self, t: f64) -> (f64, f64) {
         let n = self.s.len();
-        let k = self.s.partition_point(|&s| s < t).saturating_sub(2).min(n - 4);
+        let k = self
+            .s
+            .partition_point(|&s| s < t)
+            .saturating_sub(2)
+            .min(n - 4);
         let idx = [k, k + 1, k + 2, k + 3];
         let (mut r, mut z) = (0.0, 0.0);
         for (a, &i) in idx.iter().enumerate() {
@@ -149,13 +153,13 @@ pub fn spheroid_aspect_for(nu: f64, prolate: bool) -> f64 {
     let (mut lo, mut hi) = if prolate { (1.0, 50.0) } else { (0.02, 1.0) };
     for _ in 0..200 {
         let mid = 0.5 * (lo + hi);
-        let v = spheroid_reduced_volume(mid);
-        // nu falls away from the sphere on both sides.
-        let towards_sphere = if prolate { v < nu } else { v > nu };
-        if towards_sphere == prolate {
-            hi = mid;
-        } else {
+        // nu falls away from the sphere on both sides: too round (v > nu) means a larger
+        // aspect on the prolate side, a smaller one on the oblate side.
+        let too_round = spheroid_reduced_volume(mid) > nu;
+        if too_round == prolate {
             lo = mid;
+        } else {
+            hi = mid;
         }
     }
     0.5 * (lo + hi)
@@ -167,8 +171,7 @@ pub fn spheroid_aspect_for_length(length: f64, prolate: bool) -> f64 {
     let (mut lo, mut hi) = if prolate { (1.0, 20.0) } else { (0.05, 1.0) };
     for _ in 0..60 {
         let mid = 0.5 * (lo + hi);
-        // The meridian lengthens with the aspect on both sides of the sphere? No: on the
-        // oblate side it lengthens as the aspect falls. Compare accordingly.
+        // The meridian lengthens away from the sphere on both sides.
         let longer = spheroid(mid).length > length;
         if longer == prolate {
             hi = mid;

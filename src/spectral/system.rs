@@ -1,20 +1,19 @@
 //! The collocation system: unknowns, equations, residual and its exact Jacobian.
 //!
 //! Unknowns, in this order: `r_0..r_N`, `z_0..z_N` at the nodes (`j = 0` the north pole), then
-//! those of `L`, `P`, `Sigma` that the scene leaves free. Equations, in this order:
+//! those of `L`, `P`, `Sigma`, `eta` that the scene leaves free ([`Layout`]). The rows are
+//! listed at [`residual`].
 //!
-//! | rows | equation |
-//! |---|---|
-//! | `N - 1` | `r` times the shape equation at the interior nodes `j = 1..N-1` |
-//! | `N - 1` | the arclength constraint `r_s^2 + z_s^2 = 1` at the interior nodes |
-//! | 2 | `r_0 = 0`, `r_N = 0` |
-//! | 2 | `z_s = 0` at both poles (paper Eq. `boundary condition z`) |
-//! | 1 | area `= 4 pi` |
-//! | 0..2 | those of `nu`, `force`, `height` that the scene fixes |
-//!
-//! and one more row: `z_N = 0` would remove the translation in `z`, but every other equation
-//! sees `z` only through derivatives, so instead the translation is removed by construction:
-//! the `z` unknowns are `z_1..z_N` relative to... (see [`Layout`]).
+//! Why the first integral replaces one pole condition: with `r S` collocated at the interior
+//! nodes, `r_s^2 + z_s^2 = 1` at the interior nodes and `r = 0`, `z_s = 0` at both poles, the
+//! system is square but nearly singular (smallest singular value `5e-4` at `N = 24`, exactly
+//! singular at odd `N`, measured on the free prolate): a combination of the four pole rows is
+//! almost implied by the interior rows, and the near-null direction is the pole force (the
+//! `s^2 ln s` mode, which the interior rows cannot see), with `P` and `Sigma` moving along it.
+//! Newton then drifts along it to `eta ~ 1`. Replacing `z_s = 0` at the south pole by the
+//! first integral at the equator `= eta` removes the dependency and fixes the force, as the
+//! paper's `H_s = 0` does for a free vesicle; the south pole's slope is then a result (zero
+//! to the collocation error: `4e-11` on the free prolate at `N = 45`).
 
 use super::cheb;
 use crate::scene::{Quantity, Scene};
@@ -399,7 +398,11 @@ pub fn fields(grid: &Grid, layout: &Layout, x: &DVector<f64>) -> Fields {
 fn bending(h: f64, k: f64, c0: f64, sigma: f64, p: f64) -> (f64, f64, f64) {
     let a = 2.0 * h - c0;
     let b = 2.0 * h * h + c0 * h - 2.0 * k;
-    (a * b - 2.0 * sigma * h - p, 2.0 * b + a * (4.0 * h + c0) - 2.0 * sigma, -2.0 * a)
+    (
+        a * b - 2.0 * sigma * h - p,
+        2.0 * b + a * (4.0 * h + c0) - 2.0 * sigma,
+        -2.0 * a,
+    )
 }
 
 /// One row of the system with its Jacobian row.
@@ -440,8 +443,8 @@ pub fn first_integral(
     c0: f64,
 ) -> (f64, [f64; 9]) {
     let t = sigma + 0.5 * c0 * c0;
-    let value = -2.0 * r * rs * hs + r * zs * (c2 - c1) * h + 0.5 * p * r * r - t * r * zs
-        - c0 * zs * zs;
+    let value =
+        -2.0 * r * rs * hs + r * zs * (c2 - c1) * h + 0.5 * p * r * r - t * r * zs - c0 * zs * zs;
     let grad = [
         -2.0 * rs * hs + zs * (c2 - c1) * h + p * r - t * zs,
         -2.0 * r * hs,
@@ -503,8 +506,8 @@ pub fn first_integral_nodal(
 }
 
 /// The paper's general shape equation (Eq. `Shape Eq normal`, with `C0`) at the interior
-/// nodes, `2 (r H_s)_s / r + (2H - C0)(2H^2 + C0 H - 2K) - 2 Sigma H - P`: a diagnostic of a
-/// converged shape (the system collocates its first integral, [`residual`]).
+/// nodes, `2 (r H_s)_s / r + (2H - C0)(2H^2 + C0 H - 2K) - 2 Sigma H - P` (the rows of
+/// [`residual`] are this times `r`).
 pub fn shape_equation(grid: &Grid, layout: &Layout, f: &Fields) -> DVector<f64> {
     DVector::from_fn(grid.n - 1, |k, _| {
         let i = k + 1;
@@ -554,9 +557,7 @@ pub fn equator_first_integral(grid: &Grid, layout: &Layout, f: &Fields) -> (f64,
     let (z1, z2, z3) = (zv[1], zv[2], zv[3]);
     let (c1, c2, h, hs) = curvatures_at(a, r, r1, r2, r3, z1, z2, z3);
     let (rs, zs) = (a * r1, a * z1);
-    let (value, g) = first_integral(
-        r, rs, zs, h, hs, c1, c2, f.pressure, f.tension, layout.c0,
-    );
+    let (value, g) = first_integral(r, rs, zs, h, hs, c1, c2, f.pressure, f.tension, layout.c0);
     let (a2, a3) = (a * a, a * a * a);
     let a4 = a2 * a2;
     // Partials of (c1, c2, c1s, c2s) with respect to (r, r1, r2, r3, z1, z2, z3).
@@ -613,7 +614,10 @@ pub fn equator_first_integral(grid: &Grid, layout: &Layout, f: &Fields) -> (f64,
 /// `pi int r^2 (-z_s) ds = pi sum w_j r_j^2 z_x,j` (Clenshaw–Curtis).
 pub fn area_volume(grid: &Grid, f: &Fields) -> (f64, f64) {
     let area = PI * f.length * grid.w.dot(&f.r);
-    let volume = PI * (0..=grid.n).map(|j| grid.w[j] * f.r[j] * f.r[j] * f.z1[j]).sum::<f64>();
+    let volume = PI
+        * (0..=grid.n)
+            .map(|j| grid.w[j] * f.r[j] * f.r[j] * f.z1[j])
+            .sum::<f64>();
     (area, volume)
 }
 
@@ -621,10 +625,11 @@ pub fn area_volume(grid: &Grid, f: &Fields) -> (f64, f64) {
 ///
 /// | rows | equation |
 /// |---|---|
-/// | `N - 1` | first integral `= eta` at the interior nodes |
+/// | `N - 1` | `r S` (the shape equation times `r`) at the interior nodes |
 /// | `N - 1` | `r_s^2 + z_s^2 = 1` at the interior nodes |
 /// | 2 | `r = 0` at both poles |
-/// | 2 | `z_s = 0` at both poles |
+/// | 1 | `z_s = 0` at the north pole (paper Eq. `boundary condition z`) |
+/// | 1 | the first integral at mid-arclength `= eta` ([`equator_first_integral`]) |
 /// | 1 | `z_N = 0` (the south pole at the origin: no translation) |
 /// | 1 | area `= 4 pi` |
 /// | 0..2 | `V = nu 4 pi / 3`, `z_0 - z_N = h`, as the scene fixes |
@@ -653,9 +658,9 @@ pub fn residual(grid: &Grid, layout: &Layout, x: &DVector<f64>) -> (DVector<f64>
         let rs = alpha * f.r1[i];
         let value = 2.0 * rs * f.hs[i] + 2.0 * f.r[i] * f.hss[i] + f.r[i] * g;
         rows.push(value, |row| {
-            for k in 0..m {
+            for (k, v) in row.iter_mut().enumerate() {
                 let dk = f.c2[i] * f.dc1[(i, k)] + f.c1[i] * f.dc2[(i, k)];
-                row[k] = 2.0 * rs * f.dhs[(i, k)]
+                *v = 2.0 * rs * f.dhs[(i, k)]
                     + 2.0 * f.r[i] * f.dhss[(i, k)]
                     + f.r[i] * (gh * f.dh[(i, k)] + gk * dk);
             }
@@ -689,7 +694,8 @@ pub fn residual(grid: &Grid, layout: &Layout, x: &DVector<f64>) -> (DVector<f64>
     for j in [0, n] {
         rows.push(f.r[j], |row| row[j] = 1.0);
     }
-    for j in [0] {
+    {
+        let j = 0;
         rows.push(alpha * f.z1[j], |row| {
             for k in 0..n1 {
                 row[n1 + k] = alpha * d[(j, k)];
@@ -709,8 +715,8 @@ pub fn residual(grid: &Grid, layout: &Layout, x: &DVector<f64>) -> (DVector<f64>
     rows.push(f.z[n], |row| row[n1 + n] = 1.0);
     let (area, volume) = area_volume(grid, &f);
     rows.push(area - crate::conventions::AREA, |row| {
-        for k in 0..n1 {
-            row[k] = PI * f.length * grid.w[k];
+        for (v, w) in row.iter_mut().zip(grid.w.iter()) {
+            *v = PI * f.length * w;
         }
         if let Some(l) = lcol {
             row[l] = area / f.length;
@@ -779,15 +785,18 @@ mod tests {
                 let mut xm = x.clone();
                 xp[k] += h;
                 xm[k] -= h;
-                let fd = (residual(&grid, &layout, &xp).0 - residual(&grid, &layout, &xm).0)
-                    / (2.0 * h);
+                let fd =
+                    (residual(&grid, &layout, &xp).0 - residual(&grid, &layout, &xm).0) / (2.0 * h);
                 for i in 0..f.len() {
                     let scale = j[(i, k)].abs().max(1.0);
                     worst = worst.max((fd[i] - j[(i, k)]).abs() / scale);
                 }
             }
             // Central differences at h = 1e-6 err by O(h^2 f''') ~ 1e-8 relative here.
-            assert!(worst < 1e-6, "{fixed:?}: worst relative difference {worst:e}");
+            assert!(
+                worst < 1e-6,
+                "{fixed:?}: worst relative difference {worst:e}"
+            );
         }
     }
 }
@@ -820,7 +829,18 @@ mod first_integral_tests {
             let (sn, cs) = f64::sin_cos(psi);
             let h = 0.5 * (psi_s + sn / r);
             let hs = 0.5 * (psi_ss + (cs * psi_s * r - sn * cs) / (r * r));
-            let (v, _) = first_integral(r, cs, -sn, h, hs, -psi_s, -sn / r, p.pressure, p.sigma, p.c0);
+            let (v, _) = first_integral(
+                r,
+                cs,
+                -sn,
+                h,
+                hs,
+                -psi_s,
+                -sn / r,
+                p.pressure,
+                p.sigma,
+                p.c0,
+            );
             assert!((v - p.eta).abs() < 1e-12, "{v} vs {}", p.eta);
         }
     }
