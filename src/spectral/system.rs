@@ -12,8 +12,8 @@
 //! `s^2 ln s` mode, which the interior rows cannot see), with `P` and `Sigma` moving along it.
 //! Newton then drifts along it to `eta ~ 1`. Replacing `z_s = 0` at the south pole by the
 //! first integral at the equator `= eta` removes the dependency and fixes the force, as the
-//! paper's `H_s = 0` does for a free vesicle; the south pole's slope is then a result (zero
-//! to the collocation error: `4e-11` on the free prolate at `N = 45`).
+//! paper's `H_s = 0` does for a free vesicle; the south pole's slope is then a result, zero
+//! only to the collocation error.
 
 use super::cheb;
 use crate::scene::{Quantity, Scene};
