@@ -4,13 +4,17 @@
 
 use criterion::{Criterion, criterion_group, criterion_main};
 use spindle::config;
+use spindle::guess::previous_from_shape;
 use spindle::integrate::{IntegratorSettings, shoot, shoot_variational};
 use spindle::model::Parameters;
 use spindle::model::variational::{initial_sensitivity, pack};
+use spindle::run::Guess;
+use spindle::scene::{Parameter, Quantity};
 use spindle::series::{OffsetRule, pole_start, pole_start_value};
 use spindle::solve::solve;
 use std::hint::black_box;
 use std::path::Path;
+use std::sync::Arc;
 
 fn solves(c: &mut Criterion) {
     let prolate = config::default_run();
@@ -18,6 +22,20 @@ fn solves(c: &mut Criterion) {
     c.bench_function(
         "solve free prolate nu=0.90 tol=1e-10 (default guess)",
         |b| b.iter(|| black_box(solve(black_box(&prolate)))),
+    );
+    // From a continuation predictor: the previous point of the family, 0.01 away in nu.
+    let previous = solve(&prolate);
+    let shape = previous.converged_shape().expect("the default converges");
+    let mut next = config::default_run();
+    next.scene = next
+        .scene
+        .with(Parameter::Fixed(Quantity::ReducedVolume), 0.89)
+        .expect("a valid reduced volume");
+    next.guess = Guess::from_previous(Arc::new(previous_from_shape(shape, 0.0)));
+    assert!(solve(&next).converged());
+    c.bench_function(
+        "solve free prolate nu=0.89 from the converged nu=0.90 (continuation predictor)",
+        |b| b.iter(|| black_box(solve(black_box(&next)))),
     );
     let spindle_c = config::load(Path::new("configs/table1-c.toml")).expect("config");
     assert!(solve(&spindle_c).converged());

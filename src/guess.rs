@@ -78,14 +78,27 @@ impl Spheroid {
         gauss_legendre(0.0, theta, |t| self.speed(t))
     }
 
-    /// Meridional length, by the trapezoid rule on the periodic integrand (spectrally exact).
+    /// Meridional length: half the perimeter of the ellipse with semi-axes `b`, `c`, by the
+    /// Gauss–Kummer arithmetic-geometric mean: the perimeter is
+    /// `2 pi (a0^2 - sum_n 2^(n-1) c_n^2) / M(a0, b0)` with `c_0^2 = a0^2 - b0^2` and
+    /// `c_(n+1) = (a_n - b_n) / 2`, converging quadratically (five or six means). A start
+    /// matched to a fixed length evaluates it at every bisection step; the trapezoid rule it
+    /// replaces took 128 square roots each time.
     pub fn length(&self) -> f64 {
-        let n = 128;
-        let h = PI / n as f64;
-        (0..n)
-            .map(|i| self.speed((i as f64 + 0.5) * h))
-            .sum::<f64>()
-            * h
+        let (mut a, mut g) = (self.b.max(self.c), self.b.min(self.c));
+        let mut sum = 0.5 * (a * a - g * g);
+        let mut weight = 0.5;
+        for _ in 0..40 {
+            if a - g <= 1e-15 * a {
+                break;
+            }
+            let c = 0.5 * (a - g);
+            (a, g) = (0.5 * (a + g), (a * g).sqrt());
+            weight *= 2.0;
+            sum += weight * c * c;
+        }
+        let a0 = self.b.max(self.c);
+        PI * (a0 * a0 - sum) / a
     }
 
     /// Pole curvature `c / b^2`.
@@ -417,6 +430,24 @@ pub fn starting_point(
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn the_spheroid_length_is_the_arclength_integral() {
+        // The arithmetic-geometric mean against the trapezoid rule on the periodic speed
+        // (geometrically convergent; 4096 points), over oblate, spherical and prolate aspects.
+        for aspect in [0.05, 0.3, 0.9, 1.0, 1.2, 3.0, 20.0] {
+            let s = Spheroid::with_aspect(aspect);
+            let n = 4096;
+            let h = PI / n as f64;
+            let quadrature = (0..n).map(|i| s.speed((i as f64 + 0.5) * h)).sum::<f64>() * h;
+            assert!(
+                (s.length() - quadrature).abs() < 1e-12 * quadrature,
+                "aspect {aspect}: {} against {quadrature}",
+                s.length()
+            );
+        }
+        assert!((Spheroid::with_aspect(1.0).length() - PI).abs() < 1e-14);
+    }
     use approx::assert_relative_eq;
 
     #[test]
