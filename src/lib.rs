@@ -53,6 +53,7 @@
 pub mod accuracy;
 pub mod bench;
 pub mod branch;
+pub mod check;
 pub mod config;
 pub mod contact;
 pub mod continuation;

@@ -2,6 +2,7 @@
 
 mod bench;
 mod branch;
+mod check;
 mod map;
 mod signals;
 mod solve;
@@ -34,6 +35,26 @@ enum Command {
     Merge(MergeArgs),
     /// Work against precision: built-in cases over tolerances 1e-4 .. 1e-12.
     Bench(BenchArgs),
+    /// Check another solver's contour (a CSV of r, z and optionally s): is it stationary?
+    Check(CheckArgs),
+}
+
+/// Arguments of `spindle check`.
+#[derive(Debug, clap::Args)]
+pub struct CheckArgs {
+    /// The contour: a CSV with a header naming the columns r, z and optionally s (other
+    /// columns ignored), from pole to pole in either order.
+    pub contour: PathBuf,
+    /// Divide the contour's lengths by this (its l_c in the file's units); default: the
+    /// l_c = sqrt(A / 4 pi) of its measured area.
+    #[arg(long, value_name = "X")]
+    pub scale: Option<f64>,
+    /// Spontaneous curvature of the re-solve (in 1/l_c after scaling).
+    #[arg(long, value_name = "C0", default_value_t = 0.0, allow_hyphen_values = true)]
+    pub c0: f64,
+    /// Print one JSON object on stdout instead of the report.
+    #[arg(long)]
+    pub json: bool,
 }
 
 /// Arguments of `spindle bench`.
@@ -143,6 +164,7 @@ pub fn run(cli: Cli) -> anyhow::Result<ExitCode> {
         Command::Map(args) => map::run(&args),
         Command::Merge(args) => map::merge(&args),
         Command::Bench(args) => bench::run(&args),
+        Command::Check(args) => check::run(&args),
     }
 }
 
