@@ -45,7 +45,55 @@ pub struct Fit {
     ext_z: Vec<f64>,
     /// The coefficients of each interval's window (in `u = (s - centre) / half`), and its
     /// centre and half-width.
-    windows: Vec<(f64, f64, DVector<f64>, DVector<f64>)>,
+    windows: Vec<Window>,
+}
+
+/// One local fit: polynomials in `u = (s - centre) / half`, and in a window that holds a
+/// pole also the pole series' logarithmic terms `v^m ln|v|` (`m = 2, 3, 4`,
+/// `v = (s - pole) / half`: `z ~ (eta/4) s^2 ln s`, `r ~ s^3 ln s`), with two degrees of
+/// polynomial fewer.
+#[derive(Clone, Debug)]
+struct Window {
+    centre: f64,
+    half: f64,
+    pole: Option<f64>,
+    r: DVector<f64>,
+    z: DVector<f64>,
+}
+
+impl Window {
+    fn degree(&self) -> usize {
+        if self.pole.is_some() { 5 } else { DEGREE }
+    }
+
+    fn columns(&self) -> usize {
+        self.degree() + 1 + if self.pole.is_some() { 3 } else { 0 }
+    }
+
+    /// The `d`-th derivative in `s` of basis function `k` at `s`.
+    fn basis(&self, k: usize, d: usize, s: f64) -> f64 {
+        let scale = self.half.powi(d as i32);
+        if k <= self.degree() {
+            if d > k {
+                return 0.0;
+            }
+            let u = (s - self.centre) / self.half;
+            let falling: f64 = (0..d).map(|j| (k - j) as f64).product();
+            return falling * u.powi((k - d) as i32) / scale;
+        }
+        let v = (s - self.pole.unwrap_or(0.0)) / self.half;
+        if v == 0.0 {
+            return 0.0;
+        }
+        // d^d/dv^d of v^m ln|v| is v^p (a ln|v| + b).
+        let (mut p, mut a, mut b) = ((k - self.degree() + 1) as i32, 1.0, 0.0);
+        for _ in 0..d {
+            let pf = f64::from(p);
+            (a, b) = (pf * a, pf * b + a);
+            p -= 1;
+        }
+        v.powi(p) * (a * v.abs().ln() + b) / scale
+    }
 }
 
 impl Fit {
@@ -80,48 +128,59 @@ impl Fit {
     }
 
     /// The least-squares window of extended interval `i` (from sample `i` to `i + 1`).
-    fn window(&self, i: usize) -> (f64, f64, DVector<f64>, DVector<f64>) {
+    fn window(&self, i: usize) -> Window {
         let m = self.ext_s.len();
         let start = (i + 1).saturating_sub(WINDOW / 2).min(m - WINDOW);
         let idx: Vec<usize> = (start..start + WINDOW).collect();
         let centre = 0.5 * (self.ext_s[i] + self.ext_s[i + 1]);
-        let half = 0.5 * (self.ext_s[idx[WINDOW - 1]] - self.ext_s[idx[0]]);
-        let degree = DEGREE.min(WINDOW - 1);
-        let a = DMatrix::from_fn(WINDOW, degree + 1, |row, k| {
-            ((self.ext_s[idx[row]] - centre) / half).powi(k as i32)
+        let (lo, hi) = (self.ext_s[idx[0]], self.ext_s[idx[WINDOW - 1]]);
+        let half = 0.5 * (hi - lo);
+        let pole = [0.0, self.length()]
+            .into_iter()
+            .find(|p| lo <= *p && *p <= hi);
+        let window = Window {
+            centre,
+            half,
+            pole,
+            r: DVector::zeros(0),
+            z: DVector::zeros(0),
+        };
+        let columns = window.columns();
+        let a = DMatrix::from_fn(WINDOW, columns, |row, k| {
+            window.basis(k, 0, self.ext_s[idx[row]])
         });
+        let svd = a.svd(true, true);
         let solve = |v: &[f64]| {
             let b = DVector::from_fn(WINDOW, |row, _| v[idx[row]]);
-            a.clone()
-                .svd(true, true)
-                .solve(&b, 1e-14)
-                .unwrap_or_else(|_| DVector::zeros(degree + 1))
+            svd.solve(&b, 1e-14)
+                .unwrap_or_else(|_| DVector::zeros(columns))
         };
-        (centre, half, solve(&self.ext_r), solve(&self.ext_z))
+        Window {
+            r: solve(&self.ext_r),
+            z: solve(&self.ext_z),
+            ..window
+        }
     }
 
     /// `[f, f', f'', f''', f'''']` of `r` and of `z` at `t` (clamped to `[0, L]`).
     pub fn at(&self, t: f64) -> ([f64; 5], [f64; 5]) {
         let n = self.s.len();
         let t = t.clamp(0.0, self.length());
-        let i = self.s.partition_point(|&s| s <= t).saturating_sub(1).min(n - 2);
-        let (centre, half, cr, cz) = &self.windows[i];
-        let u = (t - centre) / half;
+        let i = self
+            .s
+            .partition_point(|&s| s <= t)
+            .saturating_sub(1)
+            .min(n - 2);
+        let w = &self.windows[i];
         let eval = |c: &DVector<f64>| {
             let mut out = [0.0; 5];
             for (d, o) in out.iter_mut().enumerate() {
-                let mut total = 0.0;
-                for k in d..c.len() {
-                    let falling: f64 = (0..d).map(|j| (k - j) as f64).product();
-                    total += c[k] * falling * u.powi((k - d) as i32);
-                }
-                *o = total / half.powi(d as i32);
+                *o = (0..c.len()).map(|k| c[k] * w.basis(k, d, t)).sum();
             }
             out
         };
-        (eval(cr), eval(cz))
+        (eval(&w.r), eval(&w.z))
     }
-
     /// `int_0^L f(t) dt` by five-point Gauss–Legendre on each sample interval.
     pub fn integrate(&self, f: impl Fn(f64) -> f64) -> f64 {
         self.s
