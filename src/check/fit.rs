@@ -103,9 +103,12 @@ impl Fit {
         let n = s.len();
         let length = s[n - 1];
         let ghosts = WINDOW.min(n - 1);
-        let mut ext: Vec<(f64, f64, f64)> = (1..=ghosts).rev().map(|k| (-s[k], -r[k], z[k])).collect();
+        let mut ext: Vec<(f64, f64, f64)> =
+            (1..=ghosts).rev().map(|k| (-s[k], -r[k], z[k])).collect();
         ext.extend((0..n).map(|k| (s[k], r[k], z[k])));
-        ext.extend((1..=ghosts).map(|k| (2.0 * length - s[n - 1 - k], -r[n - 1 - k], z[n - 1 - k])));
+        ext.extend(
+            (1..=ghosts).map(|k| (2.0 * length - s[n - 1 - k], -r[n - 1 - k], z[n - 1 - k])),
+        );
         let ext_s: Vec<f64> = ext.iter().map(|p| p.0).collect();
         let ext_r: Vec<f64> = ext.iter().map(|p| p.1).collect();
         let ext_z: Vec<f64> = ext.iter().map(|p| p.2).collect();
@@ -187,7 +190,10 @@ impl Fit {
             .windows(2)
             .map(|w| {
                 let (mid, half) = (0.5 * (w[0] + w[1]), 0.5 * (w[1] - w[0]));
-                half * GAUSS.iter().map(|(x, g)| g * f(mid + half * x)).sum::<f64>()
+                half * GAUSS
+                    .iter()
+                    .map(|(x, g)| g * f(mid + half * x))
+                    .sum::<f64>()
             })
             .sum()
     }

@@ -8,8 +8,8 @@
 //!    than that is joined to it by the parabola `z = z_pole + k r^2` through the last two
 //!    points), checked not to cross itself, fitted ([`fit`]: local least-squares
 //!    polynomials in the arclength, continued through the poles by the axis symmetry) and
-//!    scaled to `l_c = sqrt(A / 4 pi)`: by `--scale` (the file's unit of length is `1/scale`
-//!    of... no: the file's lengths are divided by `scale`), or by the area the fit measures;
+//!    scaled to `l_c`: the file's lengths are divided by `--scale` when given, else by the
+//!    `l_c = sqrt(A / 4 pi)` of the area the fit measures (the report says which);
 //! 2. measured ([`measure`]): area, volume, reduced volume, length, height and energy by
 //!    Gauss–Legendre on the fit; `P`, `Sigma` and `eta` by least squares of the first integral
 //!    of the shape equation ([`crate::spectral::system::first_integral`]) being the constant
@@ -31,9 +31,10 @@
 //! A contour is `stationary` when the re-solve converges and lands within
 //! [`DISTANCE_TOLERANCE`] of it, and its shape residual relative to its terms is at most
 //! [`RESIDUAL_TOLERANCE`]. The distance is the decisive test: it is independent of how the
-//! contour was sampled once the fit resolves the shape (measured: a spectral `N = 75` shape,
-//! `1e-8`; Table 1 row c sampled at 48 points, `3e-6`), while a perturbation of relative size
-//! `epsilon` moves it by about `epsilon` (measured `1e-3` perturbations give `5e-4`). The
+//! contour was sampled once the fit resolves the shape (measured: the spectral `N = 75` free
+//! prolate without `s`, `1.9e-6`; Table 1 row c sampled at 66 points, `1.7e-6`; spindle's own
+//! `contour.csv` of row c, whose ends stop `0.0074` short of the poles, `4.1e-5`), while a
+//! perturbation of relative size `1e-3` in `r` gives `1.5e-3`. The
 //! residual, built from fitted fourth derivatives, only guards against a contour whose fitted
 //! curvatures are not those of any solution.
 //!
@@ -228,7 +229,11 @@ pub fn prepare(raw: &RawContour, settings: &CheckSettings) -> Result<Prepared, C
     // Join ends near the axis to it.
     let mut poles_added = 0;
     for north in [true, false] {
-        let (e, f) = if north { (0, 1) } else { (r.len() - 1, r.len() - 2) };
+        let (e, f) = if north {
+            (0, 1)
+        } else {
+            (r.len() - 1, r.len() - 2)
+        };
         if r[e] <= 1e-12 * size {
             r[e] = 0.0;
             continue;
@@ -726,13 +731,14 @@ pub fn check(text: &str, settings: &CheckSettings) -> Result<CheckReport, CheckE
                 "the re-solve from the contour did not converge ({})",
                 r.report.status.describe()
             )),
-            Some(d) if !(d <= DISTANCE_TOLERANCE) => reasons.push(format!(
+            Some(d) if d.is_nan() || d > DISTANCE_TOLERANCE => reasons.push(format!(
                 "the re-solved shape is {d:.2e} from the contour (more than {DISTANCE_TOLERANCE:.0e})"
             )),
             Some(_) => {}
         },
     }
-    if !(contour.shape_residual_relative <= RESIDUAL_TOLERANCE) {
+    let residual = contour.shape_residual_relative;
+    if residual.is_nan() || residual > RESIDUAL_TOLERANCE {
         reasons.push(format!(
             "the shape equation's residual is {:.2e} of its largest term (more than {RESIDUAL_TOLERANCE:.0e})",
             contour.shape_residual_relative

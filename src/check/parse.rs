@@ -113,9 +113,15 @@ mod tests {
 
     #[test]
     fn each_malformation_is_its_own_error() {
-        assert!(matches!(parse(""), Err(CheckError::Malformed { line: 1, .. })));
+        assert!(matches!(
+            parse(""),
+            Err(CheckError::Malformed { line: 1, .. })
+        ));
         let no_z = format!("r,y,w\n{}", rows(12));
-        assert!(matches!(parse(&no_z), Err(CheckError::Malformed { line: 1, .. })));
+        assert!(matches!(
+            parse(&no_z),
+            Err(CheckError::Malformed { line: 1, .. })
+        ));
         let short = format!("r,z,w\n{}", rows(5));
         assert!(matches!(
             parse(&short),
@@ -127,8 +133,14 @@ mod tests {
             Err(CheckError::NotFinite { line: 14, .. })
         ));
         let word = format!("r,z,w\n{}a,1,2\n", rows(12));
-        assert!(matches!(parse(&word), Err(CheckError::Malformed { line: 14, .. })));
+        assert!(matches!(
+            parse(&word),
+            Err(CheckError::Malformed { line: 14, .. })
+        ));
         let ragged = format!("r,z,w\n{}1,2\n", rows(12));
-        assert!(matches!(parse(&ragged), Err(CheckError::Malformed { line: 14, .. })));
+        assert!(matches!(
+            parse(&ragged),
+            Err(CheckError::Malformed { line: 14, .. })
+        ));
     }
 }

@@ -83,7 +83,11 @@ fn text_of(report: &CheckReport, path: &str) -> String {
     } else {
         "north pole first"
     };
-    let _ = writeln!(s, "spindle check {path}: {} points, {order}, {scale}", o.points);
+    let _ = writeln!(
+        s,
+        "spindle check {path}: {} points, {order}, {scale}",
+        o.points
+    );
     if o.poles_added > 0 {
         let _ = writeln!(
             s,
@@ -148,7 +152,11 @@ fn text_of(report: &CheckReport, path: &str) -> String {
             );
             if let (Some(d), Some(shape)) = (r.distance, r.report.converged_shape()) {
                 let q = &shape.observables;
-                let _ = writeln!(s, "  {:<24} {:>18} {:>18} {:>10}", "", "re-solved", "re-solved - contour", "");
+                let _ = writeln!(
+                    s,
+                    "  {:<24} {:>18} {:>18} {:>10}",
+                    "", "re-solved", "re-solved - contour", ""
+                );
                 let value = |k: &str| match k {
                     "area" => q.area,
                     "reduced_volume" => q.reduced_volume,

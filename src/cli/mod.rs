@@ -50,7 +50,12 @@ pub struct CheckArgs {
     #[arg(long, value_name = "X")]
     pub scale: Option<f64>,
     /// Spontaneous curvature of the re-solve (in 1/l_c after scaling).
-    #[arg(long, value_name = "C0", default_value_t = 0.0, allow_hyphen_values = true)]
+    #[arg(
+        long,
+        value_name = "C0",
+        default_value_t = 0.0,
+        allow_hyphen_values = true
+    )]
     pub c0: f64,
     /// Print one JSON object on stdout instead of the report.
     #[arg(long)]

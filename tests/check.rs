@@ -1,0 +1,183 @@
+//! `spindle check` on contours whose verdict is known: a spectral shape (stationary), the same
+//! perturbed by hand (flagged), a point-force shape sampled coarsely (its force recovered),
+//! and each kind of unusable input (exit 2 with its message).
+
+mod common;
+
+use serde_json::Value;
+use spindle::scene::Quantity;
+use spindle::spectral::{self, SpectralSettings, Start};
+use std::path::Path;
+
+fn write(dir: &Path, name: &str, rows: &[(f64, f64, f64)], with_s: bool) -> String {
+    let mut text = String::from(if with_s { "s,r,z\n" } else { "r,z\n" });
+    for (s, r, z) in rows {
+        if with_s {
+            text += &format!("{s:e},{r:e},{z:e}\n");
+        } else {
+            text += &format!("{r:e},{z:e}\n");
+        }
+    }
+    std::fs::write(dir.join(name), text).expect("written");
+    name.to_string()
+}
+
+fn check_json(dir: &Path, name: &str) -> (i32, Value) {
+    let out = common::spindle(&["check", name, "--json"], dir);
+    let code = out.status.code().expect("exited");
+    let json = serde_json::from_slice(&out.stdout).unwrap_or_else(|e| {
+        panic!("{e}: {}", String::from_utf8_lossy(&out.stderr));
+    });
+    (code, json)
+}
+
+/// The free prolate at nu = 0.90 by the spectral solver (N = 75): its nodes, pole to pole.
+fn spectral_prolate() -> Vec<(f64, f64, f64)> {
+    let run = common::config("prolate-0.90");
+    let report = spectral::solve(&run.scene, &SpectralSettings::default(), &Start::prolate())
+        .expect("starts");
+    assert!(report.converged());
+    report.shape.nodes.iter().map(|p| (p.s, p.r, p.z)).collect()
+}
+
+#[test]
+fn a_spectral_shape_is_stationary_and_a_perturbed_one_is_flagged() {
+    let dir = tempfile::tempdir().expect("tempdir");
+    let nodes = spectral_prolate();
+    // Without s, south pole first: the check must turn it and compute the arclength.
+    let reversed: Vec<_> = nodes.iter().rev().copied().collect();
+    let name = write(dir.path(), "spectral.csv", &reversed, false);
+    let (code, json) = check_json(dir.path(), &name);
+    assert_eq!(code, 0, "{json}");
+    assert_eq!(json["stationary"], true);
+    assert_eq!(json["reversed"], true);
+    // Measured: distance 1.9e-6 (the tolerance is 1e-4); the free prolate's force is 0 and
+    // the re-solve reproduces it.
+    let distance = json["distance"].as_f64().unwrap();
+    assert!(distance < 1e-5, "{distance}");
+    assert!(json["resolve"]["force"].as_f64().unwrap().abs() < 1e-5);
+    assert!(
+        json["force"].as_f64().unwrap().abs() < 1e-3,
+        "{}",
+        json["force"]
+    );
+    for key in [
+        "shape_residual_max",
+        "hamiltonian_max",
+        "energy",
+        "reduced_volume",
+    ] {
+        assert!(json[key].is_number(), "{key}");
+    }
+    // A bump of relative size 1e-3 in r: the re-solve lands about that far away.
+    let length = nodes[nodes.len() - 1].0;
+    let bumped: Vec<_> = nodes
+        .iter()
+        .map(|&(s, r, z)| {
+            let x = s / length;
+            (
+                s,
+                r * (1.0 + 1e-3 * (4.0 * std::f64::consts::PI * x).sin()),
+                z,
+            )
+        })
+        .collect();
+    let name = write(dir.path(), "bumped.csv", &bumped, true);
+    let (code, json) = check_json(dir.path(), &name);
+    assert_eq!(code, 1, "{json}");
+    assert_eq!(json["stationary"], false);
+    let distance = json["distance"].as_f64().unwrap();
+    assert!(distance > 1e-4, "{distance}");
+}
+
+#[test]
+fn a_coarsely_sampled_point_force_shape_gives_back_its_force() {
+    // Table 1 row c (force 5.2576) sampled at 60 points, poles included.
+    let run = common::config("table1-c");
+    let (report, o) = common::solved(&run);
+    let shape = report.converged_shape().unwrap();
+    let contour = &shape.contour;
+    let mut rows = vec![(0.0, 0.0, o.height)];
+    let step = contour.len() as f64 / 58.0;
+    for k in 0..58 {
+        let p = &contour[((k as f64 + 0.5) * step) as usize];
+        rows.push((p.s, p.r, p.z));
+    }
+    rows.push((o.length, 0.0, 0.0));
+    assert_eq!(rows.len(), 60);
+    let dir = tempfile::tempdir().expect("tempdir");
+    let name = write(dir.path(), "row-c.csv", &rows, true);
+    let (code, json) = check_json(dir.path(), &name);
+    assert_eq!(code, 0, "{json}");
+    let resolved = json["resolve"]["force"].as_f64().unwrap();
+    // The re-solve's force, relative error below 1e-4 (measured 2.4e-5: from the reduced
+    // volume the 60 samples give, 5e-7 off).
+    assert!(
+        (resolved - o.force).abs() < 1e-4 * o.force,
+        "{resolved} vs {}",
+        o.force
+    );
+    // The equator estimate from the contour alone: within 1% (measured 0.4%).
+    let equator = json["force"].as_f64().unwrap();
+    assert!((equator - o.force).abs() < 1e-2 * o.force, "{equator}");
+    let _ = Quantity::Force;
+}
+
+#[test]
+fn unusable_contours_exit_2_with_their_message() {
+    let dir = tempfile::tempdir().expect("tempdir");
+    let circle = |n: usize| -> Vec<(f64, f64, f64)> {
+        (0..=n)
+            .map(|k| {
+                let s = std::f64::consts::PI * k as f64 / n as f64;
+                (s, s.sin(), 1.0 + s.cos())
+            })
+            .collect()
+    };
+    let mut cases: Vec<(String, &str)> = Vec::new();
+    std::fs::write(dir.path().join("header.csv"), "x,y\n1,2\n").unwrap();
+    cases.push(("header.csv".into(), "does not name both columns r and z"));
+    std::fs::write(dir.path().join("word.csv"), "r,z\n0,1\nzero,1\n").unwrap();
+    cases.push(("word.csv".into(), "is not a number"));
+    cases.push((
+        write(dir.path(), "few.csv", &circle(5), true),
+        "fewer than the 12",
+    ));
+    let mut nan = String::from("r,z\n");
+    for (_, r, z) in circle(20) {
+        nan += &format!("{r},{z}\n");
+    }
+    nan += "NaN,0\n";
+    std::fs::write(dir.path().join("nan.csv"), nan).unwrap();
+    cases.push(("nan.csv".into(), "r is not finite"));
+    let half: Vec<_> = circle(40).into_iter().take(25).collect();
+    cases.push((
+        write(dir.path(), "open.csv", &half, false),
+        "the contour is open",
+    ));
+    // Down the outside, back up inside across it, then down to the south pole.
+    let mut crossing = Vec::new();
+    let corners = [(0.0, 2.0), (1.0, 1.0), (0.6, 1.8), (0.9, 0.5), (0.0, 0.0)];
+    for w in corners.windows(2) {
+        for k in 0..6 {
+            let u = k as f64 / 6.0;
+            let p = (
+                w[0].0 + u * (w[1].0 - w[0].0),
+                w[0].1 + u * (w[1].1 - w[0].1),
+            );
+            crossing.push((0.0, p.0, p.1));
+        }
+    }
+    crossing.push((0.0, 0.0, 0.0));
+    cases.push((
+        write(dir.path(), "crossing.csv", &crossing, false),
+        "crosses itself",
+    ));
+    for (name, message) in cases {
+        let out = common::spindle(&["check", &name], dir.path());
+        let stderr = String::from_utf8_lossy(&out.stderr);
+        assert_eq!(out.status.code(), Some(2), "{name}: {stderr}");
+        assert!(stderr.contains(message), "{name}: {stderr}");
+        assert!(!stderr.contains("panicked"), "{name}: {stderr}");
+    }
+}
