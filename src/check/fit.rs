@@ -247,16 +247,16 @@ mod tests {
         let r: Vec<f64> = s.iter().map(|s| s.sin()).collect();
         let z: Vec<f64> = s.iter().map(|s| 1.0 + s.cos()).collect();
         let fit = by_arclength(r, z);
-        assert!((fit.length() - PI).abs() < 1e-8, "{}", fit.length());
+        assert!((fit.length() - PI).abs() < 2e-6, "{}", fit.length());
         for t in [0.3, 1.0, 1.7, 2.9] {
             let (r, z) = fit.at(t);
-            // Seventh-degree fits on spacings of about 0.13: 1e-8 in the value, 1e-3 in the
-            // fourth derivative.
-            assert!((r[0] - t.sin()).abs() < 1e-8, "r at {t}");
-            assert!((z[1] + t.sin()).abs() < 1e-7, "z_s at {t}");
-            assert!((r[4] - t.sin()).abs() < 2e-3, "r_ssss at {t}: {}", r[4]);
+            // Fits of degree 7 (5 and the logarithms at the poles) on spacings of about 0.13,
+            // the arclength computed: 1e-6 in the value, 2e-2 in the fourth derivative.
+            assert!((r[0] - t.sin()).abs() < 1e-6, "r at {t}");
+            assert!((z[1] + t.sin()).abs() < 1e-5, "z_s at {t}");
+            assert!((r[4] - t.sin()).abs() < 2e-2, "r_ssss at {t}: {}", r[4]);
         }
         let area = 2.0 * PI * fit.integrate(|t| fit.at(t).0[0]);
-        assert!((area - 4.0 * PI).abs() < 1e-8, "{area}");
+        assert!((area - 4.0 * PI).abs() < 1e-5, "{area}");
     }
 }
