@@ -17,6 +17,8 @@ use crate::model::{Parameters, State, mean_curvature};
 use crate::series::{OffsetRule, pole_start_value};
 use nalgebra::{DMatrix, DVector};
 
+pub mod report;
+
 /// Samples of the integrated state near a pole, in the pole's own arclength.
 #[derive(Clone, Debug)]
 pub struct PoleSamples {
@@ -92,26 +94,37 @@ pub struct ForceFit {
 
 /// Fits `H = A + B ln s + s^2 (...) + s^4 (...)` to `samples` (module documentation).
 pub fn fit(samples: &PoleSamples) -> ForceFit {
+    let h: Vec<f64> = samples.states.iter().map(mean_curvature).collect();
+    let (c, misfit) = fit_log(&samples.s, &h);
+    ForceFit {
+        force: -2.0 * c[1],
+        log_coefficient: c[1],
+        range: (samples.s[0], samples.s[samples.s.len() - 1]),
+        misfit,
+    }
+}
+
+/// Least squares of `values` at arclengths `s` on the basis of the module documentation,
+/// `1, L, s^2 (1, L, L^2), s^4 (1, L, L^2)` with `L = ln s`: the eight coefficients in that
+/// order, and the largest misfit.
+pub fn fit_log(s: &[f64], values: &[f64]) -> ([f64; 8], f64) {
     let basis = |s: f64| {
         let l = s.ln();
         let (s2, s4) = (s * s, s.powi(4));
         [1.0, l, s2, s2 * l, s2 * l * l, s4, s4 * l, s4 * l * l]
     };
-    let m = samples.s.len();
-    let a = DMatrix::from_fn(m, 8, |i, j| basis(samples.s[i])[j]);
-    let h = DVector::from_iterator(m, samples.states.iter().map(mean_curvature));
+    let m = s.len();
+    let a = DMatrix::from_fn(m, 8, |i, j| basis(s[i])[j]);
+    let h = DVector::from_column_slice(values);
     let c = a
         .clone()
         .svd(true, true)
         .solve(&h, 1e-15)
         .unwrap_or_else(|_| DVector::zeros(8));
     let misfit = (&a * &c - &h).amax();
-    ForceFit {
-        force: -2.0 * c[1],
-        log_coefficient: c[1],
-        range: (samples.s[0], samples.s[m - 1]),
-        misfit,
-    }
+    let mut out = [0.0; 8];
+    out.copy_from_slice(c.as_slice());
+    (out, misfit)
 }
 
 /// The force at the pole of slope `a` with parameters `p`, fitted on the integrated solution.
