@@ -3,6 +3,7 @@
 mod bench;
 mod branch;
 mod map;
+mod pole;
 mod signals;
 mod solve;
 mod validate;
@@ -34,6 +35,25 @@ enum Command {
     Merge(MergeArgs),
     /// Work against precision: built-in cases over tolerances 1e-4 .. 1e-12.
     Bench(BenchArgs),
+    /// The series at each pole of a config's solved shape against the integrated solution.
+    Pole(PoleArgs),
+}
+
+/// Arguments of `spindle pole`.
+#[derive(Debug, clap::Args)]
+pub struct PoleArgs {
+    /// The run's TOML config; see README.md ("spindle pole").
+    pub config: PathBuf,
+    /// Print one JSON object ({"config", "poles": [...]}) instead of the tables.
+    #[arg(long)]
+    pub json: bool,
+    /// Also write pole.csv, pole.svg and pole.json into this directory.
+    #[arg(long, value_name = "DIR")]
+    pub out: Option<PathBuf>,
+    /// The series order (odd, 1 ..= 5) whose error the table shows (default 1, whose error
+    /// stands above the reference's floor over most of 1e-4 .. 1e-1).
+    #[arg(long, value_name = "K", default_value_t = 1)]
+    pub order: usize,
 }
 
 /// Arguments of `spindle bench`.
@@ -143,6 +163,7 @@ pub fn run(cli: Cli) -> anyhow::Result<ExitCode> {
         Command::Map(args) => map::run(&args),
         Command::Merge(args) => map::merge(&args),
         Command::Bench(args) => bench::run(&args),
+        Command::Pole(args) => pole::run(&args),
     }
 }
 

@@ -8,6 +8,7 @@ pub mod branch;
 pub mod files;
 pub mod map;
 pub mod plot;
+pub mod pole;
 pub mod validate;
 
 pub use files::{FileSet, OutputError, Prepared, ReadError, prepare, write_set};

@@ -8,12 +8,15 @@
 //! below round-off) with relative tolerance `1e-13`, and sampled on [`error_grid`],
 //! `s = 1, 2, 5 x 10^-4 .. 10^-1`. The series kept through `s^K` in `psi` (paper Eqs.
 //! `eq tilt sol local s=0`, `eq local coeffs r`; [`crate::series::pole`]) misses it by its
-//! first dropped term, `c s^m (ln s)^j`: `m = K + 2` for `psi`, `gamma` and `r` (odd), `K + 1`
-//! for `psi_s` and `z`, with `j` up to `m - 1` when `eta != 0` and `j = 0` when `eta = 0`. The
+//! first dropped term, `s^m` times a polynomial in `ln s` of degree `j`: `m = K + 2` for `psi`
+//! and `gamma`, `K + 1` for `psi_s` (so `K + 1` for `psi / s`, `psi_s` and `gamma / s`, the
+//! quantities of [`PoleExpansion::truncation_estimate`]), `K + 3` for `z` and `K + 4` for `r`
+//! (whose `s^(K+2)` term needs only the kept terms of `psi`); `j = 0` when `eta = 0`, and `j`
+//! grows with `m` when not (`K = 1`: `s^3 ln^2 s` in `psi`, `s^3 ln^3 s` in `gamma`). The
 //! observed order between two grid points is the slope of `log error` against `log s`; the
 //! expected one is the same slope of that first dropped term (read off the expansion at
-//! [`MAX_SERIES_ORDER`]), `m + j ln(ln s_2 / ln s_1) / ln(s_2 / s_1)`, a little below `m` when
-//! logarithms are present. Errors within [`floor`] of the reference's own error are marked and
+//! [`MAX_SERIES_ORDER`]), about `m + j ln(ln s_2 / ln s_1) / ln(s_2 / s_1)`, a little below
+//! `m` when logarithms are present. Errors within [`floor`] of the reference's own error are marked and
 //! given no order.
 //!
 //! The curvatures near a pole ([`crate::conventions`], [`crate::model::principal_curvatures`]):
@@ -78,7 +81,8 @@ pub struct PoleReport {
     pub params: Parameters,
     /// The series order of the solve.
     pub series_order: usize,
-    /// Every non-zero coefficient of the solve's expansion.
+    /// Every non-zero coefficient of the solve's expansion (round-off, see [`significant`],
+    /// as zero).
     pub coefficients: Vec<Coefficient>,
     /// The error of the series at order [`ErrorTable::order`] against the reference.
     pub errors: ErrorTable,
@@ -206,6 +210,17 @@ pub fn reference(a: f64, p: &Parameters, s: &[f64]) -> Result<Vec<State>, ShotEr
     Ok(out)
 }
 
+/// Whether `value`, a coefficient of `s^k` in (or a change to) `series`, is more than the
+/// round-off of the cancelling terms that make up such coefficients: `1e-13` of the largest
+/// coefficient of `s^k` in `series` (the `s^k ln^k s` coefficients of `psi` cancel exactly,
+/// to `1e-16`).
+pub fn significant(series: &LogSeries<f64>, k: usize, value: f64) -> bool {
+    let scale = (0..=MAX_LOG)
+        .map(|j| series.coeff(k, j).abs())
+        .fold(0.0, f64::max);
+    value.abs() > 1e-13 * scale
+}
+
 /// The components of [`COMPONENTS`] of one expansion.
 fn series_of(e: &PoleExpansion<f64>) -> [&LogSeries<f64>; 5] {
     [&e.psi, &e.psi_s, &e.gamma, &e.r, &e.z]
@@ -226,10 +241,7 @@ pub fn error_table(a: f64, p: &Parameters, order: usize) -> Result<ErrorTable, S
         leading[c] = (0..=hi.order()).find_map(|k| {
             (0..=MAX_LOG)
                 .rev()
-                .find(|&j| {
-                    let (h, l) = (hi.coeff(k, j), lo.coeff(k, j));
-                    (h - l).abs() > 1e-12 * h.abs().max(l.abs())
-                })
+                .find(|&j| significant(hi, k, hi.coeff(k, j) - lo.coeff(k, j)))
                 .map(|j| (k, j))
         });
     }
@@ -340,7 +352,10 @@ pub fn analyse(
     let mut coefficients = Vec::new();
     for k in 0..=e.psi.order().max(r.order()).max(z.order()) {
         for j in 0..=k {
-            let values = [psi, gamma, r, z].map(|x| x.coeff(k, j));
+            let values = [psi, gamma, r, z].map(|x| {
+                let v = x.coeff(k, j);
+                if significant(x, k, v) { v } else { 0.0 }
+            });
             if values.iter().any(|v| *v != 0.0) {
                 coefficients.push(Coefficient { k, j, values });
             }
@@ -399,13 +414,16 @@ mod tests {
     fn the_error_shows_the_order_of_the_first_dropped_term() {
         // A local solution with and without a force: where the error is above the
         // reference's floor and s <= 1e-2, the observed order is the first dropped term's
-        // own slope to 0.1 (the next term is s^2 smaller), and that term is s^(K+2) in psi
-        // and s^(K+1) in psi_s.
+        // own slope to 0.1 (the next term is s^2 smaller), and that term is s^(K+2) in psi,
+        // s^(K+1) in psi_s, s^(K+2) in gamma, s^(K+4) in r and s^(K+3) in z.
         for eta in [0.0, 3.0] {
             for order in [1, 3] {
                 let t = error_table(1.2, &params(eta), order).unwrap();
-                assert_eq!(t.leading[0].map(|l| l.0), Some(order + 2), "{t:?}");
-                assert_eq!(t.leading[1].map(|l| l.0), Some(order + 1), "{t:?}");
+                let powers = t.leading.map(|l| l.map(|l| l.0));
+                let expected = [order + 2, order + 1, order + 2, order + 4, order + 3];
+                assert_eq!(powers, expected.map(Some), "{t:?}");
+                // Logarithms exactly when there is a force.
+                assert_eq!(t.leading[0].map(|l| l.1 > 0), Some(eta != 0.0));
                 let gap = t.worst_order_gap(1e-2).expect("some orders");
                 assert!(gap < 0.1, "eta {eta}, order {order}: gap {gap}: {t:?}");
             }
