@@ -31,8 +31,14 @@
 //! the fitted ones come from [`super::fit_log`] on the reference sampled as [`super::samples`]
 //! does for the force fit. `r_s = cos psi`, `r_ss = -sin psi psi_s` and
 //! `r_sss = -cos psi psi_s^2 - sin psi psi_ss` (the quantity of the paper's figure
-//! `fig: Numerical convergence`): it tends to `-a^2` at a force-free pole and diverges like
-//! `-(eta^2/4) ln^2 s` at a pole with a force.
+//! `fig: Numerical convergence`). From the series, with `L = ln s`,
+//!
+//! ```text
+//!   r_sss = -psi_s^2 - psi psi_ss + ... = -(a - eta/2 - (eta/2) L)^2 + (eta/2)(a - (eta/2) L)
+//!           + O(s^2 ln^4 s):
+//! ```
+//!
+//! `-a^2` at a force-free pole, and diverging like `-(eta^2/4) ln^2 s` at a pole with a force.
 
 use super::{PoleSamples, fit_log, fit_range, pole_of, samples};
 use crate::integrate::{IntegratorSettings, ShotError, shoot};
