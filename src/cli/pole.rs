@@ -11,7 +11,7 @@ use spindle::solve::solve;
 use std::process::ExitCode;
 
 pub fn run(args: &PoleArgs) -> anyhow::Result<ExitCode> {
-    if args.order % 2 == 0 || args.order > MAX_SERIES_ORDER - 2 {
+    if args.order.is_multiple_of(2) || args.order > MAX_SERIES_ORDER - 2 {
         anyhow::bail!(
             "--order {}: give an odd series order from 1 to {} (the error is read against the series at {MAX_SERIES_ORDER})",
             args.order,

@@ -249,11 +249,7 @@ pub fn svg(title: &str, poles: &[PoleReport]) -> String {
             line(p, &p.profile.c1),
             2 * i + 1,
         ));
-        third.push(Series::new(
-            &p.pole.to_string(),
-            line(p, &p.profile.r_sss),
-            i,
-        ));
+        third.push(Series::new(p.pole, line(p, &p.profile.r_sss), i));
     }
     let panel = |t: &str, y: &str, series: Vec<Series>| Panel {
         title: t.to_string(),
