@@ -57,6 +57,7 @@ pub mod config;
 pub mod contact;
 pub mod continuation;
 pub mod conventions;
+pub mod crossval;
 pub mod display;
 pub mod guess;
 pub mod integrate;

@@ -2,9 +2,11 @@
 
 mod bench;
 mod branch;
+mod crossval;
 mod map;
 mod signals;
 mod solve;
+mod spectral;
 mod validate;
 
 use clap::{Parser, Subcommand};
@@ -34,6 +36,44 @@ enum Command {
     Merge(MergeArgs),
     /// Work against precision: built-in cases over tolerances 1e-4 .. 1e-12.
     Bench(BenchArgs),
+    /// Solve one shape by Chebyshev collocation (the independent solver; [spectral] nodes).
+    Spectral(SpectralArgs),
+    /// One scene by shooting and by collocation, side by side, with the error against N.
+    Crossval(CrossvalArgs),
+}
+
+/// Arguments of `spindle spectral`.
+#[derive(Debug, clap::Args)]
+pub struct SpectralArgs {
+    /// The TOML config (a scene, as for `spindle solve`, with an optional [spectral] table).
+    pub config: PathBuf,
+    /// Print one JSON object (the keys of `spindle solve --json`) instead of the summary.
+    #[arg(long)]
+    pub json: bool,
+    /// Also write summary.json, contour.csv and shape.svg into this directory.
+    #[arg(long, value_name = "DIR")]
+    pub out: Option<PathBuf>,
+    /// Where Newton starts: "prolate" or "oblate" (a spheroid; default: the config's
+    /// shape.family) or "shooting" (the shooting solver's shape of the same config).
+    #[arg(long, value_name = "START")]
+    pub start: Option<String>,
+}
+
+/// Arguments of `spindle crossval`.
+#[derive(Debug, clap::Args)]
+pub struct CrossvalArgs {
+    /// The TOML config (a scene, as for `spindle solve`, with an optional [spectral] table).
+    pub config: PathBuf,
+    /// Print one JSON object instead of the tables.
+    #[arg(long)]
+    pub json: bool,
+    /// Also write crossval.csv (error against N), crossval.svg and crossval.json here.
+    #[arg(long, value_name = "DIR")]
+    pub out: Option<PathBuf>,
+    /// Where the spectral Newton starts: "shooting" (default: the shooting shape),
+    /// "prolate" or "oblate" (a spheroid: an independent start).
+    #[arg(long, value_name = "START")]
+    pub start: Option<String>,
 }
 
 /// Arguments of `spindle bench`.
@@ -143,6 +183,8 @@ pub fn run(cli: Cli) -> anyhow::Result<ExitCode> {
         Command::Map(args) => map::run(&args),
         Command::Merge(args) => map::merge(&args),
         Command::Bench(args) => bench::run(&args),
+        Command::Spectral(args) => spectral::run(&args),
+        Command::Crossval(args) => crossval::run(&args),
     }
 }
 

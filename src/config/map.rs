@@ -29,6 +29,11 @@ impl Checker<'_> {
                 "branch",
                 "the map walks its own branches",
             ),
+            (
+                raw.spectral.is_some(),
+                "spectral",
+                "the map solves by shooting only",
+            ),
         ] {
             if present {
                 return Err(self.invalid(

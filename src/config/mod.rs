@@ -28,7 +28,10 @@
 
 mod map;
 pub mod raw;
+mod spectral;
 mod tables;
+
+pub use spectral::NODES_RANGE;
 
 use crate::display::show;
 use crate::run::Run;
@@ -95,8 +98,34 @@ fn read_text(path: &Path) -> Result<String, ConfigError> {
     })
 }
 
+/// Reads a scene config with its `[spectral]` settings (`spindle spectral`, `spindle
+/// crossval`): the run [`load`] gives and the spectral solver's settings (defaults without a
+/// `[spectral]` table).
+pub fn load_spectral(path: &Path) -> Result<(Run, crate::spectral::SpectralSettings), ConfigError> {
+    let text = read_text(path)?;
+    Checker {
+        text: &text,
+        origin: &path.display().to_string(),
+        base: path.parent(),
+    }
+    .check_text_spectral()
+}
+
+/// [`load_spectral`] of a config's text; `origin` names it in errors.
+pub fn parse_spectral(
+    text: &str,
+    origin: &str,
+) -> Result<(Run, crate::spectral::SpectralSettings), ConfigError> {
+    Checker {
+        text,
+        origin,
+        base: None,
+    }
+    .check_text_spectral()
+}
+
 /// Reads and checks the config of a map (`spindle map`): a `[map]` table, with `[membrane]` and
-/// `[solver]`; no `[fixed]`, `[guess]` or `[branch]` (the map builds its own scenes).
+/// `[solver]`; no `[fixed]`, `[guess]`, `[branch]` or `[spectral]` (the map builds its own scenes).
 pub fn load_map(path: &Path) -> Result<crate::map::MapSettings, ConfigError> {
     let text = read_text(path)?;
     parse_map(&text, &path.display().to_string())
@@ -154,6 +183,11 @@ struct Checker<'a> {
 
 impl Checker<'_> {
     fn check_text(&self) -> Result<Run, ConfigError> {
+        self.check_text_spectral().map(|(run, _)| run)
+    }
+
+    /// [`Self::check_text`] with the `[spectral]` table's settings (checked by both).
+    fn check_text_spectral(&self) -> Result<(Run, crate::spectral::SpectralSettings), ConfigError> {
         let raw = self.raw()?;
         if raw.map.is_some() {
             return Err(self.invalid(
@@ -162,7 +196,8 @@ impl Checker<'_> {
                 "a [map] table is for `spindle map`, which builds its own scenes: run `spindle map` on this file, or remove [map]",
             ));
         }
-        self.check(raw)
+        let spectral = self.spectral(raw.spectral.as_ref())?;
+        Ok((self.check(raw)?, spectral))
     }
 
     fn raw(&self) -> Result<RawConfig, ConfigError> {
@@ -331,8 +366,8 @@ impl Checker<'_> {
 }
 
 /// The tables of a config.
-const TABLES: [&str; 7] = [
-    "membrane", "fixed", "shape", "guess", "solver", "branch", "map",
+const TABLES: [&str; 8] = [
+    "membrane", "fixed", "shape", "guess", "solver", "branch", "map", "spectral",
 ];
 
 /// What a TOML value is, in words.

@@ -23,6 +23,17 @@ pub struct RawConfig {
     pub branch: Option<RawBranch>,
     /// `[map]` (`spindle map` only)
     pub map: Option<RawMap>,
+    /// `[spectral]` (`spindle spectral` and `spindle crossval`; checked, then ignored, by
+    /// the other scene commands)
+    pub spectral: Option<RawSpectral>,
+}
+
+/// `[spectral]`
+#[derive(Debug, Default, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RawSpectral {
+    /// Chebyshev degree `N` (`N + 1` nodes, pole to pole).
+    pub nodes: Option<Spanned<i64>>,
 }
 
 /// `[membrane]`

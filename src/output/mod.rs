@@ -5,9 +5,11 @@
 
 pub mod bench;
 pub mod branch;
+pub mod crossval;
 pub mod files;
 pub mod map;
 pub mod plot;
+pub mod spectral;
 pub mod validate;
 
 pub use files::{FileSet, OutputError, Prepared, ReadError, prepare, write_set};

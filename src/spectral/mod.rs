@@ -88,6 +88,7 @@
 pub mod cheb;
 pub mod newton;
 pub mod observe;
+pub mod shape;
 pub mod start;
 pub mod system;
 
