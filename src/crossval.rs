@@ -11,23 +11,25 @@
 //!
 //! The accuracy the spectral side can reach at its degree `N` is read off its own
 //! convergence, never off the shooting result or a table: the same scene is solved at
-//! `N = 15, 25, ..., 125` (the sweep, each from the same start), and for every quantity
+//! `N = 15, 25, ..., 125` (the sweep, each from the same start), and for every quantity the
+//! converged degrees `M >= N` (at least the sweep's three largest, never below 35) are fitted
+//! by least squares with `q(M) = q_inf + C M^-p` (linear in `q_inf`, `C` for each order `p`
+//! of the grid 0.25, 0.30, ..., 12; the best `p` kept, [`extrapolate`]). Then
 //!
 //! ```text
-//!   achievable(q) = 2 max( |q(N) - q(N_max)|, spread of q over the three largest N )
-//!                   + 10 tolerance,
+//!   achievable(q) = 2 (|q(N) - q_inf| + scatter) / max(|q_inf|, 1) + 10 tolerance,
 //! ```
 //!
-//! with `N_max` the largest converged degree of the sweep above `N` (`q(N)` against itself
-//! when there is none), the spread the `max - min` over the three largest converged degrees
-//! (the round-off or the remaining trend where the sequence stops converging), and
-//! `tolerance` the shooting solver's (`solver.tolerance`; spindle's shooting result is good
-//! to about it). The factor 2 covers algebraic convergence: with `e(N) ~ N^-p`,
-//! `|q(N) - q(N_max)| = e(N) (1 - (N/N_max)^p)` is at least half of `e(N)` once
-//! `(N/N_max)^p <= 1/2` (`N = 75`, `N_max = 125`: any order `p >= 1.4`; Table 1 row c
-//! converges with order 2.7 in the tension). The two agree when
-//! `|spectral(N) - shooting| <= achievable(q)` for every judged quantity; otherwise
-//! `spindle crossval` exits 1. An unconverged shooting or spectral solve at `N` is exit 1
+//! with `scatter` the largest distance of a fitted point from the fit (the round-off of a
+//! spectrally converged sequence, or the wiggle of an algebraic one) and `tolerance` the
+//! shooting solver's (`solver.tolerance`; spindle's shooting result is good to about it).
+//! Spectral convergence (`eta = 0`) gives a flat sequence and an achievable accuracy at the
+//! round-off of the collocation (free prolate, `N = 75`: `1e-9` to `5e-8`); the algebraic
+//! convergence of `eta != 0` gives the distance to the extrapolated limit, whatever its
+//! order (Table 1 rows c, e, i: orders near 1 to 3). The factor 2 is the margin for a fit
+//! that misjudges the order. The two agree when `|spectral(N) - shooting| / max(|shooting|, 1)
+//! <= achievable(q)` for every judged quantity; otherwise `spindle crossval` exits 1. An
+//! unconverged shooting or spectral solve at `N` is exit 1
 //! too (nothing to compare).
 
 use crate::observables::{Observables, Shape};
@@ -40,7 +42,8 @@ use std::time::Instant;
 /// The degrees of the sweep: 15, 25, ..., 125.
 pub const SWEEP: [usize; 12] = [15, 25, 35, 45, 55, 65, 75, 85, 95, 105, 115, 125];
 
-/// The factor on the spectral self-convergence estimate (module documentation).
+/// The factor on the spectral side's distance to its extrapolated limit (module
+/// documentation).
 pub const SAFETY: f64 = 2.0;
 
 /// The multiple of the shooting tolerance added to the achievable accuracy.
@@ -279,14 +282,13 @@ pub fn crossval(
     let reference = &shape.observables;
     let mine = &main.shape.observables;
     let converged: Vec<&SweepPoint> = out.sweep.iter().filter(|p| p.converged).collect();
-    for (k, (name, judged)) in QUANTITIES.iter().enumerate() {
+    for (name, judged) in QUANTITIES.iter() {
         let (a, b) = (value(mine, name), value(reference, name));
         let err = error(a, b);
         let achievable = judged
             .then(|| achievable(mine, name, settings.nodes, &converged, tolerance))
             .flatten();
         let agrees = !judged || achievable.is_some_and(|limit| err <= limit);
-        let _ = k;
         out.rows.push(Row {
             quantity: name.to_string(),
             shooting: b,
@@ -325,22 +327,77 @@ fn achievable(
     converged: &[&SweepPoint],
     tolerance: f64,
 ) -> Option<f64> {
-    let values: Vec<(usize, f64)> = converged
+    let from = n.clamp(MIN_FIT_NODES, SWEEP[SWEEP.len() - 3]);
+    let points: Vec<(f64, f64)> = converged
         .iter()
-        .filter_map(|p| Some((p.nodes, value(p.observables.as_ref()?, name))))
+        .filter(|p| p.nodes >= from)
+        .filter_map(|p| Some((p.nodes as f64, value(p.observables.as_ref()?, name))))
         .collect();
+    let fit = extrapolate(&points)?;
     let q = value(mine, name);
-    let scale = |x: f64| x.abs().max(1.0);
-    let top = values.iter().rev().find(|(m, _)| *m > n).map_or(q, |v| v.1);
-    let trend = (q - top).abs() / scale(top);
-    let last: Vec<f64> = values.iter().rev().take(3).map(|v| v.1).collect();
-    if last.is_empty() {
+    let scale = fit.limit.abs().max(1.0);
+    Some(SAFETY * ((q - fit.limit).abs() + fit.scatter) / scale + SHOOTING_MARGIN * tolerance)
+}
+
+/// The smallest degree the extrapolation uses (below it the sequences are pre-asymptotic);
+/// it uses the degrees from `N` up (at least the sweep's three largest).
+pub const MIN_FIT_NODES: usize = 35;
+
+/// The fit `q(N) = limit + C N^-order` of a spectral sequence.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize)]
+pub struct Extrapolation {
+    /// The extrapolated limit `q(infinity)`.
+    pub limit: f64,
+    /// The order `p` (from the grid 0.25, 0.30, ..., 12).
+    pub order: f64,
+    /// The largest distance of a point from the fit.
+    pub scatter: f64,
+}
+
+/// Least squares of `q(N) = limit + C N^-p` over `points` `(N, q)`, linear in `limit` and
+/// `C` for each `p` of the grid 0.25, 0.30, ..., 12, the `p` of the smallest sum of squares
+/// kept; `None` for fewer than three points.
+pub fn extrapolate(points: &[(f64, f64)]) -> Option<Extrapolation> {
+    if points.len() < 3 {
         return None;
     }
-    let spread = (last.iter().copied().fold(f64::NEG_INFINITY, f64::max)
-        - last.iter().copied().fold(f64::INFINITY, f64::min))
-        / scale(last[0]);
-    Some(SAFETY * trend.max(spread) + SHOOTING_MARGIN * tolerance)
+    let top = points.iter().map(|p| p.0).fold(0.0, f64::max);
+    let mut best: Option<(f64, Extrapolation)> = None;
+    for k in 0..=235 {
+        let p = 0.25 + 0.05 * k as f64;
+        // Basis 1 and (N / N_top)^-p, for conditioning.
+        let (mut s00, mut s01, mut s11, mut b0, mut b1) = (0.0, 0.0, 0.0, 0.0, 0.0);
+        for &(m, q) in points {
+            let g = (m / top).powf(-p);
+            s00 += 1.0;
+            s01 += g;
+            s11 += g * g;
+            b0 += q;
+            b1 += g * q;
+        }
+        let det = s00 * s11 - s01 * s01;
+        if det.abs() <= 1e-300 {
+            continue;
+        }
+        let limit = (s11 * b0 - s01 * b1) / det;
+        let c = (s00 * b1 - s01 * b0) / det;
+        let residuals = points
+            .iter()
+            .map(|&(m, q)| q - limit - c * (m / top).powf(-p));
+        let sse: f64 = residuals.clone().map(|r| r * r).sum();
+        let scatter = residuals.map(f64::abs).fold(0.0, f64::max);
+        if best.as_ref().is_none_or(|(e, _)| sse < *e) {
+            best = Some((
+                sse,
+                Extrapolation {
+                    limit,
+                    order: p,
+                    scatter,
+                },
+            ));
+        }
+    }
+    best.map(|(_, e)| e)
 }
 
 fn sweep_point(solve: &SpectralSolve, reference: Option<&Observables>) -> SweepPoint {

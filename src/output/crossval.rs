@@ -15,7 +15,7 @@ pub const CROSSVAL_FILES: [&str; 3] = ["crossval.csv", "crossval.svg", "crossval
 /// The rule of the verdict, in words.
 pub fn rule() -> String {
     format!(
-        "error = |spectral - shooting| / max(|shooting|, 1); agree when, for every judged quantity, error <= achievable = {SAFETY} max(|q(N) - q(N_max)|, spread of q over the sweep's three largest N) + {SHOOTING_MARGIN} solver.tolerance (the spectral side's own convergence, N_max its largest converged degree above N)"
+        "error = |spectral - shooting| / max(|shooting|, 1); agree when, for every judged quantity, error <= achievable = {SAFETY} (|q(N) - q_inf| + scatter) / max(|q_inf|, 1) + {SHOOTING_MARGIN} solver.tolerance, where q_inf and scatter come from the least-squares fit q(M) = q_inf + C M^-p of the spectral sweep over M >= N (the spectral side's own convergence)"
     )
 }
 
