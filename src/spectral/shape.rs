@@ -42,7 +42,8 @@ pub fn to_shape(report: &SpectralReport, scene: &Scene, tolerance: f64) -> Shape
         .map(|(j, q)| {
             let psi_s = -q.c1;
             let (sn, cs) = q.psi.sin_cos();
-            let r = q.r;
+            // The poles carry r = 0 up to round-off, never below it in the contour.
+            let r = q.r.max(0.0);
             let gamma = if r <= 0.0 {
                 // At a pole the Hamiltonian reads gamma cos psi + eta sin psi = 0.
                 -eta * sn / cs
