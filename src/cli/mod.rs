@@ -3,10 +3,12 @@
 mod bench;
 mod branch;
 mod check;
+mod crossval;
 mod map;
 mod pole;
 mod signals;
 mod solve;
+mod spectral;
 mod validate;
 
 use clap::{Parser, Subcommand};
@@ -40,6 +42,10 @@ enum Command {
     Check(CheckArgs),
     /// The series at each pole of a config's solved shape against the integrated solution.
     Pole(PoleArgs),
+    /// Solve one shape by Chebyshev collocation (the independent solver; [spectral] nodes).
+    Spectral(SpectralArgs),
+    /// One scene by shooting and by collocation, side by side, with the error against N.
+    Crossval(CrossvalArgs),
 }
 
 /// Arguments of `spindle check`.
@@ -80,6 +86,40 @@ pub struct PoleArgs {
     /// stands above the reference's floor over most of 1e-4 .. 1e-1).
     #[arg(long, value_name = "K", default_value_t = 1)]
     pub order: usize,
+}
+
+/// Arguments of `spindle spectral`.
+#[derive(Debug, clap::Args)]
+pub struct SpectralArgs {
+    /// The TOML config (a scene, as for `spindle solve`, with an optional [spectral] table).
+    pub config: PathBuf,
+    /// Print one JSON object (the keys of `spindle solve --json`) instead of the summary.
+    #[arg(long)]
+    pub json: bool,
+    /// Also write summary.json, contour.csv and shape.svg into this directory.
+    #[arg(long, value_name = "DIR")]
+    pub out: Option<PathBuf>,
+    /// Where Newton starts: "prolate" or "oblate" (a spheroid; default: the config's
+    /// shape.family) or "shooting" (the shooting solver's shape of the same config).
+    #[arg(long, value_name = "START")]
+    pub start: Option<String>,
+}
+
+/// Arguments of `spindle crossval`.
+#[derive(Debug, clap::Args)]
+pub struct CrossvalArgs {
+    /// The TOML config (a scene, as for `spindle solve`, with an optional [spectral] table).
+    pub config: PathBuf,
+    /// Print one JSON object instead of the tables.
+    #[arg(long)]
+    pub json: bool,
+    /// Also write crossval.csv (error against N), crossval.svg and crossval.json here.
+    #[arg(long, value_name = "DIR")]
+    pub out: Option<PathBuf>,
+    /// Where the spectral Newton starts: "shooting" (default: the shooting shape),
+    /// "prolate" or "oblate" (a spheroid: an independent start).
+    #[arg(long, value_name = "START")]
+    pub start: Option<String>,
 }
 
 /// Arguments of `spindle bench`.
@@ -191,6 +231,8 @@ pub fn run(cli: Cli) -> anyhow::Result<ExitCode> {
         Command::Bench(args) => bench::run(&args),
         Command::Check(args) => check::run(&args),
         Command::Pole(args) => pole::run(&args),
+        Command::Spectral(args) => spectral::run(&args),
+        Command::Crossval(args) => crossval::run(&args),
     }
 }
 

@@ -5,10 +5,12 @@
 
 pub mod bench;
 pub mod branch;
+pub mod crossval;
 pub mod files;
 pub mod map;
 pub mod plot;
 pub mod pole;
+pub mod spectral;
 pub mod validate;
 
 pub use files::{FileSet, OutputError, Prepared, ReadError, prepare, write_set};
