@@ -5,7 +5,6 @@
 mod common;
 
 use serde_json::Value;
-use spindle::scene::Quantity;
 use spindle::spectral::{self, SpectralSettings, Start};
 use std::path::Path;
 
@@ -120,7 +119,6 @@ fn a_coarsely_sampled_point_force_shape_gives_back_its_force() {
     // The equator estimate from the contour alone: within 1% (measured 0.4%).
     let equator = json["force"].as_f64().unwrap();
     assert!((equator - o.force).abs() < 1e-2 * o.force, "{equator}");
-    let _ = Quantity::Force;
 }
 
 #[test]

@@ -217,15 +217,19 @@ pub fn prepare(raw: &RawContour, settings: &CheckSettings) -> Result<Prepared, C
     } else {
         (0..n).collect()
     };
-    let mut r: Vec<f64> = order.iter().map(|&k| raw.r[k].max(0.0)).collect();
-    let mut z: Vec<f64> = order.iter().map(|&k| raw.z[k]).collect();
+    // In units of the largest radius from here on, whatever the file's units (values near
+    // the ends of the f64 range would otherwise overflow the area and the fits).
+    let unit = size;
+    let mut r: Vec<f64> = order.iter().map(|&k| raw.r[k].max(0.0) / unit).collect();
+    let mut z: Vec<f64> = order.iter().map(|&k| raw.z[k] / unit).collect();
     let mut s: Option<Vec<f64>> = raw.s.as_ref().map(|s| {
         let (a, b) = (s[0], s[n - 1]);
         order
             .iter()
-            .map(|&k| if reversed { a + b - s[k] } else { s[k] })
+            .map(|&k| (if reversed { a + b - s[k] } else { s[k] }) / unit)
             .collect()
     });
+    let size = 1.0;
     // Join ends near the axis to it.
     let mut poles_added = 0;
     for north in [true, false] {
@@ -238,7 +242,15 @@ pub fn prepare(raw: &RawContour, settings: &CheckSettings) -> Result<Prepared, C
             r[e] = 0.0;
             continue;
         }
-        let k = (z[f] - z[e]) / (r[f] * r[f] - r[e] * r[e]);
+        let rise = r[f] * r[f] - r[e] * r[e];
+        if !(rise > 0.0) {
+            return Err(CheckError::Geometry(format!(
+                "the {} end stops {:.3e} from the axis and its neighbour is no farther from it: a contour must leave the axis at its poles (add the pole points, or drop the repeated one)",
+                if north { "first" } else { "last" },
+                r[e] * unit
+            )));
+        }
+        let k = (z[f] - z[e]) / rise;
         let z_pole = z[e] - k * r[e] * r[e];
         let s_pole = s.as_ref().map(|s| s[e] + if north { -r[e] } else { r[e] });
         if north {
@@ -264,16 +276,34 @@ pub fn prepare(raw: &RawContour, settings: &CheckSettings) -> Result<Prepared, C
         None => fit::by_arclength(r, z),
     };
     let area = 2.0 * PI * fit.integrate(|t| fit.at(t).0[0]);
+    if !(area.is_finite() && area > 0.0) {
+        return Err(CheckError::Geometry(format!(
+            "the contour encloses no surface (its fitted area is {:.3e}): check the r and z columns",
+            area * unit * unit
+        )));
+    }
+    // `scale` is in the file's units; the fit is in units of `unit`.
     let (scale, scale_source) = match settings.scale {
         Some(x) => (x, "given"),
-        None => ((area / AREA).sqrt(), "area"),
+        None => ((area / AREA).sqrt() * unit, "area"),
     };
     let south = fit.z[fit.z.len() - 1];
-    let fit = Fit::new(
-        fit.s.iter().map(|v| v / scale).collect(),
-        fit.r.iter().map(|v| v / scale).collect(),
-        fit.z.iter().map(|v| (v - south) / scale).collect(),
+    let factor = unit / scale;
+    let scaled =
+        |v: &[f64], shift: f64| -> Vec<f64> { v.iter().map(|x| (x - shift) * factor).collect() };
+    let (s_l, r_l, z_l) = (
+        scaled(&fit.s, 0.0),
+        scaled(&fit.r, 0.0),
+        scaled(&fit.z, south),
     );
+    // A scale far from the contour's own size leaves numbers no fit can take.
+    let usable = |v: &f64| v.is_finite() && v.abs() < 1e150;
+    if !(factor.is_finite() && factor > 0.0) || !s_l.iter().chain(&r_l).chain(&z_l).all(usable) {
+        return Err(CheckError::Geometry(format!(
+            "the contour in units of l_c is out of range (its lengths divided by {scale:e}): check --scale"
+        )));
+    }
+    let fit = Fit::new(s_l, r_l, z_l);
     Ok(Prepared {
         fit,
         scale,

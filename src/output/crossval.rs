@@ -124,14 +124,19 @@ pub fn text(c: &Crossval, run: &Run) -> String {
             let _ = writeln!(s, " not converged");
             continue;
         }
+        // A value that is absent or not finite (the pole fit at N = 15) prints as "-".
+        let shown = |x: Option<f64>| {
+            x.filter(|v| v.is_finite())
+                .map_or("-".to_string(), |v| format!("{:.2e}", v.abs()))
+        };
         for (e, _) in p.errors.iter().zip(QUANTITIES).filter(|(_, (_, j))| *j) {
-            let _ = write!(s, " {:>9.2e}", e.unwrap_or(f64::NAN));
+            let _ = write!(s, " {:>9}", shown(*e));
         }
         let _ = writeln!(
             s,
-            " {:>9.2e} {:>9.2e}",
-            p.eta_error.map_or(f64::NAN, f64::abs),
-            p.eta_pole_fit_error.map_or(f64::NAN, f64::abs)
+            " {:>9} {:>9}",
+            shown(p.eta_error),
+            shown(p.eta_pole_fit_error)
         );
     }
     let verdict = if c.agree {
@@ -151,14 +156,18 @@ fn short(q: &str) -> &str {
 }
 
 /// The CSV of the sweep: `nodes,converged,iterations,<error of each quantity>,max_error,
-/// eta_error,eta_pole_fit_error` (empty cells where not converged).
+/// eta_error,eta_pole_fit_error` (empty cells where not converged, or where a value is not
+/// finite: the pole fit needs three nodes within `L/8` of the pole, which `N = 15` lacks).
 pub fn csv(c: &Crossval) -> String {
     let mut s = String::from("nodes,converged,iterations");
     for (q, _) in QUANTITIES {
         let _ = write!(s, ",{q}");
     }
     s.push_str(",max_error,eta_error,eta_pole_fit_error\n");
-    let cell = |x: Option<f64>| x.map_or(String::new(), |v| format!("{v:e}"));
+    let cell = |x: Option<f64>| {
+        x.filter(|v| v.is_finite())
+            .map_or(String::new(), |v| format!("{v:e}"))
+    };
     for p in &c.sweep {
         let _ = write!(s, "{},{},{}", p.nodes, p.converged, p.iterations);
         for e in &p.errors {

@@ -131,14 +131,27 @@ pub fn solve(
             };
             return finish(status, iteration, residual, step, history, x);
         };
+        // At the round-off floor a step that does not halve the residual is round-off
+        // moving it: the iteration has converged as far as the floor lets it.
+        let stalled = residual <= settings.floor_tolerance && rt > 0.5 * residual;
         x = xt;
         f = ft;
         j = jt;
         residual = rt;
         last_step = step * lambda;
         history.push(residual);
+        if stalled {
+            return finish(
+                Status::Converged,
+                iteration + 1,
+                residual,
+                last_step,
+                history,
+                x,
+            );
+        }
     }
-    let status = if residual <= settings.tolerance {
+    let status = if residual <= settings.tolerance.max(settings.floor_tolerance) {
         Status::Converged
     } else {
         Status::MaxIterations
