@@ -258,3 +258,36 @@ fn bad_settings_are_errors_not_panics() {
     assert_eq!(rep.iterations, 1);
     assert!(rep.residual > short.tolerance);
 }
+
+#[test]
+fn poles_clustered_by_a_tanh_map_gain_on_a_point_force_shape() {
+    // Table 1 row c (eta = 5.26) at N = 85 from the shooting shape (validation/spectral/
+    // poles.md): the plain nodes err by 2.2e-4 in Sigma and 5.8e-2 in eta, the tanh(1) map
+    // by 2.2e-5 and 1.3e-2. Pinned: a gain of at least 4 in Sigma and 2.5 in eta. (The map
+    // keeps the convergence algebraic; beta = 1.5 stalls at the round-off floor.)
+    let shape = shooting("configs/table1-c.toml");
+    let run = spindle::config::load(Path::new("configs/table1-c.toml")).unwrap();
+    let start = Start::from_shape(&shape).unwrap();
+    let o = &shape.observables;
+    let err = |map| {
+        let settings = SpectralSettings {
+            map,
+            ..SpectralSettings::with_nodes(85)
+        };
+        let rep = spectral::solve(&run.scene, &settings, &start).unwrap();
+        assert!(rep.converged(), "{map:?}: {:?}", rep.status);
+        let s = &rep.shape.observables;
+        (rel(s.tension, o.tension), (s.eta - o.eta).abs())
+    };
+    let (plain_sigma, plain_eta) = err(spectral::NodeMap::Chebyshev);
+    let (map_sigma, map_eta) = err(spectral::NodeMap::Tanh(1.0));
+    assert!(
+        plain_sigma > 1e-4 && plain_eta > 3e-2,
+        "{plain_sigma:e} {plain_eta:e}"
+    );
+    assert!(
+        map_sigma < plain_sigma / 4.0,
+        "{map_sigma:e} vs {plain_sigma:e}"
+    );
+    assert!(map_eta < plain_eta / 2.5, "{map_eta:e} vs {plain_eta:e}");
+}

@@ -43,6 +43,62 @@ pub fn differentiation(n: usize) -> DMatrix<f64> {
     d
 }
 
+/// A map `x = g(xi)` of `[-1, 1]` onto itself, odd (`g(0) = 0`, so mid-arclength stays at
+/// `xi = 0`), applied to the Chebyshev–Lobatto nodes `xi_j`: the collocation points are
+/// `x_j = g(xi_j)` and the unknowns are still polynomials in `xi`.
+#[derive(Clone, Copy, Debug, Default, PartialEq, serde::Serialize)]
+pub enum NodeMap {
+    /// `g(xi) = xi`: the plain Chebyshev–Gauss–Lobatto nodes (the default).
+    #[default]
+    Chebyshev,
+    /// `g(xi) = tanh(beta xi) / tanh(beta)`, `beta > 0`: nodes clustered at both ends (the
+    /// poles), the spacing there `g'(1) / g'(0) = 1 / cosh^2(beta)` of the plain one's
+    /// (beta = 1.5: 0.18), coarser in the middle by `beta / tanh(beta)` (1.65).
+    Tanh(f64),
+}
+
+impl NodeMap {
+    /// `g(xi)` and `g'(xi)`.
+    pub fn eval(&self, xi: f64) -> (f64, f64) {
+        match *self {
+            NodeMap::Chebyshev => (xi, 1.0),
+            NodeMap::Tanh(beta) => {
+                let t = beta.tanh();
+                let c = (beta * xi).cosh();
+                ((beta * xi).tanh() / t, beta / (t * c * c))
+            }
+        }
+    }
+
+    /// Whether the map is usable: `beta` finite and positive.
+    pub fn is_valid(&self) -> bool {
+        match *self {
+            NodeMap::Chebyshev => true,
+            NodeMap::Tanh(beta) => beta.is_finite() && beta > 0.0 && beta <= 10.0,
+        }
+    }
+}
+
+/// The collocation points `g(xi_j)`, the first-derivative matrix `d/dx = diag(1 / g') D` and
+/// the quadrature weights `w_j g'(xi_j)` of degree `n` under `map` (for
+/// [`NodeMap::Chebyshev`] exactly [`nodes`], [`differentiation`], [`clenshaw_curtis`]).
+pub fn mapped(n: usize, map: NodeMap) -> (DVector<f64>, DMatrix<f64>, DVector<f64>) {
+    let xi = nodes(n);
+    let mut d = differentiation(n);
+    let mut w = clenshaw_curtis(n);
+    if map == NodeMap::Chebyshev {
+        return (xi, d, w);
+    }
+    let mut x = xi.clone();
+    for j in 0..=n {
+        let (g, gp) = map.eval(xi[j]);
+        x[j] = g;
+        w[j] *= gp;
+        d.row_mut(j).scale_mut(1.0 / gp);
+    }
+    (x, d, w)
+}
+
 /// Clenshaw–Curtis quadrature weights on [`nodes`]: `sum_j w_j f(x_j)` integrates every
 /// polynomial of degree `<= N` over `[-1, 1]` exactly (Trefethen, `clencurt.m`).
 pub fn clenshaw_curtis(n: usize) -> DVector<f64> {
@@ -156,6 +212,17 @@ mod tests {
             .map(|(w, x)| w * (3.0 * x).cos())
             .sum();
         assert!((i - 2.0 * 3f64.sin() / 3.0).abs() < 1e-14);
+    }
+
+    #[test]
+    fn the_tanh_map_differentiates_and_integrates_smooth_functions() {
+        // On x = g(xi) the interpolant is a polynomial in xi: exp(x) is differentiated and
+        // integrated spectrally (to 1e-10 at n = 40, beta = 1.5).
+        let (x, d, w) = mapped(40, NodeMap::Tanh(1.5));
+        assert_eq!((x[0], x[40], x[20]), (1.0, -1.0, 0.0));
+        let f = x.map(f64::exp);
+        assert!((&d * &f - &f).amax() < 1e-10);
+        assert!((w.dot(&f) - (1f64.exp() - (-1f64).exp())).abs() < 1e-12);
     }
 
     #[test]

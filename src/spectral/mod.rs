@@ -92,6 +92,7 @@ pub mod shape;
 pub mod start;
 pub mod system;
 
+pub use cheb::NodeMap;
 pub use newton::Status;
 pub use observe::{NodePoint, SpectralObservables, SpectralShape};
 pub use start::{Contour, StartError};
@@ -114,6 +115,9 @@ pub struct SpectralSettings {
     pub floor_tolerance: Option<f64>,
     /// Newton iteration limit, at least 1. Default 60.
     pub max_iterations: usize,
+    /// Where the collocation points lie: the plain Chebyshev nodes (default) or a map
+    /// clustering them at the poles ([`NodeMap::Tanh`]; README "Accuracy at the poles").
+    pub map: NodeMap,
 }
 
 impl Default for SpectralSettings {
@@ -123,6 +127,7 @@ impl Default for SpectralSettings {
             tolerance: 1e-11,
             floor_tolerance: None,
             max_iterations: 60,
+            map: NodeMap::Chebyshev,
         }
     }
 }
@@ -161,6 +166,12 @@ impl SpectralSettings {
                     "{name} = {v} must be a positive number"
                 )));
             }
+        }
+        if !self.map.is_valid() {
+            return Err(SpectralError::Settings(format!(
+                "map = {:?}: beta must lie in (0, 10]",
+                self.map
+            )));
         }
         if self.max_iterations == 0 {
             return Err(SpectralError::Settings(
@@ -242,6 +253,8 @@ pub struct SpectralReport {
     pub status: Status,
     /// The degree `N`.
     pub nodes: usize,
+    /// The node map the solve used.
+    pub map: NodeMap,
     /// Newton steps.
     pub iterations: usize,
     /// `max |F|` of the collocation system at the last iterate.
@@ -274,8 +287,8 @@ pub fn solve(
     settings.validate()?;
     let n = settings.nodes;
     let layout = Layout::new(scene, n);
-    let grid = Grid::new(n);
-    let x0 = starting_point(scene, &layout, start)?;
+    let grid = Grid::mapped(n, settings.map);
+    let x0 = starting_point(scene, &layout, &grid, start)?;
     let newton_settings = newton::NewtonSettings {
         tolerance: settings.tolerance,
         floor_tolerance: settings.floor(),
@@ -288,6 +301,7 @@ pub fn solve(
     Ok(SpectralReport {
         status: outcome.status,
         nodes: n,
+        map: settings.map,
         iterations: outcome.iterations,
         residual: outcome.residual,
         last_step: outcome.last_step,
@@ -300,6 +314,7 @@ pub fn solve(
 fn starting_point(
     scene: &Scene,
     layout: &Layout,
+    grid: &Grid,
     start: &Start,
 ) -> Result<nalgebra::DVector<f64>, SpectralError> {
     let contour = match &start.shape {
@@ -315,7 +330,7 @@ fn starting_point(
             start::spheroid(aspect)
         }
     };
-    let (r, z) = contour.resample(layout.n);
+    let (r, z) = contour.resample_at(&grid.x);
     let tension = scene
         .get(Quantity::Tension)
         .or(start.tension)

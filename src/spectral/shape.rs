@@ -35,7 +35,7 @@ pub fn to_shape(report: &SpectralReport, scene: &Scene, tolerance: f64) -> Shape
     let (p, sigma, eta, c0) = (o.pressure, o.tension, o.eta, scene.c0);
     // psi_ss = -d c1 / ds = (2 / L) d c1 / dx.
     let c1 = DVector::from_iterator(n + 1, nodes.iter().map(|q| q.c1));
-    let psi_ss = cheb::differentiation(n) * &c1 * (2.0 / length);
+    let psi_ss = cheb::mapped(n, report.map).1 * &c1 * (2.0 / length);
     let contour: Vec<ContourPoint> = nodes
         .iter()
         .enumerate()

@@ -94,7 +94,12 @@ impl Contour {
     /// The nodal values at degree `n`: `r`, `z` at `s_j = L (1 - x_j) / 2`, with `r = 0`
     /// exactly at the poles and `z` shifted so that the south pole is at 0.
     pub fn resample(&self, n: usize) -> (Vec<f64>, Vec<f64>) {
-        let x = cheb::nodes(n);
+        self.resample_at(&cheb::nodes(n))
+    }
+
+    /// The same at any nodes `x` in `[-1, 1]` from `1` down to `-1` (e.g. mapped ones).
+    pub fn resample_at(&self, x: &nalgebra::DVector<f64>) -> (Vec<f64>, Vec<f64>) {
+        let n = x.len() - 1;
         let (mut r, mut z): (Vec<f64>, Vec<f64>) = x
             .iter()
             .map(|&x| self.at(0.5 * self.length * (1.0 - x)))

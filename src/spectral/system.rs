@@ -172,20 +172,28 @@ pub struct Grid {
 }
 
 impl Grid {
-    /// The grid of degree `n`.
+    /// The grid of degree `n` on the plain Chebyshev nodes.
     pub fn new(n: usize) -> Self {
-        let d = cheb::differentiation(n);
+        Self::mapped(n, cheb::NodeMap::Chebyshev)
+    }
+
+    /// The grid of degree `n` on the nodes of `map` ([`cheb::mapped`]): `d` is
+    /// `diag(1 / g') D`, `d2 = d d` and so on, so every row and its exact Jacobian are those
+    /// of the plain grid with the matrices replaced. `mid` stays the interpolation at
+    /// `xi = 0`, which is `x = 0` as the map is odd.
+    pub fn mapped(n: usize, map: cheb::NodeMap) -> Self {
+        let (x, d, w) = cheb::mapped(n, map);
         let d2 = &d * &d;
         let d3 = &d * &d2;
         let d4 = &d * &d3;
         Grid {
             n,
-            x: cheb::nodes(n),
+            x,
             d4,
             d3,
             d2,
             d,
-            w: cheb::clenshaw_curtis(n),
+            w,
             mid: cheb::interpolation_row(n, 0.0),
         }
     }

@@ -24,8 +24,10 @@ cargo run --release --quiet --example spectral_table1 > "$here/table1_n75.md.tmp
   cat "$here/table1_n75.md.tmp"
 } > "$here/table1_n75.md"
 rm "$here/table1_n75.md.tmp"
+# The accuracy at the poles of point-force shapes: plain against pole-clustered nodes.
+cargo run --release --quiet --example spectral_poles > "$here/poles.md"
 for case in prolate-0.90 table1-c; do
   # crossval exits 1 on a disagreement; the tables are kept either way.
   target/release/spindle crossval "configs/$case.toml" --out "$here/$case" > "$here/$case.txt" || true
 done
-echo "wrote $here/table1_n75.md, prolate-0.90.txt, table1-c.txt and their --out directories"
+echo "wrote $here/table1_n75.md, poles.md, prolate-0.90.txt, table1-c.txt and their --out directories"
