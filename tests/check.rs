@@ -171,10 +171,25 @@ fn unusable_contours_exit_2_with_their_message() {
         write(dir.path(), "crossing.csv", &crossing, false),
         "crosses itself",
     ));
-    for (name, message) in cases {
-        let out = common::spindle(&["check", &name], dir.path());
+    // The pole dropped and the first point repeated just off the axis: no parabola joins
+    // the end to the axis (this hung the fit before it was refused).
+    let mut repeated: Vec<_> = circle(200).into_iter().skip(1).collect();
+    repeated.insert(0, (0.0, repeated[0].1, repeated[0].2 + 1e-3));
+    cases.push((
+        write(dir.path(), "repeated.csv", &repeated, false),
+        "must leave the axis",
+    ));
+    let mut args: Vec<(String, Vec<&str>)> = cases.into_iter().map(|(n, m)| (n, vec![m])).collect();
+    // A scale that puts the contour out of range (this hung the fit too).
+    let unit = write(dir.path(), "unit.csv", &circle(40), false);
+    args.push((unit, vec!["out of range", "--scale", "1e-300"]));
+    for (name, rest) in args {
+        let (message, extra) = (rest[0], &rest[1..]);
+        let mut argv = vec!["check", name.as_str()];
+        argv.extend_from_slice(extra);
+        let out = common::spindle(&argv, dir.path());
         let stderr = String::from_utf8_lossy(&out.stderr);
-        assert_eq!(out.status.code(), Some(2), "{name}: {stderr}");
+        assert_eq!(out.status.code(), Some(2), "{name} {extra:?}: {stderr}");
         assert!(stderr.contains(message), "{name}: {stderr}");
         assert!(!stderr.contains("panicked"), "{name}: {stderr}");
     }

@@ -291,3 +291,19 @@ fn poles_clustered_by_a_tanh_map_gain_on_a_point_force_shape() {
     );
     assert!(map_eta < plain_eta / 2.5, "{map_eta:e} vs {plain_eta:e}");
 }
+
+#[test]
+fn a_solve_at_its_round_off_floor_is_converged_not_out_of_iterations() {
+    // The free vesicle with C0 = 1: Newton reaches the collocation's round-off floor
+    // (1e-14 N^4, 3e-7 at N = 75) above the tolerance 1e-11, where steps no longer halve the
+    // residual; it used to creep there until max_iterations and report a failure.
+    let run = spindle::config::load(Path::new("configs/spontaneous-curvature.toml")).unwrap();
+    let report = spectral::solve(&run.scene, &SpectralSettings::default(), &Start::prolate())
+        .expect("starts");
+    assert_eq!(report.status, Status::Converged, "{:?}", report.residual);
+    assert!(report.iterations < 20, "{}", report.iterations);
+    let reference = shooting("configs/spontaneous-curvature.toml");
+    let o = &report.shape.observables;
+    assert!(rel(o.tension, reference.observables.tension) < 1e-7);
+    assert!(rel(o.pressure, reference.observables.pressure) < 1e-7);
+}

@@ -243,7 +243,7 @@ pub fn prepare(raw: &RawContour, settings: &CheckSettings) -> Result<Prepared, C
             continue;
         }
         let rise = r[f] * r[f] - r[e] * r[e];
-        if !(rise > 0.0) {
+        if rise.is_nan() || rise <= 0.0 {
             return Err(CheckError::Geometry(format!(
                 "the {} end stops {:.3e} from the axis and its neighbour is no farther from it: a contour must leave the axis at its poles (add the pole points, or drop the repeated one)",
                 if north { "first" } else { "last" },
@@ -298,7 +298,7 @@ pub fn prepare(raw: &RawContour, settings: &CheckSettings) -> Result<Prepared, C
     );
     // A scale far from the contour's own size leaves numbers no fit can take.
     let usable = |v: &f64| v.is_finite() && v.abs() < 1e150;
-    if !(factor.is_finite() && factor > 0.0) || !s_l.iter().chain(&r_l).chain(&z_l).all(usable) {
+    if !(factor.is_finite() && factor > 0.0 && s_l.iter().chain(&r_l).chain(&z_l).all(usable)) {
         return Err(CheckError::Geometry(format!(
             "the contour in units of l_c is out of range (its lengths divided by {scale:e}): check --scale"
         )));
