@@ -179,6 +179,15 @@ fn unusable_contours_exit_2_with_their_message() {
         write(dir.path(), "repeated.csv", &repeated, false),
         "must leave the axis",
     ));
+    // Out along z = 0 and back: no volume (its area is twice a disc's).
+    let flat: Vec<_> = (0..=20)
+        .chain((0..20).rev())
+        .map(|k| (0.0, k as f64 / 20.0, 0.0))
+        .collect();
+    cases.push((
+        write(dir.path(), "flat.csv", &flat, false),
+        "encloses no volume",
+    ));
     let mut args: Vec<(String, Vec<&str>)> = cases.into_iter().map(|(n, m)| (n, vec![m])).collect();
     // A scale that puts the contour out of range (this hung the fit too).
     let unit = write(dir.path(), "unit.csv", &circle(40), false);

@@ -304,6 +304,12 @@ pub fn prepare(raw: &RawContour, settings: &CheckSettings) -> Result<Prepared, C
         )));
     }
     let fit = Fit::new(s_l, r_l, z_l);
+    let height = fit.z[0] - fit.z[fit.z.len() - 1];
+    if height.is_nan() || height <= 0.0 {
+        return Err(CheckError::Geometry(
+            "the contour's poles are at the same height: it encloses no volume (a contour that goes out and back on itself?)".into(),
+        ));
+    }
     Ok(Prepared {
         fit,
         scale,
