@@ -57,7 +57,7 @@ fn main() {
             rel(s.energy, o.energy),
             (s.eta - o.eta).abs(),
             s.first_integral_spread,
-            (s.eta_pole_fit - o.eta).abs(),
+            s.eta_pole_fit.map_or(f64::NAN, |e| (e - o.eta).abs()),
             s.shape_residual_max,
             rep.residual,
         );

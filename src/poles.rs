@@ -104,6 +104,24 @@ pub fn fit(samples: &PoleSamples) -> ForceFit {
     }
 }
 
+/// Least squares of `2H = A - eta ln t + B t^2` over `(t, H)` pairs a distance `t` from a
+/// pole: the leading terms of the mean curvature there (README, "Conventions"), the fit a
+/// contour known only at points allows. `(A, eta)`; `None` with fewer than three points or
+/// no solution. (For a solved shape, [`fit`] carries the series' further terms.)
+pub fn curvature_fit(points: &[(f64, f64)]) -> Option<(f64, f64)> {
+    if points.len() < 3 {
+        return None;
+    }
+    let a = DMatrix::from_fn(points.len(), 3, |i, k| match k {
+        0 => 1.0,
+        1 => -points[i].0.ln(),
+        _ => points[i].0 * points[i].0,
+    });
+    let b = DVector::from_fn(points.len(), |i, _| 2.0 * points[i].1);
+    let c = a.svd(true, true).solve(&b, 1e-14).ok()?;
+    (c[0].is_finite() && c[1].is_finite()).then_some((c[0], c[1]))
+}
+
 /// Least squares of `values` at arclengths `s` on the basis of the module documentation,
 /// `1, L, s^2 (1, L, L^2), s^4 (1, L, L^2)` with `L = ln s`: the eight coefficients in that
 /// order, and the largest misfit.

@@ -139,7 +139,8 @@ fn the_free_prolate_agrees_with_shooting_to_1e_9() {
         s.first_integral_spread
     );
     // A smooth shape: the pole fit of the curvature sees no force (|eta| < 2e-3).
-    assert!(s.eta_pole_fit.abs() < 2e-3 && s.eta_pole_fit_south.abs() < 2e-3);
+    let (north, south) = (s.eta_pole_fit.unwrap(), s.eta_pole_fit_south.unwrap());
+    assert!(north.abs() < 2e-3 && south.abs() < 2e-3);
 }
 
 #[test]

@@ -55,6 +55,7 @@ use crate::contact;
 use crate::conventions::{AREA, force_from_eta, reduced_volume};
 use crate::model::{Parameters, State, gamma_on_profile, hamiltonian, idx};
 use crate::observables::ContourPoint;
+use crate::poles::curvature_fit;
 use crate::run::{Guess, PreviousShape, Run, Sample};
 use crate::scene::{Quantity, Scene, Symmetry};
 use crate::solve::SolveReport;
@@ -440,21 +441,6 @@ pub struct ContourObservables {
     pub mirror_symmetric: bool,
 }
 
-/// Fits `2H = A - eta ln t + B t^2` over `(t, H)`; `(A, eta)`.
-fn pole_fit(points: &[(f64, f64)]) -> Option<(f64, f64)> {
-    if points.len() < 3 {
-        return None;
-    }
-    let a = DMatrix::from_fn(points.len(), 3, |i, k| match k {
-        0 => 1.0,
-        1 => -points[i].0.ln(),
-        _ => points[i].0 * points[i].0,
-    });
-    let b = DVector::from_fn(points.len(), |i, _| 2.0 * points[i].1);
-    let c = a.svd(true, true).solve(&b, 1e-14).ok()?;
-    Some((c[0], c[1]))
-}
-
 /// Evenly spaced arclengths on `[lo L, hi L]`.
 fn band(length: f64, lo: f64, hi: f64, count: usize) -> impl Iterator<Item = f64> {
     (0..count).map(move |k| length * (lo + (hi - lo) * k as f64 / (count - 1) as f64))
@@ -516,8 +502,8 @@ pub fn measure(prepared: &Prepared, points: usize, c0: f64) -> ContourObservable
             .map(|(t, &s)| (t, local(fit, s).h))
             .collect()
     };
-    let force_pole_north = pole_fit(&near(true)).map(|(_, e)| force_from_eta(e));
-    let force_pole_south = pole_fit(&near(false)).map(|(_, e)| force_from_eta(e));
+    let force_pole_north = curvature_fit(&near(true)).map(|(_, e)| force_from_eta(e));
+    let force_pole_south = curvature_fit(&near(false)).map(|(_, e)| force_from_eta(e));
     let mirror_symmetric = band(length, 0.0, 0.5, 41).all(|t| {
         let (a, b) = (fit.at(t), fit.at(length - t));
         (a.0[0] - b.0[0]).abs() < 1e-3 && (a.1[0] + b.1[0] - height).abs() < 1e-3

@@ -120,7 +120,7 @@ fn summary_text(
         let _ = writeln!(s, "  {:<20} {a:>18.12}", "pole slope (south)");
     }
     for (name, value) in [
-        ("eta (pole fit)", so.eta_pole_fit),
+        ("eta (pole fit)", so.eta_pole_fit.unwrap_or(f64::NAN)),
         ("max |shape eq.|", so.shape_residual_max),
         ("first-int. spread", so.first_integral_spread),
         ("arclength error", so.arclength_error),

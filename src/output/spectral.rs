@@ -52,8 +52,11 @@ pub fn summary(solve: &SpectralSolve, run: &Run) -> Value {
         }
         let o = &report.shape.observables;
         for (key, value) in [
-            ("eta_pole_fit", o.eta_pole_fit),
-            ("eta_pole_fit_south", o.eta_pole_fit_south),
+            ("eta_pole_fit", o.eta_pole_fit.unwrap_or(f64::NAN)),
+            (
+                "eta_pole_fit_south",
+                o.eta_pole_fit_south.unwrap_or(f64::NAN),
+            ),
             ("shape_residual_max", o.shape_residual_max),
             ("first_integral_spread", o.first_integral_spread),
             ("arclength_error", o.arclength_error),

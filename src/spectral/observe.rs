@@ -3,7 +3,7 @@
 
 use super::system::{self, Grid, Layout};
 use crate::conventions::{force_from_eta, reduced_volume};
-use nalgebra::{DMatrix, DVector};
+use nalgebra::DVector;
 use serde::Serialize;
 
 /// One collocation node.
@@ -46,9 +46,9 @@ pub struct SpectralObservables {
     /// `eta` from the curvature near the north pole: the least-squares fit
     /// `2H = A - eta ln s + B s^2` over the nodes with `0 < s <= L/8` beyond the first
     /// (the pole series `2H = 2a - eta ln s - eta/2 + O(s^2 ln^2 s)`).
-    pub eta_pole_fit: f64,
+    pub eta_pole_fit: Option<f64>,
     /// The same near the south pole (in `L - s`).
-    pub eta_pole_fit_south: f64,
+    pub eta_pole_fit_south: Option<f64>,
     /// `E_b / (8 pi kappa) = (1/8) int r (2H - C0)^2 ds`.
     pub energy: f64,
     /// Area (`4 pi` at convergence).
@@ -72,9 +72,10 @@ pub struct SpectralShape {
     pub nodes: Vec<NodePoint>,
 }
 
-/// Fits `2H = A - eta ln t + B t` to the nodes with `t` (distance along the meridian from
-/// the pole) in `(0, L/8]`, skipping the node nearest the pole; least squares.
-fn pole_fit(t: &[f64], h: &[f64], length: f64) -> f64 {
+/// `eta` of `2H = A - eta ln t + B t^2` ([`crate::poles::curvature_fit`]) fitted to the nodes
+/// with `t` (distance along the meridian from the pole) in `(0, L/8]`, skipping the node
+/// nearest the pole; `None` with fewer than three such nodes (`N = 15`).
+fn pole_fit(t: &[f64], h: &[f64], length: f64) -> Option<f64> {
     let rows: Vec<(f64, f64)> = t
         .iter()
         .zip(h)
@@ -82,20 +83,7 @@ fn pole_fit(t: &[f64], h: &[f64], length: f64) -> f64 {
         .skip(1)
         .map(|(t, h)| (*t, *h))
         .collect();
-    if rows.len() < 3 {
-        return f64::NAN;
-    }
-    let a = DMatrix::from_fn(rows.len(), 3, |i, k| match k {
-        0 => 1.0,
-        1 => -rows[i].0.ln(),
-        _ => rows[i].0 * rows[i].0,
-    });
-    let b = DVector::from_fn(rows.len(), |i, _| 2.0 * rows[i].1);
-    let normal = a.transpose() * &a;
-    normal
-        .lu()
-        .solve(&(a.transpose() * b))
-        .map_or(f64::NAN, |c| c[1])
+    crate::poles::curvature_fit(&rows).map(|(_, eta)| eta)
 }
 
 /// The shape of the unknowns `x`.
