@@ -17,7 +17,7 @@
 use crate::config;
 use crate::integrate::{IntegratorSettings, shoot};
 use crate::model::Parameters;
-use crate::observables::Observables;
+use crate::observables::{Observables, relative_error};
 use crate::run::Run;
 use crate::series::pole_start_value;
 use crate::solve::{SolveReport, solve};
@@ -341,25 +341,13 @@ pub fn reference(case: &Case) -> Option<Observables> {
         .map(|s| s.observables.clone())
 }
 
-fn value(o: &Observables, name: &str) -> f64 {
-    match name {
-        "reduced_volume" => o.reduced_volume,
-        "length" => o.length,
-        "height" => o.height,
-        "pressure" => o.pressure,
-        "tension" => o.tension,
-        "force" => o.force,
-        _ => o.energy,
-    }
-}
-
 /// The largest error of `o` against `reference` over [`QUANTITIES`], and which.
 pub fn error(o: &Observables, reference: &Observables) -> (f64, &'static str) {
     QUANTITIES
         .iter()
         .map(|&q| {
-            let (x, r) = (value(o, q), value(reference, q));
-            ((x - r).abs() / r.abs().max(1.0), q)
+            let value = |o: &Observables| o.named(q).expect("a quantity Observables names");
+            (relative_error(value(o), value(reference)), q)
         })
         .fold(
             (0.0, QUANTITIES[0]),

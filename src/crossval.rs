@@ -32,7 +32,7 @@
 //! unconverged shooting or spectral solve at `N` is exit 1
 //! too (nothing to compare).
 
-use crate::observables::{Observables, Shape};
+use crate::observables::{Observables, Shape, relative_error};
 use crate::run::{Family, Run};
 use crate::solve::SolveReport;
 use crate::spectral::{self, SpectralError, SpectralReport, SpectralSettings, Start, StartShape};
@@ -138,25 +138,9 @@ pub const QUANTITIES: [(&str, bool); 9] = [
     ("pole_slope", false),
 ];
 
-/// The value of quantity `name` of `o`.
-pub fn value(o: &Observables, name: &str) -> f64 {
-    match name {
-        "reduced_volume" => o.reduced_volume,
-        "length" => o.length,
-        "height" => o.height,
-        "pressure" => o.pressure,
-        "tension" => o.tension,
-        "force" => o.force,
-        "energy" => o.energy,
-        "area" => o.area,
-        "pole_slope" => o.pole_slope,
-        _ => f64::NAN,
-    }
-}
-
-/// `|a - b| / max(|b|, 1)`: the error of `a` against the reference `b`.
-pub fn error(a: f64, b: f64) -> f64 {
-    (a - b).abs() / b.abs().max(1.0)
+/// The value of quantity `name` of `o` (NaN for a name it does not have).
+fn value(o: &Observables, name: &str) -> f64 {
+    o.named(name).unwrap_or(f64::NAN)
 }
 
 /// One quantity both ways.
@@ -284,7 +268,7 @@ pub fn crossval(
     let converged: Vec<&SweepPoint> = out.sweep.iter().filter(|p| p.converged).collect();
     for (name, judged) in QUANTITIES.iter() {
         let (a, b) = (value(mine, name), value(reference, name));
-        let err = error(a, b);
+        let err = relative_error(a, b);
         let achievable = judged
             .then(|| achievable(mine, name, settings.nodes, &converged, tolerance))
             .flatten();
@@ -408,7 +392,7 @@ fn sweep_point(solve: &SpectralSolve, reference: Option<&Observables>) -> SweepP
         .map(|(name, _)| {
             reference
                 .filter(|_| converged)
-                .map(|r| error(value(o, name), value(r, name)))
+                .map(|r| relative_error(value(o, name), value(r, name)))
         })
         .collect();
     let max_error = errors
@@ -425,7 +409,14 @@ fn sweep_point(solve: &SpectralSolve, reference: Option<&Observables>) -> SweepP
         errors,
         max_error,
         eta_error: r.map(|r| solve.report.shape.observables.eta - r.eta),
-        eta_pole_fit_error: r.map(|r| solve.report.shape.observables.eta_pole_fit - r.eta),
+        eta_pole_fit_error: r.and_then(|r| {
+            solve
+                .report
+                .shape
+                .observables
+                .eta_pole_fit
+                .map(|e| e - r.eta)
+        }),
         observables: converged.then(|| o.clone()),
     }
 }

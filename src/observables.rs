@@ -58,6 +58,31 @@ pub struct Observables {
     pub c1_max: f64,
 }
 
+impl Observables {
+    /// The scalar named `name` (its JSON key), for the studies that compare shapes
+    /// quantity by quantity (`spindle bench`, `spindle crossval`); `None` for another name.
+    pub fn named(&self, name: &str) -> Option<f64> {
+        Some(match name {
+            "reduced_volume" => self.reduced_volume,
+            "length" => self.length,
+            "height" => self.height,
+            "pressure" => self.pressure,
+            "tension" => self.tension,
+            "force" => self.force,
+            "energy" => self.energy,
+            "area" => self.area,
+            "pole_slope" => self.pole_slope,
+            _ => return None,
+        })
+    }
+}
+
+/// `|a - b| / max(|b|, 1)`: the error of `a` against the reference `b`, relative where `b`
+/// is large and absolute where it is small (the measure of `spindle bench` and `crossval`).
+pub fn relative_error(a: f64, b: f64) -> f64 {
+    (a - b).abs() / b.abs().max(1.0)
+}
+
 /// One point of the contour.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize)]
 pub struct ContourPoint {
