@@ -43,7 +43,7 @@ use nalgebra::{DMatrix, DVector};
 pub const REFINEMENT: f64 = 10.0;
 
 /// The finest integrator tolerance the refined evaluation uses (Dop853 above round-off).
-pub const FINEST_INTEGRATOR: f64 = 1e-14;
+pub const FINEST_INTEGRATOR: f64 = crate::run::MIN_INTEGRATOR_TOLERANCE;
 
 /// The finest pole-series truncation target the refined evaluation uses.
 pub const FINEST_SERIES: f64 = 1e-15;

@@ -18,7 +18,7 @@ use crate::config;
 use crate::integrate::{IntegratorSettings, shoot};
 use crate::model::Parameters;
 use crate::observables::{Observables, relative_error};
-use crate::run::Run;
+use crate::run::{MIN_INTEGRATOR_TOLERANCE, Run};
 use crate::series::pole_start_value;
 use crate::solve::{SolveReport, solve};
 use serde::Serialize;
@@ -367,6 +367,12 @@ pub fn median(values: &mut [f64]) -> f64 {
     } else {
         0.5 * (values[n / 2 - 1] + values[n / 2])
     }
+}
+
+/// The integrator tolerance `factor` (at most 1) times `tolerance`, kept above round-off as
+/// `solver.integrator_tolerance` is.
+pub fn integrator_tolerance(factor: f64, tolerance: f64) -> f64 {
+    (factor.min(1.0) * tolerance).max(MIN_INTEGRATOR_TOLERANCE)
 }
 
 /// `case` solved at `tolerance`, `repeats` times (at least once), against `reference`.

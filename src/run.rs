@@ -24,6 +24,11 @@ pub struct SolverSettings {
     pub series_order: usize,
     /// A fixed pole offset `s0`, overriding the automatic choice from the tolerance.
     pub pole_offset: Option<f64>,
+    /// A fixed integrator tolerance (Dop853's `rtol = atol`, at most [`Self::tolerance`]: the
+    /// residual cannot fall below the integrator's error), overriding a tenth of the tolerance;
+    /// for studies of what the integrator's accuracy buys (`spindle bench
+    /// --integrator-factor`). The error estimate still holds the solve to the tolerance.
+    pub integrator_tolerance: Option<f64>,
 }
 
 /// The fewest segments [`auto_segments`] chooses (enough for every shape that is not under
@@ -31,6 +36,9 @@ pub struct SolverSettings {
 pub const MIN_AUTO_SEGMENTS: usize = 8;
 /// The largest number of segments per chain.
 pub const MAX_SEGMENTS: usize = 64;
+
+/// The finest integrator tolerance (Dop853 above round-off).
+pub const MIN_INTEGRATOR_TOLERANCE: f64 = 1e-14;
 
 /// Segments per chain for a shape of length `L` under tension `Sigma`, when the run does not
 /// set them.
@@ -57,14 +65,17 @@ impl Default for SolverSettings {
             max_iterations: 60,
             series_order: 7,
             pole_offset: None,
+            integrator_tolerance: None,
         }
     }
 }
 
 impl SolverSettings {
-    /// Integrator tolerance: a tenth of the Newton tolerance, kept above round-off.
+    /// Integrator tolerance: [`Self::integrator_tolerance`] if set, else a tenth of the Newton
+    /// tolerance; kept above round-off.
     pub fn integrator(&self) -> IntegratorSettings {
-        IntegratorSettings::with_tolerance((0.1 * self.tolerance).max(1e-14))
+        let tolerance = self.integrator_tolerance.unwrap_or(0.1 * self.tolerance);
+        IntegratorSettings::with_tolerance(tolerance.max(MIN_INTEGRATOR_TOLERANCE))
     }
 
     /// Pole offset rule: the series' truncation estimate at most a tenth of the tolerance.
@@ -326,6 +337,12 @@ mod tests {
             assert_eq!(settings.integrator().rtol, 1e-14, "tolerance {tolerance}");
             assert_eq!(settings.integrator().atol, 1e-14, "tolerance {tolerance}");
         }
+        // A fixed integrator tolerance overrides the tenth.
+        let fixed = SolverSettings {
+            integrator_tolerance: Some(1e-7),
+            ..SolverSettings::default()
+        };
+        assert_eq!(fixed.integrator(), IntegratorSettings::with_tolerance(1e-7));
     }
 
     #[test]

@@ -576,10 +576,12 @@ fn by_continuation(
 pub const PATH_TOLERANCE: f64 = 1e-6;
 
 /// The start of a continuation that leads to a run's scene, at [`PATH_TOLERANCE`] if the run
-/// asks for a finer tolerance.
+/// asks for a finer tolerance, and with spindle's own integrator tolerance for it: a fixed
+/// `solver.integrator_tolerance` is the landed point's, not the path's.
 fn on_the_way(start: &Run) -> Run {
     let mut walk = start.clone();
     walk.solver.tolerance = walk.solver.tolerance.max(PATH_TOLERANCE);
+    walk.solver.integrator_tolerance = None;
     walk
 }
 
@@ -764,6 +766,33 @@ mod tests {
         assert!(gap(&fine, &finer) < 1e-10, "{:e}", gap(&fine, &finer));
         assert!(gap(&walk, &finer) > 1e-10, "{:e}", gap(&walk, &finer));
         assert!(fine.residual <= 1e-10);
+    }
+
+    #[test]
+    fn a_fixed_integrator_tolerance_is_the_landed_point_s_not_the_walk_s() {
+        // Row c walked with spindle's own integrator whatever the run fixes: the same walk;
+        // the landed point solved with Dop853 at the tolerance itself, not a tenth of it, is
+        // still held to it by its estimate.
+        let mut own = run(include_str!("../configs/table1-c.toml"));
+        own.solver.tolerance = 1e-10;
+        let mut coarse = own.clone();
+        coarse.solver.integrator_tolerance = Some(1e-10);
+        let (own, coarse) = (solve(&own), solve(&coarse));
+        assert!(own.converged() && coarse.converged(), "{:?}", coarse.hint);
+        assert_eq!(own.continuation_steps, coarse.continuation_steps);
+        let estimate = coarse.error_estimate.expect("estimated");
+        assert!(estimate <= 1e-10, "{estimate:e}");
+        let (a, b) = (
+            &own.converged_shape().unwrap().observables,
+            &coarse.converged_shape().unwrap().observables,
+        );
+        for (x, y) in [
+            (a.tension, b.tension),
+            (a.pressure, b.pressure),
+            (a.force, b.force),
+        ] {
+            assert!((x - y).abs() <= 1e-9 * y.abs().max(1.0), "{x} against {y}");
+        }
     }
 
     fn run_layout(run: &Run) -> Layout {

@@ -61,3 +61,44 @@ fn the_quick_bench_gives_every_decade_of_the_prolate_and_the_one_shot_row() {
             .starts_with("<svg")
     );
 }
+
+#[test]
+fn the_integrator_factor_runs_dop853_at_it_and_is_refused_outside_0_1() {
+    // K = 1: Dop853 at each point's tolerance itself; the estimate still holds every
+    // prolate point to its tolerance.
+    let tmp = tempfile::tempdir().unwrap();
+    let args = ["bench", "--quick", "--json", "--repeats", "1"];
+    let out = spindle(
+        &[&args[..], &["--integrator-factor", "1"]].concat(),
+        tmp.path(),
+    );
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let rows: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    let prolate: Vec<_> = rows
+        .as_array()
+        .unwrap()
+        .iter()
+        .filter(|r| r["case"] == "prolate-0.90")
+        .collect();
+    assert_eq!(prolate.len(), spindle::bench::TOLERANCES.len());
+    for r in prolate {
+        let (tolerance, error) = (r["tolerance"].as_f64().unwrap(), r["error"].as_f64());
+        assert!(error.is_some_and(|e| e <= tolerance), "{r}");
+    }
+    for bad in ["2", "0", "-0.1", "nan"] {
+        let out = spindle(
+            &[&args[..], &["--integrator-factor", bad]].concat(),
+            tmp.path(),
+        );
+        assert_eq!(out.status.code(), Some(2), "{bad}");
+        let stderr = String::from_utf8_lossy(&out.stderr);
+        assert!(
+            stderr.contains("--integrator-factor") && stderr.contains("(0, 1]"),
+            "{stderr}"
+        );
+    }
+}

@@ -180,6 +180,21 @@ fn shape_guess_and_solver() {
             "solver.pole_offset",
             "at most 0.0442",
         ),
+        (
+            "[solver]\nintegrator_tolerance = 1e-15\n",
+            "solver.integrator_tolerance",
+            "below 1e-14",
+        ),
+        (
+            "[solver]\ntolerance = 1e-10\nintegrator_tolerance = 1e-9\n",
+            "solver.integrator_tolerance",
+            "at most the tolerance",
+        ),
+        (
+            "[solver]\nintegrator_tolerance = 0.0\n",
+            "solver.integrator_tolerance",
+            "a tenth of solver.tolerance",
+        ),
     ];
     for (tail, field, needle) in cases {
         let text = format!("{OK_FIXED}{tail}");
@@ -194,11 +209,12 @@ fn shape_guess_and_solver() {
 #[test]
 fn a_valid_config_with_every_section_parses() {
     let run = parse(
-        "[membrane]\nspontaneous_curvature = 0.5\n[fixed]\nheight = 3\nreduced_volume = 0.8\n[shape]\nsymmetry = \"none\"\n[guess]\npole_slope = 1\npole_slope_south = 2\neta = 1\ntension = 2\npressure = 3\nlength = 4\nprofile = \"shooting\"\n[solver]\ntolerance = 1e-9\nsegments = 6\nmax_iterations = 20\nseries_order = 5\npole_offset = 0.01\n",
+        "[membrane]\nspontaneous_curvature = 0.5\n[fixed]\nheight = 3\nreduced_volume = 0.8\n[shape]\nsymmetry = \"none\"\n[guess]\npole_slope = 1\npole_slope_south = 2\neta = 1\ntension = 2\npressure = 3\nlength = 4\nprofile = \"shooting\"\n[solver]\ntolerance = 1e-9\nsegments = 6\nmax_iterations = 20\nseries_order = 5\npole_offset = 0.01\nintegrator_tolerance = 1e-11\n",
         "full.toml",
     )
     .unwrap();
     assert_eq!(run.solver.segments, Some(6));
+    assert_eq!(run.solver.integrator().rtol, 1e-11);
     assert_eq!(run.guess.pole_slope_south, Some(2.0));
     assert_eq!(run.scene.c0, 0.5);
 }

@@ -16,6 +16,13 @@ pub fn run(args: &BenchArgs) -> anyhow::Result<ExitCode> {
     if repeats == 0 {
         anyhow::bail!("--repeats 0: give at least one solve per point");
     }
+    if let Some(k) = args.integrator_factor
+        && !(k > 0.0 && k <= 1.0)
+    {
+        anyhow::bail!(
+            "--integrator-factor {k}: give a factor in (0, 1] (0.1 is spindle's own; above 1 Newton's residual cannot reach the tolerance)"
+        );
+    }
     let prepared = match &args.out {
         Some(dir) => output::prepare(dir, &output::bench::FILES)?,
         None => output::Prepared::default(),
@@ -31,7 +38,16 @@ pub fn run(args: &BenchArgs) -> anyhow::Result<ExitCode> {
         bar.inc(1);
         for &tolerance in &TOLERANCES {
             bar.set_message(format!("{}: tolerance {tolerance:e}", case.name));
-            points.push(bench::measure(case, tolerance, repeats, reference.as_ref()));
+            let mut case = case.clone();
+            case.run.solver.integrator_tolerance = args
+                .integrator_factor
+                .map(|k| bench::integrator_tolerance(k, tolerance));
+            points.push(bench::measure(
+                &case,
+                tolerance,
+                repeats,
+                reference.as_ref(),
+            ));
             bar.inc(1);
         }
     }
@@ -40,7 +56,10 @@ pub fn run(args: &BenchArgs) -> anyhow::Result<ExitCode> {
         serde_json::to_string(&output::bench::rows(&points, one_shot)).context("serialising")?
             + "\n"
     } else {
-        output::bench::table(&points, one_shot, repeats)
+        let factor = args.integrator_factor.map_or(String::new(), |k| {
+            format!("integrator tolerance: {k} x the tolerance (at least 1e-14)\n")
+        });
+        factor + &output::bench::table(&points, one_shot, repeats)
     };
     let failed = points
         .iter()

@@ -137,6 +137,15 @@ pub struct BenchArgs {
     /// Solves per point (the median is reported; default 5, with --quick 3).
     #[arg(long, value_name = "N")]
     pub repeats: Option<usize>,
+    /// Run the integrator at K times each point's tolerance (solver.integrator_tolerance,
+    /// K in (0, 1], at least 1e-14) instead of spindle's tenth: what its accuracy buys.
+    #[arg(
+        long,
+        value_name = "K",
+        conflicts_with = "hard",
+        allow_hyphen_values = true
+    )]
+    pub integrator_factor: Option<f64>,
     /// Instead: the hard cases of shooting (tethers, near self-contact, the sphere's
     /// bifurcation, large C0 and force), and the basin of attraction of the free prolate.
     #[arg(long, conflicts_with = "quick")]

@@ -24,6 +24,7 @@
 //! max_iterations = 60
 //! series_order = 7              # highest odd power of s kept in the pole series
 //! # pole_offset = 0.01          # fixes s0 instead of choosing it from the tolerance
+//! # integrator_tolerance = 1e-9 # fixes Dop853's rtol = atol (default: tolerance / 10)
 //! ```
 
 mod map;

@@ -110,6 +110,8 @@ pub struct RawSolver {
     pub series_order: Option<Spanned<i64>>,
     /// Fixed pole offset.
     pub pole_offset: Option<Spanned<f64>>,
+    /// Fixed integrator tolerance.
+    pub integrator_tolerance: Option<Spanned<f64>>,
 }
 
 /// A number or a list of numbers.

@@ -5,8 +5,8 @@ use super::raw::{RawBranch, RawFixed, RawGuess, RawMembrane, RawShape, RawSolver
 use super::{Checker, ConfigError, any};
 use crate::display::show;
 use crate::run::{
-    BranchSettings, Family, Guess, MAX_SEGMENTS, PreviousShape, Profile, Run, SolverSettings,
-    auto_segments, start_limit,
+    BranchSettings, Family, Guess, MAX_SEGMENTS, MIN_INTEGRATOR_TOLERANCE, PreviousShape, Profile,
+    Run, SolverSettings, auto_segments, start_limit,
 };
 use crate::scene::{Parameter, Quantity, Scene, SceneError, Symmetry};
 use crate::series::pole::MAX_SERIES_ORDER;
@@ -499,7 +499,33 @@ impl Checker<'_> {
                     )
                 })
             })?,
+            integrator_tolerance: self.number(
+                "solver.integrator_tolerance",
+                &s.integrator_tolerance,
+                |x| {
+                    (!(x >= MIN_INTEGRATOR_TOLERANCE)).then(|| {
+                        format!(
+                            "{} is below {}: Dop853 would work under round-off (leave it out for a tenth of solver.tolerance)",
+                            show(x),
+                            show(MIN_INTEGRATOR_TOLERANCE)
+                        )
+                    })
+                },
+            )?,
         };
+        if let Some(rho) = solver.integrator_tolerance
+            && rho > solver.tolerance
+        {
+            return Err(self.invalid(
+                s.integrator_tolerance.as_ref().map_or(0, |v| self.line_of(v.span().start)),
+                "solver.integrator_tolerance",
+                &format!(
+                    "{} is above solver.tolerance = {}: Newton's residual cannot fall below the integrator's error; set it at most the tolerance, or leave it out for a tenth of it",
+                    show(rho),
+                    show(solver.tolerance)
+                ),
+            ));
+        }
         if solver.series_order == 1 && solver.pole_offset.is_none() {
             return Err(self.invalid(
                 self.line_of_table("solver"),
