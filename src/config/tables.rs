@@ -503,7 +503,7 @@ impl Checker<'_> {
                 "solver.integrator_tolerance",
                 &s.integrator_tolerance,
                 |x| {
-                    (!(x >= MIN_INTEGRATOR_TOLERANCE)).then(|| {
+                    (x.is_nan() || x < MIN_INTEGRATOR_TOLERANCE).then(|| {
                         format!(
                             "{} is below {}: Dop853 would work under round-off (leave it out for a tenth of solver.tolerance)",
                             show(x),
@@ -519,7 +519,7 @@ impl Checker<'_> {
             return Err(self.invalid(
                 s.integrator_tolerance.as_ref().map_or(0, |v| self.line_of(v.span().start)),
                 "solver.integrator_tolerance",
-                &format!(
+                format!(
                     "{} is above solver.tolerance = {}: Newton's residual cannot fall below the integrator's error; set it at most the tolerance, or leave it out for a tenth of it",
                     show(rho),
                     show(solver.tolerance)
