@@ -80,7 +80,7 @@ pub fn cases(quick: bool) -> Vec<Case> {
 /// start, or a continuation from a documented neighbour that spindle walks itself
 /// (`guess.continue_from`, or the automatic one in `C0` beyond
 /// [`crate::solve::CURVATURE_ANCHOR`]).
-const HARD: [(&str, &str, &str); 16] = [
+const HARD: [(&str, &str, &str); 17] = [
     (
         "tether-2614",
         "Table 1 row a: a tether (neck radius 0.0185)",
@@ -90,6 +90,11 @@ const HARD: [(&str, &str, &str); 16] = [
         "tether-10000",
         "the same branch at P = -1e4 (from row d)",
         "[fixed]\nlength = 3.619846757804\npressure = -10000\n[guess]\ncontinue_from = { pressure = 11.34 }\n",
+    ),
+    (
+        "tether-40000",
+        "the same branch at P = -4e4: neck under 0.005 (from row d)",
+        "[fixed]\nlength = 3.619846757804\npressure = -40000\n[guess]\ncontinue_from = { pressure = 11.34 }\n",
     ),
     (
         "contact-f",

@@ -36,6 +36,7 @@ fn every_hard_case_converges_to_the_shape_it_should() {
             // Tethers: the neck thins as the tension grows.
             "tether-2614" => assert!((r.min_gap.unwrap() - 0.0185).abs() < 1e-3),
             "tether-10000" => assert!(r.min_gap.unwrap() < 0.0095, "{r:?}"),
+            "tether-40000" => assert!(r.min_gap.unwrap() < 0.005, "{r:?}"),
             // Near self-contact: the poles (rows f, g) almost touch.
             "contact-f" => assert!(height < 0.17),
             "contact-g" => assert!(r.min_gap.unwrap() < 0.02),
@@ -80,4 +81,28 @@ fn the_free_prolate_converges_to_itself_from_starts_ten_percent_off() {
             assert!(r.same_shape, "{r:?}");
         }
     }
+}
+
+#[test]
+fn the_thinnest_tether_pulls_with_the_force_of_its_tube() {
+    // P = -4e4 on row (a)'s branch: a neck under 0.005, 64 segments (the cap) and a
+    // condition of about 2e10, yet the force is the tube law's with pressure to 1e-3
+    // (the check `spindle validate` makes up to P = -1e4).
+    let cases = hard_cases();
+    let case = cases.iter().find(|c| c.name == "tether-40000").unwrap();
+    let report = spindle::solve::solve(&case.run);
+    let o = &report.converged_shape().expect("converged").observables;
+    assert!(o.min_gap < 0.005, "{}", o.min_gap);
+    let (tube, radius) = spindle::validate::force::tube_force(o.tension, o.pressure);
+    assert!(
+        (o.force - tube).abs() < 1e-3 * tube,
+        "{} against {tube}",
+        o.force
+    );
+    assert!(
+        (o.min_gap / radius - 1.0).abs() < 0.1,
+        "{} against {radius}",
+        o.min_gap
+    );
+    assert!(report.error_estimate.is_some_and(|e| e <= 1e-10));
 }

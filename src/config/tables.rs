@@ -460,7 +460,8 @@ impl Checker<'_> {
         }))
     }
 
-    /// `[solver]`: tolerance, segments, iterations, series order and pole offset.
+    /// `[solver]`: tolerance, segments, iterations, series order, pole offset and integrator
+    /// tolerance.
     pub(super) fn solver(&self, s: &RawSolver) -> Result<SolverSettings, ConfigError> {
         let defaults = SolverSettings::default();
         let solver = SolverSettings {
