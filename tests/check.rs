@@ -50,6 +50,10 @@ fn a_spectral_shape_is_stationary_and_a_perturbed_one_is_flagged() {
     assert_eq!(code, 0, "{json}");
     assert_eq!(json["stationary"], true);
     assert_eq!(json["reversed"], true);
+    assert_eq!(
+        json["resolved_at"],
+        serde_json::json!(["reduced_volume", "height"])
+    );
     // Measured: distance 1.9e-6 (the tolerance is 1e-4); the free prolate's force is 0 and
     // the re-solve reproduces it.
     let distance = json["distance"].as_f64().unwrap();
@@ -87,6 +91,38 @@ fn a_spectral_shape_is_stationary_and_a_perturbed_one_is_flagged() {
     assert_eq!(json["stationary"], false);
     let distance = json["distance"].as_f64().unwrap();
     assert!(distance > 1e-4, "{distance}");
+}
+
+#[test]
+fn the_exact_sphere_is_stationary_for_every_spontaneous_curvature() {
+    // At reduced volume 1 the scene of fixed reduced volume and height is degenerate (the
+    // sphere is stationary at every tension): the check re-solves it at a fixed tension and
+    // the pressure that makes the unit sphere stationary.
+    let dir = tempfile::tempdir().expect("tempdir");
+    let n = 200;
+    let rows: Vec<_> = (0..=n)
+        .map(|i| {
+            let t = std::f64::consts::PI * i as f64 / n as f64;
+            (t, 2.0 * t.sin(), 2.0 * t.cos())
+        })
+        .collect();
+    let name = write(dir.path(), "sphere.csv", &rows, false);
+    for c0 in ["0", "0.5", "-1.5"] {
+        let out = common::spindle(&["check", &name, "--json", "--c0", c0], dir.path());
+        assert_eq!(out.status.code(), Some(0), "C0 = {c0}");
+        let json: Value = serde_json::from_slice(&out.stdout).unwrap();
+        assert_eq!(json["stationary"], true, "{json}");
+        assert_eq!(
+            json["resolved_at"],
+            serde_json::json!(["tension", "pressure"])
+        );
+        assert!(json["distance"].as_f64().unwrap() < 1e-5, "{json}");
+        // Scaled to l_c = 1 from the measured area: the unit sphere.
+        assert!((json["resolve"]["height"].as_f64().unwrap() - 2.0).abs() < 1e-9);
+        assert!(json["differences"].get("tension").is_none(), "{json}");
+    }
+    let text = String::from_utf8(common::spindle(&["check", &name], dir.path()).stdout).unwrap();
+    assert!(text.contains("re-solved as the sphere"), "{text}");
 }
 
 #[test]

@@ -25,7 +25,13 @@
 //!    multiplier `gamma` from the fit, its scalars from step 2), mirror-symmetric when the
 //!    contour is (to `1e-3`), and reports the distance between the two shapes (the largest
 //!    distance between a sample and the re-solved meridian at the same fraction of the
-//!    arclength) and the difference of every scalar.
+//!    arclength) and the difference of every scalar. A contour within [`SPHERE_BAND`] of
+//!    reduced volume 1 is a sphere, and that scene is degenerate there (the sphere is
+//!    stationary at every tension with `P = -2 Sigma + 2 C0 - C0^2`, so its Jacobian is
+//!    singular): it is re-solved at the fixed tension [`SPHERE_TENSION`] and the pressure
+//!    that makes the unit sphere stationary ([`crate::conventions::sphere_pressure`]), where
+//!    the sphere is an isolated solution, and its `P` and `Sigma` are not compared (the
+//!    contour determines only that combination).
 //!
 //! # The verdict
 //! A contour is `stationary` when the re-solve converges and lands within
@@ -52,7 +58,7 @@ pub use fit::Fit;
 pub use parse::{MIN_POINTS, RawContour, parse};
 
 use crate::contact;
-use crate::conventions::{AREA, force_from_eta, reduced_volume};
+use crate::conventions::{AREA, force_from_eta, reduced_volume, sphere_pressure};
 use crate::model::{Parameters, State, gamma_on_profile, hamiltonian, idx};
 use crate::observables::ContourPoint;
 use crate::poles::curvature_fit;
@@ -71,6 +77,10 @@ pub const AXIS_TOLERANCE: f64 = 0.02;
 pub const DISTANCE_TOLERANCE: f64 = 1e-4;
 /// The largest shape residual relative to its terms for a stationary contour.
 pub const RESIDUAL_TOLERANCE: f64 = 1e-2;
+/// A contour whose reduced volume is within this of 1 is re-solved as the sphere.
+pub const SPHERE_BAND: f64 = 1e-6;
+/// The tension the sphere is re-solved at (that of `configs/sphere.toml`).
+pub const SPHERE_TENSION: f64 = 3.0;
 
 /// A contour that cannot be checked.
 #[derive(Clone, Debug, PartialEq, thiserror::Error)]
@@ -628,6 +638,8 @@ pub fn previous_shape(fit: &Fit, o: &ContourObservables, c0: f64) -> PreviousSha
 /// The re-solve of a contour's scene.
 #[derive(Clone, Debug)]
 pub struct Resolve {
+    /// The scene's fixed quantities, as `solve --json` names them.
+    pub fixed: [&'static str; 2],
     /// The run solved.
     pub run: Run,
     /// Its report.
@@ -646,22 +658,38 @@ pub fn resolve(fit: &Fit, o: &ContourObservables, c0: f64) -> Result<Resolve, St
     } else {
         Symmetry::None
     };
-    let scene = Scene::new(
-        &[
+    let sphere = (1.0 - o.reduced_volume).abs() <= SPHERE_BAND;
+    let fixed = if sphere {
+        [
+            (Quantity::Tension, SPHERE_TENSION),
+            (Quantity::Pressure, sphere_pressure(SPHERE_TENSION, c0)),
+        ]
+    } else {
+        [
             (Quantity::ReducedVolume, o.reduced_volume),
             (Quantity::Height, o.height),
-        ],
-        c0,
-        symmetry,
-    )
-    .map_err(|e| e.to_string())?;
+        ]
+    };
+    let scene = Scene::new(&fixed, c0, symmetry).map_err(|e| e.to_string())?;
     let mut run = Run::new(scene);
-    run.guess = Guess::from_previous(Arc::new(previous_shape(fit, o, c0)));
+    // The sphere's start carries the multipliers it is solved at: `gamma` along the contour
+    // is built from them.
+    let start = if sphere {
+        let (tension, pressure) = (fixed[0].1, fixed[1].1);
+        &ContourObservables {
+            tension,
+            pressure,
+            ..o.clone()
+        }
+    } else {
+        o
+    };
+    run.guess = Guess::from_previous(Arc::new(previous_shape(fit, start, c0)));
     let report = crate::solve::solve(&run);
     let (distance, differences) = match report.converged_shape() {
         Some(shape) => {
             let q = &shape.observables;
-            let differences = vec![
+            let mut differences = vec![
                 ("area", q.area - o.area),
                 ("reduced_volume", q.reduced_volume - o.reduced_volume),
                 ("length", q.length - o.length),
@@ -671,11 +699,15 @@ pub fn resolve(fit: &Fit, o: &ContourObservables, c0: f64) -> Result<Resolve, St
                 ("tension", q.tension - o.tension),
                 ("force", q.force - o.force),
             ];
+            if sphere {
+                differences.retain(|(k, _)| *k != "pressure" && *k != "tension");
+            }
             (Some(distance(fit, shape)), differences)
         }
         None => (None, Vec::new()),
     };
     Ok(Resolve {
+        fixed: fixed.map(|(q, _)| q.key()),
         run,
         report,
         distance,

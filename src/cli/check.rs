@@ -4,8 +4,12 @@
 use super::{CheckArgs, deliver, exit};
 use anyhow::Context;
 use serde_json::{Value, json};
-use spindle::check::{self, CheckReport, CheckSettings, DISTANCE_TOLERANCE, RESIDUAL_TOLERANCE};
+use spindle::check::{
+    self, CheckReport, CheckSettings, DISTANCE_TOLERANCE, RESIDUAL_TOLERANCE, SPHERE_BAND,
+};
+use spindle::display::show;
 use spindle::output;
+use spindle::scene::Quantity;
 use std::process::ExitCode;
 
 pub fn run(args: &CheckArgs) -> anyhow::Result<ExitCode> {
@@ -46,6 +50,9 @@ fn json_of(report: &CheckReport) -> Value {
         ),
         Err(e) => (json!({ "error": e }), Value::Null, Value::Null),
     };
+    if let Ok(r) = &report.resolve {
+        map.insert("resolved_at".into(), json!(r.fixed));
+    }
     map.insert("distance".into(), distance);
     map.insert("stationary".into(), json!(report.stationary));
     map.insert("reasons".into(), json!(report.reasons));
@@ -140,9 +147,17 @@ fn text_of(report: &CheckReport, path: &str) -> String {
         }
         Ok(r) => {
             let symmetry = if o.mirror_symmetric { "mirror" } else { "none" };
+            let scene = match r.fixed {
+                ["tension", "pressure"] => format!(
+                    "as the sphere (reduced volume 1 to {SPHERE_BAND:.0e}), at fixed tension {} and pressure {}",
+                    show(r.run.scene.get(Quantity::Tension).unwrap_or(f64::NAN)),
+                    show(r.run.scene.get(Quantity::Pressure).unwrap_or(f64::NAN))
+                ),
+                _ => "at fixed reduced volume and height".to_string(),
+            };
             let _ = writeln!(
                 s,
-                "re-solved at fixed reduced volume and height (C0 = {}, symmetry {symmetry}), from the contour: {}",
+                "re-solved {scene} (C0 = {}, symmetry {symmetry}), from the contour: {}",
                 r.run.scene.c0,
                 if r.report.converged() {
                     format!("converged in {} Newton iterations", r.report.iterations)
@@ -150,6 +165,12 @@ fn text_of(report: &CheckReport, path: &str) -> String {
                     format!("NOT converged ({})", r.report.status.describe())
                 }
             );
+            if r.fixed == ["tension", "pressure"] {
+                let _ = writeln!(
+                    s,
+                    "  (a sphere is stationary at every tension: the contour's P and Sigma above are one point of P = -2 Sigma + 2 C0 - C0^2, and are not compared)"
+                );
+            }
             if let (Some(d), Some(shape)) = (r.distance, r.report.converged_shape()) {
                 let q = &shape.observables;
                 let _ = writeln!(
