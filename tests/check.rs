@@ -123,6 +123,15 @@ fn the_exact_sphere_is_stationary_for_every_spontaneous_curvature() {
     }
     let text = String::from_utf8(common::spindle(&["check", &name], dir.path()).stdout).unwrap();
     assert!(text.contains("re-solved as the sphere"), "{text}");
+    // The pole and an inner point written twice (as where two mesh pieces meet): dropped.
+    let mut repeated = rows.clone();
+    repeated.insert(0, rows[0]);
+    repeated.insert(101, rows[100]);
+    let name = write(dir.path(), "repeated.csv", &repeated, false);
+    let (code, json) = check_json(dir.path(), &name);
+    assert_eq!(code, 0, "{json}");
+    assert_eq!(json["repeats_dropped"], 2, "{json}");
+    assert_eq!(json["points"], 203, "the file's count: {json}");
 }
 
 #[test]

@@ -177,10 +177,37 @@ pub struct Prepared {
     pub reversed: bool,
     /// Poles added at ends that were off the axis (within the tolerance).
     pub poles_added: usize,
+    /// Samples dropped because they repeated the one before (as a solver writes the point
+    /// where two mesh pieces meet twice).
+    pub repeats_dropped: usize,
+}
+
+/// The contour without the samples that repeat the one before them exactly (`r`, `z` and `s`
+/// if given), and how many there were: a repeated point has no arclength between it and its
+/// twin, which the fit and the re-solve's start cannot use.
+fn without_repeats(raw: &RawContour) -> (RawContour, usize) {
+    let n = raw.r.len();
+    let keep: Vec<usize> = (0..n)
+        .filter(|&k| {
+            k == 0
+                || raw.r[k] != raw.r[k - 1]
+                || raw.z[k] != raw.z[k - 1]
+                || raw.s.as_ref().is_some_and(|s| s[k] != s[k - 1])
+        })
+        .collect();
+    let pick = |v: &[f64]| keep.iter().map(|&k| v[k]).collect::<Vec<f64>>();
+    let contour = RawContour {
+        s: raw.s.as_deref().map(pick),
+        r: pick(&raw.r),
+        z: pick(&raw.z),
+    };
+    (contour, n - keep.len())
 }
 
 /// Prepares a contour (see the module doc, step 1).
 pub fn prepare(raw: &RawContour, settings: &CheckSettings) -> Result<Prepared, CheckError> {
+    let (raw, repeats_dropped) = without_repeats(raw);
+    let raw = &raw;
     if let Some(x) = settings.scale
         && !(x.is_finite() && x > 0.0)
     {
@@ -327,6 +354,7 @@ pub fn prepare(raw: &RawContour, settings: &CheckSettings) -> Result<Prepared, C
         scale_source,
         reversed,
         poles_added,
+        repeats_dropped,
     })
 }
 
@@ -414,6 +442,8 @@ pub struct ContourObservables {
     pub reversed: bool,
     /// Poles added at ends near the axis.
     pub poles_added: usize,
+    /// Samples dropped as exact repeats of the one before.
+    pub repeats_dropped: usize,
     /// Area after scaling (`4 pi` when the scale comes from it).
     pub area: f64,
     /// Volume.
@@ -525,6 +555,7 @@ pub fn measure(prepared: &Prepared, points: usize, c0: f64) -> ContourObservable
         scale_source: prepared.scale_source,
         reversed: prepared.reversed,
         poles_added: prepared.poles_added,
+        repeats_dropped: prepared.repeats_dropped,
         area,
         volume,
         reduced_volume: reduced_volume(area, volume),

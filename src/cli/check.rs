@@ -102,6 +102,13 @@ fn text_of(report: &CheckReport, path: &str) -> String {
             o.poles_added
         );
     }
+    if o.repeats_dropped > 0 {
+        let _ = writeln!(
+            s,
+            "  {} sample(s) repeating the one before dropped",
+            o.repeats_dropped
+        );
+    }
     let _ = writeln!(s, "the contour alone:");
     let opt = |x: Option<f64>| x.map_or("-".to_string(), |v| format!("{v:.12}"));
     let rows = [
