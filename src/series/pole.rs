@@ -367,43 +367,18 @@ fn choose_offset(
     s
 }
 
-/// The truncation error of the series of order `K` at `s`: when the storage allows, the
-/// first dropped terms themselves (from the expansion of order `K + 2`), otherwise
-/// [`PoleExpansion::truncation_estimate`].
-struct Truncation {
-    next: Option<PoleExpansion<f64>>,
-}
-
-impl Truncation {
-    fn new(a: f64, params: &Parameters, series_order: usize) -> Self {
-        let next = (series_order + 2 <= MAX_SERIES_ORDER).then(|| {
-            expand(
-                a,
-                params.eta,
-                params.sigma,
-                params.pressure,
-                params.c0,
-                series_order + 2,
-            )
-        });
-        Self { next }
-    }
-
-    fn at<T: Scalar>(&self, expansion: &PoleExpansion<T>, s: f64) -> f64 {
-        match &self.next {
-            Some(next) => {
-                let k = expansion.series_order + 2;
-                [
-                    next.psi.eval_term(k, s).abs() / s,
-                    next.psi_s.eval_term(k - 1, s).abs(),
-                    next.gamma.eval_term(k, s).abs(),
-                ]
-                .into_iter()
-                .fold(0.0, f64::max)
-            }
-            None => expansion.truncation_estimate(s),
-        }
-    }
+/// The truncation error at `s` of a series of order `K` measured by the first dropped terms
+/// themselves, read from `next`, the expansion of order `K + 2`: the largest of the `s^(K+2)`
+/// terms of `psi / s`, `psi_s` (its `s^(K+1)` term) and `gamma`.
+fn dropped_terms(next: &PoleExpansion<f64>, s: f64) -> f64 {
+    let k = next.series_order;
+    [
+        next.psi.eval_term(k, s).abs() / s,
+        next.psi_s.eval_term(k - 1, s).abs(),
+        next.gamma.eval_term(k, s).abs(),
+    ]
+    .into_iter()
+    .fold(0.0, f64::max)
 }
 
 /// The start of an integration at a pole: the offset, the state there, and the state's
@@ -490,25 +465,45 @@ pub fn pole_start_value(a: f64, params: &Parameters, rule: &OffsetRule) -> (f64,
 }
 
 /// The offset `rule` gives for `expansion` (of slope `a` and `params`), and the truncation
-/// estimate there.
+/// estimate there: when the storage allows, the first dropped terms themselves (from the
+/// expansion of order `K + 2`, [`dropped_terms`]), otherwise
+/// [`PoleExpansion::truncation_estimate`].
+///
+/// The two cases are two branches rather than an `Option` of the higher expansion: the
+/// compiler moved such an `Option` by copying its whole 9.4 kB payload, `None` included, on
+/// every pole start (at the default order 7, which has no room for order 9): a sixth of the
+/// instructions of a start with derivatives, a quarter of one without.
 fn offset_and_truncation<T: Scalar>(
     expansion: &PoleExpansion<T>,
     a: f64,
     params: &Parameters,
     rule: &OffsetRule,
 ) -> (f64, f64) {
-    let truncation = Truncation::new(a, params, rule.series_order);
-    let estimate = |s| truncation.at(expansion, s);
-    let s0 = rule.fixed.unwrap_or_else(|| {
-        choose_offset(
-            estimate,
-            rule.series_order,
-            rule.tolerance,
-            rule.s_min,
-            rule.s_max,
-        )
-    });
-    (s0, estimate(s0))
+    let offset_by = |estimate: &dyn Fn(f64) -> f64| {
+        let s0 = rule.fixed.unwrap_or_else(|| {
+            choose_offset(
+                estimate,
+                rule.series_order,
+                rule.tolerance,
+                rule.s_min,
+                rule.s_max,
+            )
+        });
+        (s0, estimate(s0))
+    };
+    if rule.series_order + 2 <= MAX_SERIES_ORDER {
+        let next = expand(
+            a,
+            params.eta,
+            params.sigma,
+            params.pressure,
+            params.c0,
+            rule.series_order + 2,
+        );
+        offset_by(&|s| dropped_terms(&next, s))
+    } else {
+        offset_by(&|s| expansion.truncation_estimate(s))
+    }
 }
 
 #[cfg(test)]
