@@ -147,7 +147,8 @@ impl Spheroid {
             }
         }
         let (st, ct) = theta.sin_cos();
-        let v = self.speed(theta);
+        // `speed(theta)`, from the sine and cosine at hand.
+        let v = (b * ct).hypot(c * st);
         let psi = (c * st).atan2(b * ct);
         let psi_s = b * c / v.powi(3);
         let psi_ss = -3.0 * b * c * (c * c - b * b) * st * ct / v.powi(6);
@@ -277,9 +278,33 @@ fn gauss_legendre(lo: f64, hi: f64, f: impl Fn(f64) -> f64) -> f64 {
 /// tether pulled by a force `F` has `Sigma = eta^2 / 2` (radius `1 / sqrt(2 Sigma)`,
 /// `F = 2 pi kappa sqrt(2 Sigma)`), so the larger of the two is returned.
 pub fn start_length_and_tension(run: &Run) -> (f64, f64) {
-    let (point, _) = scalars(&run.scene, run.family, &run.guess);
-    let tension = point.params.sigma.max(tether_tension(point.params.eta));
-    (point.length, tension)
+    StartScalars::of(run).length_and_tension()
+}
+
+/// The scalars of a run's starting point (guess, fixed values, defaults) and the spheroid its
+/// nodes come from, worked out once: a solve needs the start's length and tension to choose
+/// its segments ([`StartScalars::length_and_tension`]) before it has the layout the nodes are
+/// laid on ([`starting_point_from`]), and the spheroid's fit and pole slope cost about 40k
+/// instructions each time, 1 % of a default solve.
+#[derive(Clone, Debug)]
+pub struct StartScalars {
+    point: Point,
+    spheroid: Spheroid,
+}
+
+impl StartScalars {
+    /// The start's scalars for `run`.
+    pub fn of(run: &Run) -> Self {
+        let (point, spheroid) = scalars(&run.scene, run.family, &run.guess);
+        Self { point, spheroid }
+    }
+
+    /// The start's length and tension, as [`start_length_and_tension`].
+    pub fn length_and_tension(&self) -> (f64, f64) {
+        let params = &self.point.params;
+        let tension = params.sigma.max(tether_tension(params.eta));
+        (self.point.length, tension)
+    }
 }
 
 /// The tension of a tether pulled by `eta`, `Sigma = eta^2 / 2`.
@@ -326,14 +351,15 @@ fn scalars(scene: &Scene, family: Family, guess: &Guess) -> (Point, Spheroid) {
             }
         }
     };
+    let meridian = spheroid.length();
     let length = scene
         .get(Quantity::Length)
         .or(guess.length)
-        .unwrap_or_else(|| spheroid.length());
-    let scale = spheroid.length() / length;
+        .unwrap_or(meridian);
+    let scale = meridian / length;
     // The spheroid's tip is more pointed than a vesicle's: its mean tilt rate over the first
     // eighth of the meridian is the better pole slope.
-    let s1 = spheroid.length() / 8.0;
+    let s1 = meridian / 8.0;
     let slope = guess.pole_slope.unwrap_or_else(|| {
         spheroid.state_at(
             s1,
@@ -371,25 +397,45 @@ pub fn starting_point(
     layout: &Layout,
     shooting: &crate::shooting::ShootingProblem,
 ) -> Point {
+    starting_point_from(StartScalars::of(run), run, layout, shooting)
+}
+
+/// [`starting_point`] from the run's scalars, worked out already.
+pub fn starting_point_from(
+    scalars: StartScalars,
+    run: &Run,
+    layout: &Layout,
+    shooting: &crate::shooting::ShootingProblem,
+) -> Point {
     let guess = &run.guess;
-    let (mut point, spheroid) = scalars(&run.scene, run.family, guess);
+    let StartScalars {
+        mut point,
+        spheroid,
+    } = scalars;
     let breakpoints: Vec<f64> = (0..=layout.segments)
         .map(|i| layout.breakpoint(i))
         .collect();
     // The spheroid is laid along the run's length: node i at the same scaled arclength.
     let scale = spheroid.length() / point.length;
+    // Both chains get the same spheroid nodes (each chain measured from its own pole, and the
+    // spheroid symmetric): worked out once, at most a few Newton solves for the angle each.
+    let spheroid_once = std::cell::OnceCell::new();
     let spheroid_nodes = || -> Vec<[f64; idx::DYNAMIC]> {
-        (1..layout.segments)
-            .map(|i| {
-                let s = breakpoints[i] * point.length * scale;
-                let mut n = spheroid.state_at(s, &point.params);
-                // Lengths shrink by `scale`, curvatures and gamma grow by it.
-                n[idx::PSI_S] *= scale;
-                n[idx::GAMMA] *= scale;
-                n[idx::R] /= scale;
-                n
+        spheroid_once
+            .get_or_init(|| -> Vec<[f64; idx::DYNAMIC]> {
+                (1..layout.segments)
+                    .map(|i| {
+                        let s = breakpoints[i] * point.length * scale;
+                        let mut n = spheroid.state_at(s, &point.params);
+                        // Lengths shrink by `scale`, curvatures and gamma grow by it.
+                        n[idx::PSI_S] *= scale;
+                        n[idx::GAMMA] *= scale;
+                        n[idx::R] /= scale;
+                        n
+                    })
+                    .collect()
             })
-            .collect()
+            .clone()
     };
     let profile = guess.profile.unwrap_or(if guess.previous.is_some() {
         Profile::Previous

@@ -18,7 +18,7 @@
 //! the prolate thins into a tube and has no such end).
 
 use crate::continuation::{self, BranchPoint, BranchStop, Observer};
-use crate::guess::{start_length_and_tension, starting_point};
+use crate::guess::{StartScalars, start_length_and_tension, starting_point_from};
 use crate::observables::{Shape, all_finite, shape};
 use crate::root::{
     self, Counts, Equations, Linearization, NewtonOutcome, NewtonSettings, Start, StartJacobian,
@@ -204,9 +204,10 @@ pub fn newton_settings(run: &Run) -> NewtonSettings {
 /// is handed to Newton as its first linearization; a start that cannot be integrated keeps
 /// the scales of its nodes, and Newton reports why it failed.
 pub fn prepare(run: &Run) -> Prepared {
-    let (length, tension) = start_length_and_tension(run);
+    let scalars = StartScalars::of(run);
+    let (length, tension) = scalars.length_and_tension();
     let problem = problem_for(run, run.solver.segments_for(length, tension));
-    let start = starting_point(run, &problem.layout, &problem);
+    let start = starting_point_from(scalars, run, &problem.layout, &problem);
     let x = problem.layout.encode(&start);
     prepare_at(problem, x, newton_settings(run).coarsest)
 }
