@@ -214,11 +214,17 @@ fn facing_gap(nodes: &[Node]) -> Gap {
         }
     }
     let d2 = |i: usize, j: usize| distance2(sampled[i].p, sampled[j].p);
+    // One row of squared distances at a time, each computed once: the row test below compares
+    // every pair with both its neighbours along the row, which cost three distances a pair.
+    let mut row = vec![0.0; c];
     for i in 0..c {
+        for (j, d) in row.iter_mut().enumerate().skip(i + 3) {
+            *d = d2(i, j);
+        }
         for j in (i + 3)..c {
-            let here = d2(i, j);
+            let here = row[j];
             // A minimum along the row first (cheap), then against every valid neighbour.
-            if (j + 1 < c && d2(i, j + 1) < here) || (j > i + 3 && d2(i, j - 1) < here) {
+            if (j + 1 < c && row[j + 1] < here) || (j > i + 3 && row[j - 1] < here) {
                 continue;
             }
             let lower_neighbour = (-1i64..=1).any(|di| {
