@@ -14,7 +14,8 @@
 //! the residual by at least `1 / chord_contraction` keeps its Jacobian for the next step
 //! (each such step costs one residual instead of a linearization); a chord step that fails the
 //! Armijo test, or a Jacobian that no longer factorises, is replaced by a fresh one at the
-//! current iterate before any damping. A Jacobian handed in with the start
+//! current iterate before any damping. A kept Jacobian keeps its LU factors: a chord step costs
+//! its residual and two triangular solves. A Jacobian handed in with the start
 //! ([`crate::root::StartJacobian::Nearby`], the last point of a branch) is used the same way.
 //! The root found is the same (the residual is always evaluated anew), only the path to it is
 //! linear instead of quadratic, at a rate bounded by the contraction.
@@ -46,7 +47,7 @@
 
 use super::{Counts, Equations, Linearization, StartJacobian};
 use argmin::core::{IterState, KV, Problem, Solver, State, TerminationReason, TerminationStatus};
-use nalgebra::{DMatrix, DVector};
+use nalgebra::{DMatrix, DVector, Dyn, LU};
 use serde::Serialize;
 
 /// The argmin state the solver runs on: parameters, residuals and Jacobian as nalgebra types.
@@ -152,6 +153,8 @@ pub struct DampedNewton {
     fresh: bool,
     /// Whether the start's residual was evaluated at the finest accuracy.
     start_is_finest: bool,
+    /// The factors of the Jacobian in the state, once a step has needed them.
+    factors: Option<Factors>,
 }
 
 impl DampedNewton {
@@ -169,6 +172,7 @@ impl DampedNewton {
             cost: f64::INFINITY,
             fresh: false,
             start_is_finest: false,
+            factors: None,
         }
     }
 
@@ -300,6 +304,19 @@ impl DampedNewton {
         Some((lin.residual, lin.jacobian))
     }
 
+    /// The Newton step `-J^{-1} F` with the Jacobian in the state, `jacobian` (factorised on
+    /// first use), or `None` if it is numerically singular.
+    fn newton_step(
+        &mut self,
+        jacobian: &DMatrix<f64>,
+        residual: &DVector<f64>,
+    ) -> Option<DVector<f64>> {
+        if self.factors.is_none() {
+            self.factors = Factors::new(jacobian);
+        }
+        self.factors.as_ref()?.solve(&(-residual))
+    }
+
     /// Evaluates a trial point: its residual (with the Jacobian too if `together`), accepted if
     /// it decreases `|F|` to `bound`. A residual below the tolerance computed at a coarse
     /// accuracy is confirmed at the finest.
@@ -333,18 +350,29 @@ fn max_norm(v: &DVector<f64>) -> f64 {
     v.iter().fold(0.0f64, |m, x| m.max(x.abs()))
 }
 
-/// The Newton step `-J^{-1} F`, or `None` if `J` is numerically singular.
-fn newton_step(jacobian: &DMatrix<f64>, residual: &DVector<f64>) -> Option<DVector<f64>> {
-    let lu = jacobian.clone().lu();
-    // Partial pivoting leaves |U_ii| ordered only loosely; a pivot ratio at round-off level
-    // means the Jacobian is numerically singular (a bifurcation, or a degenerate scene).
-    let pivots = lu.u().diagonal().map(f64::abs);
-    let regular = pivots.min() > 1e-13 * pivots.max();
-    if !regular {
-        return None;
+/// The LU factors of the Jacobian Newton holds, kept with it while it is kept (chord steps).
+#[derive(Clone, Debug)]
+struct Factors {
+    lu: LU<f64, Dyn, Dyn>,
+}
+
+impl Factors {
+    /// The factors of `jacobian`, or `None` if it is numerically singular.
+    fn new(jacobian: &DMatrix<f64>) -> Option<Self> {
+        let lu = jacobian.clone().lu();
+        // Partial pivoting leaves |U_ii| ordered only loosely; a pivot ratio at round-off
+        // level means the Jacobian is numerically singular (a bifurcation, or a degenerate
+        // scene).
+        let pivots = lu.u().diagonal().map(f64::abs);
+        let regular = pivots.min() > 1e-13 * pivots.max();
+        regular.then_some(Self { lu })
     }
-    lu.solve(&(-residual))
-        .filter(|d| d.iter().all(|v| v.is_finite()))
+
+    /// `J^{-1} b`, or `None` if it is not finite.
+    fn solve(&self, b: &DVector<f64>) -> Option<DVector<f64>> {
+        let x = self.lu.solve(b)?;
+        x.iter().all(|v| v.is_finite()).then_some(x)
+    }
 }
 
 impl<E: Equations> Solver<E, NewtonState> for DampedNewton {
@@ -399,12 +427,13 @@ impl<E: Equations> Solver<E, NewtonState> for DampedNewton {
         let near = cost <= self.settings.tolerance.sqrt();
         let chords = self.settings.chord_contraction > 0.0;
         loop {
-            let Some(step) = newton_step(&jacobian, &residual) else {
+            let Some(step) = self.newton_step(&jacobian, &residual) else {
                 if !self.fresh
                     && let Some(lin) = self.linearize_at(problem, &x, accuracy)
                 {
                     (residual, jacobian) = (lin.residual, lin.jacobian);
                     self.fresh = true;
+                    self.factors = None;
                     continue;
                 }
                 let state = keep(state, residual, jacobian);
@@ -424,14 +453,20 @@ impl<E: Equations> Solver<E, NewtonState> for DampedNewton {
                     self.cost = trial_cost;
                     let contracted = trial_cost <= self.settings.chord_contraction * cost;
                     let (next_jacobian, fresh) = match trial_jacobian {
-                        Some(j) => (j, true),
+                        Some(j) => {
+                            self.factors = None;
+                            (j, true)
+                        }
                         // A final iterate keeps the previous Jacobian, as does a chord step that
                         // contracted well.
                         None if trial_cost <= self.settings.tolerance || contracted => {
                             (jacobian, false)
                         }
                         None => match self.linearize_at(problem, &trial, accuracy) {
-                            Some(lin) => (lin.jacobian, true),
+                            Some(lin) => {
+                                self.factors = None;
+                                (lin.jacobian, true)
+                            }
                             None => (jacobian, false),
                         },
                     };
@@ -461,6 +496,7 @@ impl<E: Equations> Solver<E, NewtonState> for DampedNewton {
                 Some(lin) => {
                     (residual, jacobian) = (lin.residual, lin.jacobian);
                     self.fresh = true;
+                    self.factors = None;
                 }
                 None => {
                     let state = keep(state, residual, jacobian);
