@@ -10,7 +10,9 @@
 //!
 //! (instruction counts: repeatable whatever else the machine is doing). With `shots` as the
 //! config, `count` plain pole-to-equator shots instead (`spindle::bench::one_shot_seconds`,
-//! which solves the default once first): two counts give the instructions of one shot.
+//! which solves the default once first): two counts give the instructions of one shot. With
+//! `previous`, `count` solves of the free prolate at `nu = 0.89` from the converged `0.90`
+//! (the previous point of the family, as `benches/solve.rs` times it).
 
 fn main() {
     let mut args = std::env::args().skip(1);
@@ -23,6 +25,13 @@ fn main() {
         std::hint::black_box(spindle::bench::one_shot_seconds(count));
         return;
     }
+    if config.as_deref() == Some("previous") {
+        let next = from_previous();
+        for _ in 0..count {
+            std::hint::black_box(spindle::solve::solve(&next));
+        }
+        return;
+    }
     let run = match config {
         Some(path) => spindle::config::load(std::path::Path::new(&path)).expect("a config"),
         None => spindle::config::default_run(),
@@ -30,4 +39,20 @@ fn main() {
     for _ in 0..count {
         std::hint::black_box(spindle::solve::solve(&run));
     }
+}
+
+/// The free prolate at `nu = 0.89` started from the converged `0.90`.
+fn from_previous() -> spindle::run::Run {
+    use spindle::scene::{Parameter, Quantity};
+    let previous = spindle::solve::solve(&spindle::config::default_run());
+    let shape = previous.converged_shape().expect("the default converges");
+    let mut next = spindle::config::default_run();
+    next.scene = next
+        .scene
+        .with(Parameter::Fixed(Quantity::ReducedVolume), 0.89)
+        .expect("a valid reduced volume");
+    next.guess = spindle::run::Guess::from_previous(std::sync::Arc::new(
+        spindle::guess::previous_from_shape(shape, 0.0),
+    ));
+    next
 }
