@@ -98,6 +98,53 @@ fn newton_converges_quadratically() {
 }
 
 #[test]
+fn broyden_steps_reach_the_same_root_with_fewer_linearizations() {
+    // The default solve's Newton with Broyden steps between exact Jacobians
+    // (`NewtonSettings::broyden`), on the problem of a 1e-12 run (integrated at 1e-13) and
+    // driven to a residual of 1e-13 so that both roots are pinned down: the same root as exact
+    // Newton's, for fewer linearizations and more (cheap) residuals.
+    let run = parse("[fixed]\nreduced_volume = 0.9\nforce = 0\n[solver]\ntolerance = 1e-12\n");
+    let prepared = spindle::solve::prepare(&run);
+    let newton = spindle::root::NewtonSettings::with_tolerance(1e-13);
+    let solve = |settings| {
+        spindle::root::solve(
+            &prepared.problem,
+            prepared.start.clone(),
+            settings,
+            run.solver.max_iterations,
+        )
+    };
+    let exact = solve(newton);
+    let broyden = solve(spindle::root::NewtonSettings {
+        chord_contraction: 0.05,
+        broyden: true,
+        ..newton
+    });
+    assert!(
+        exact.converged() && broyden.converged(),
+        "{:?}",
+        broyden.stop
+    );
+    assert!(broyden.residual <= 1e-13);
+    let distance = exact
+        .x
+        .iter()
+        .zip(broyden.x.iter())
+        .map(|(a, b)| (a - b).abs() / a.abs().max(1.0))
+        .fold(0.0, f64::max);
+    assert!(distance <= 1e-12, "{distance:e}");
+    assert!(
+        broyden.counts.linearizations < exact.counts.linearizations,
+        "{:?} vs {:?}",
+        broyden.counts,
+        exact.counts
+    );
+    assert!(broyden.counts.residuals > exact.counts.residuals);
+    // Every Broyden step contracted by the factor asked for, without damping.
+    assert!(broyden.dampings.iter().all(|d| *d == 1.0));
+}
+
+#[test]
 fn a_start_at_the_root_is_accepted_at_once() {
     // A converged shape fed back as the start (as a continuation corrector would) converges
     // without a Newton step, instead of failing its line search at round-off.

@@ -115,7 +115,8 @@ pub struct NewtonOutcome {
     /// Evaluations made.
     pub counts: Counts,
     /// The last Jacobian Newton held: at the last iterate, or at the one before it when the
-    /// last step needed none (a final or chord step). `None` if the start failed.
+    /// last step needed none (a final or chord step); with [`NewtonSettings::broyden`], the
+    /// Broyden-updated one. `None` if the start failed.
     pub jacobian: Option<DMatrix<f64>>,
 }
 

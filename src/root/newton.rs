@@ -20,6 +20,39 @@
 //! The root found is the same (the residual is always evaluated anew), only the path to it is
 //! linear instead of quadratic, at a rate bounded by the contraction.
 //!
+//! **Broyden steps.** With [`NewtonSettings::broyden`] as well, a kept Jacobian is not frozen:
+//! after a step `dx` that changed the residual by `dF` it gets the good Broyden update
+//! `J += (dF - J dx) dx^T / (dx^T dx)`, the smallest change (in the Frobenius norm) that maps
+//! the step to the change it made, on the row-scaled system the solver sees; its LU factors
+//! follow by Sherman and Morrison in the product form of the inverse, so a Broyden step costs
+//! one residual and `O(k n^2)` operations after `k` updates. Exact Jacobians come back by the
+//! chord rule (MINPACK's `hybrj` takes one after two steps whose actual reduction of `|F|`
+//! falls below a tenth of the predicted one, KINSOL's modified Newton after a failed line
+//! search): a step that did not contract `max |F|` by `chord_contraction` gets one at its
+//! trial point, and a Broyden step that fails Armijo's test (or a Broyden Jacobian that does
+//! not factorise) one at the current iterate before any damping. After a full step from an
+//! exact Jacobian that contracted by `q`, the next is predicted to contract by `q^2`
+//! (quadratic convergence); if that is weaker than `chord_contraction`, its trial is
+//! linearized at once instead of evaluating a residual that a linearization would follow.
+//! Between exact Jacobians the convergence is Broyden's, superlinear in theory and in practice
+//! linear at a rate of about `chord_contraction` or better, instead of quadratic; it is as
+//! safe: every iterate's residual is evaluated anew, convergence is confirmed at the finest
+//! accuracy, and every failure falls back to an exact Jacobian. The Jacobian a solve ends
+//! with is the updated one: on the free prolate it is within 0.3 % (Frobenius) of the exact
+//! Jacobian at the last iterate (2 % from the previous point of the family, 0.5 % with
+//! `C0 = 1`), and the error estimate of [`crate::accuracy`] made with it within 1 % of the one
+//! made with the exact Jacobian there, from `1e-6` to `1e-12`.
+//!
+//! Off by default, because what it saves is the linearization whose quadratic step lands far
+//! below the tolerance. With `chord_contraction = 0.05` the default solve (the free prolate at
+//! `nu = 0.90`, `1e-10`) takes 3 linearizations instead of 4 and 4 residuals instead of 1:
+//! 3.87M instructions instead of 4.31M (62 plain shots instead of 69); a solve from the
+//! previous point of the family takes 1 linearization instead of 3 and 6 residuals instead of
+//! 1: 2.59M instead of 3.49M (42 shots instead of 56). But it stops just below the tolerance,
+//! where exact Newton overshoots it: `spindle bench` errors grow in many cells (within their
+//! tolerances: the free prolate at `1e-6` from `2.1e-10` to `1.2e-7`, the spontaneous
+//! curvature case at `1e-9` from `2.7e-12` to `4.4e-11`).
+//!
 //! **Inexact Newton.** From an iterate with residual `r` the next iterate has a residual of
 //! order `r^2`, and the step taken from it, of order `r^4`; the error of the next iterate's
 //! evaluation limits that second step, so trials are evaluated to `schedule * r^4` (never
@@ -103,6 +136,10 @@ pub struct NewtonSettings {
     /// Keep the Jacobian after a step that reduced `|F|` to at most this fraction (chord
     /// steps); 0 takes a fresh Jacobian after every step.
     pub chord_contraction: f64,
+    /// Correct a kept Jacobian after each step by the good Broyden rank-one update, so that
+    /// it maps the step to the residual's change (Broyden steps instead of chord steps, with
+    /// `chord_contraction` above zero; see the module docs).
+    pub broyden: bool,
     /// Accepted steps over which the residual must make progress (0: never stop for it).
     pub stagnation_window: usize,
     /// The share of the linear model's promise a window must make good: steps damped by
@@ -123,6 +160,7 @@ impl NewtonSettings {
             coarsest: 1e-6,
             schedule: 1e-2,
             chord_contraction: 0.0,
+            broyden: false,
             stagnation_window: 12,
             stagnation_share: 0.25,
             stagnation_factor: 0.5,
@@ -153,6 +191,10 @@ pub struct DampedNewton {
     fresh: bool,
     /// Whether the start's residual was evaluated at the finest accuracy.
     start_is_finest: bool,
+    /// The contraction `max |F|` is predicted to make in the next step from a fresh Jacobian:
+    /// the square of the last one's, after a full step from a fresh Jacobian (quadratic
+    /// convergence), `None` otherwise.
+    predicted: Option<f64>,
     /// The factors of the Jacobian in the state, once a step has needed them.
     factors: Option<Factors>,
 }
@@ -172,6 +214,7 @@ impl DampedNewton {
             cost: f64::INFINITY,
             fresh: false,
             start_is_finest: false,
+            predicted: None,
             factors: None,
         }
     }
@@ -350,10 +393,30 @@ fn max_norm(v: &DVector<f64>) -> f64 {
     v.iter().fold(0.0f64, |m, x| m.max(x.abs()))
 }
 
-/// The LU factors of the Jacobian Newton holds, kept with it while it is kept (chord steps).
+/// The good Broyden update of `jacobian` for a step `dx` that changed the residual by `df`:
+/// `J + (df - J dx) dx^T / (dx^T dx)`, the matrix nearest `J` (in the Frobenius norm) that
+/// maps `dx` to `df`. A zero step leaves `J` as it is.
+fn broyden_update(
+    mut jacobian: DMatrix<f64>,
+    dx: &DVector<f64>,
+    df: &DVector<f64>,
+) -> DMatrix<f64> {
+    let norm2 = dx.norm_squared();
+    if norm2 > 0.0 && norm2.is_finite() {
+        let defect = df - &jacobian * dx;
+        jacobian.ger(1.0 / norm2, &defect, dx, 1.0);
+    }
+    jacobian
+}
+
+/// The Jacobian Newton holds, factorised: the LU factors of a matrix `J_0` and the Broyden
+/// updates made since, in the product form of the inverse (`J_k^{-1} = (I + a_k s_k^T) ...
+/// (I + a_1 s_1^T) J_0^{-1}`, Sherman and Morrison for each rank-one update), so that a step
+/// with an updated Jacobian costs `O(k n^2)` instead of a new factorisation.
 #[derive(Clone, Debug)]
 struct Factors {
     lu: LU<f64, Dyn, Dyn>,
+    updates: Vec<(DVector<f64>, DVector<f64>)>,
 }
 
 impl Factors {
@@ -365,13 +428,36 @@ impl Factors {
         // scene).
         let pivots = lu.u().diagonal().map(f64::abs);
         let regular = pivots.min() > 1e-13 * pivots.max();
-        regular.then_some(Self { lu })
+        regular.then_some(Self {
+            lu,
+            updates: Vec::new(),
+        })
     }
 
     /// `J^{-1} b`, or `None` if it is not finite.
     fn solve(&self, b: &DVector<f64>) -> Option<DVector<f64>> {
-        let x = self.lu.solve(b)?;
+        let mut x = self.lu.solve(b)?;
+        for (a, s) in &self.updates {
+            let c = s.dot(&x);
+            x.axpy(c, a, 1.0);
+        }
         x.iter().all(|v| v.is_finite()).then_some(x)
+    }
+
+    /// Follows the good Broyden update of `J` for a step `s` that changed the residual by `y`
+    /// ([`broyden_update`]): `J_+^{-1} = (I + a s^T) J^{-1}` with `a = (s - J^{-1} y) / (s^T
+    /// J^{-1} y)`. `false` if the updated matrix is numerically singular (`s^T J^{-1} y`,
+    /// `|s|^2 det J_+ / det J`, at round-off level against `|s| |J^{-1} y|`).
+    fn update(&mut self, s: &DVector<f64>, y: &DVector<f64>) -> bool {
+        let Some(hy) = self.solve(y) else {
+            return false;
+        };
+        let denominator = s.dot(&hy);
+        if !denominator.is_finite() || denominator.abs() <= 1e-12 * s.norm() * hy.norm() {
+            return false;
+        }
+        self.updates.push(((s - hy) / denominator, s.clone()));
+        true
     }
 }
 
@@ -443,7 +529,15 @@ impl<E: Equations> Solver<E, NewtonState> for DampedNewton {
             loop {
                 let trial = &x + &step * damping;
                 let bound = (1.0 - self.settings.armijo * damping) * norm;
-                let together = self.fresh && damping == 1.0 && !near && !chords;
+                // With chord or Broyden steps a trial's residual is evaluated alone, so that a
+                // step that contracts keeps its Jacobian, unless the contraction predicted
+                // from the last step is too weak for that (then the trial's Jacobian will be
+                // needed anyway).
+                let weak = self.settings.broyden
+                    && self
+                        .predicted
+                        .is_some_and(|q| q > self.settings.chord_contraction);
+                let together = self.fresh && damping == 1.0 && !near && (!chords || weak);
                 let accepted = self.try_step(problem, &trial, bound, together, (accuracy, finest));
                 if let Some((trial_residual, trial_jacobian)) = accepted {
                     let trial_cost = max_norm(&trial_residual);
@@ -452,6 +546,8 @@ impl<E: Equations> Solver<E, NewtonState> for DampedNewton {
                     self.norms.push(trial_residual.norm());
                     self.cost = trial_cost;
                     let contracted = trial_cost <= self.settings.chord_contraction * cost;
+                    self.predicted =
+                        (self.fresh && damping == 1.0).then(|| (trial_cost / cost).powi(2));
                     let (next_jacobian, fresh) = match trial_jacobian {
                         Some(j) => {
                             self.factors = None;
@@ -460,6 +556,18 @@ impl<E: Equations> Solver<E, NewtonState> for DampedNewton {
                         // A final iterate keeps the previous Jacobian, as does a chord step that
                         // contracted well.
                         None if trial_cost <= self.settings.tolerance || contracted => {
+                            let jacobian = if self.settings.broyden {
+                                let dx = &trial - &x;
+                                let df = &trial_residual - &residual;
+                                let followed =
+                                    self.factors.as_mut().is_some_and(|f| f.update(&dx, &df));
+                                if !followed {
+                                    self.factors = None;
+                                }
+                                broyden_update(jacobian, &dx, &df)
+                            } else {
+                                jacobian
+                            };
                             (jacobian, false)
                         }
                         None => match self.linearize_at(problem, &trial, accuracy) {
@@ -627,6 +735,124 @@ mod tests {
         for w in chorded.residual_history.windows(2) {
             assert!(w[1] <= 0.5 * w[0], "{:?}", chorded.residual_history);
         }
+    }
+
+    #[test]
+    fn broyden_steps_reach_the_same_root_with_fewer_jacobians_than_newton_and_chords() {
+        let start = || DVector::from_vec(vec![1.95, 0.52]);
+        let newton = Circle::default();
+        let plain = solve(
+            &newton,
+            Start::at(start()),
+            NewtonSettings::with_tolerance(1e-13),
+            50,
+        );
+        let chord = NewtonSettings {
+            chord_contraction: 0.5,
+            ..NewtonSettings::with_tolerance(1e-13)
+        };
+        let frozen = Circle::default();
+        let chorded = solve(&frozen, Start::at(start()), chord, 50);
+        let updated = Circle::default();
+        let broyden = NewtonSettings {
+            broyden: true,
+            ..chord
+        };
+        let outcome = solve(&updated, Start::at(start()), broyden, 50);
+        assert!(plain.converged() && chorded.converged() && outcome.converged());
+        assert!((&outcome.x - root()).amax() < 1e-12);
+        assert!(max_norm(&f(&outcome.x)) <= 1e-13);
+        assert!(
+            updated.jacobians.get() < newton.jacobians.get(),
+            "{} vs {}",
+            updated.jacobians.get(),
+            newton.jacobians.get()
+        );
+        // The updates make the kept Jacobian better than a frozen one.
+        assert!(
+            outcome.iterations < chorded.iterations,
+            "{:?} vs {:?}",
+            outcome.residual_history,
+            chorded.residual_history
+        );
+        // Every step contracted by the factor asked for, and the Jacobian the solve ends with
+        // is close to the exact one at the root.
+        for w in outcome.residual_history.windows(2) {
+            assert!(w[1] <= 0.5 * w[0], "{:?}", outcome.residual_history);
+        }
+        let last = outcome.jacobian.expect("a Jacobian");
+        let exact = j(&root());
+        assert!((&last - &exact).norm() < 0.05 * exact.norm(), "{last}");
+    }
+
+    #[test]
+    fn the_factors_follow_the_broyden_update_and_refuse_a_singular_one() {
+        let mut jacobian =
+            DMatrix::from_row_slice(3, 3, &[4.0, 1.0, 0.0, 1.0, 3.0, 1.0, 0.0, 1.0, 2.0]);
+        let mut factors = Factors::new(&jacobian).expect("regular");
+        let b = DVector::from_vec(vec![1.0, 2.0, -1.0]);
+        for (dx, df) in [
+            ([1.0, -0.5, 0.25], [3.0, 0.0, 1.5]),
+            ([0.1, 0.2, -0.3], [-1.0, 0.5, 0.2]),
+            ([0.0, 1.0, 1.0], [2.0, 1.0, -3.0]),
+        ] {
+            let (dx, df) = (DVector::from_row_slice(&dx), DVector::from_row_slice(&df));
+            jacobian = broyden_update(jacobian, &dx, &df);
+            // The secant condition: the updated matrix maps the step to the change.
+            assert!((&jacobian * &dx - &df).amax() < 1e-12);
+            assert!(factors.update(&dx, &df));
+            let x = factors.solve(&b).expect("finite");
+            assert!(
+                (&jacobian * &x - &b).amax() < 1e-12,
+                "{}",
+                &jacobian * &x - &b
+            );
+        }
+        // A step that no change is expected for, where the identity saw one, would make the
+        // updated matrix diag(0, 1): refused.
+        let mut factors = Factors::new(&DMatrix::identity(2, 2)).expect("regular");
+        let (dx, df) = (DVector::from_vec(vec![1.0, 0.0]), DVector::zeros(2));
+        assert!(!factors.update(&dx, &df));
+        let singular = broyden_update(DMatrix::identity(2, 2), &dx, &df);
+        assert!(Factors::new(&singular).is_none());
+    }
+
+    #[test]
+    fn a_broyden_step_that_fails_falls_back_to_an_exact_jacobian() {
+        // A useless Jacobian handed in (the wrong sign): its Broyden step fails Armijo's test
+        // and an exact Jacobian replaces it, as for chord steps.
+        let settings = NewtonSettings {
+            chord_contraction: 0.5,
+            broyden: true,
+            ..NewtonSettings::with_tolerance(1e-13)
+        };
+        let near = root() + DVector::from_vec(vec![1e-3, -2e-3]);
+        let circle = Circle::default();
+        let outcome = solve(
+            &circle,
+            Start {
+                x: near.clone(),
+                jacobian: Some(StartJacobian::Nearby(-j(&root()))),
+            },
+            settings,
+            50,
+        );
+        assert!(outcome.converged(), "{:?}", outcome.stop);
+        assert!((&outcome.x - root()).amax() < 1e-12);
+        assert!(circle.jacobians.get() >= 1);
+        // A good one is kept and updated: no Jacobian is taken at all.
+        let circle = Circle::default();
+        let outcome = solve(
+            &circle,
+            Start {
+                x: near,
+                jacobian: Some(StartJacobian::Nearby(j(&root()))),
+            },
+            settings,
+            50,
+        );
+        assert!(outcome.converged());
+        assert_eq!(circle.jacobians.get(), 0);
     }
 
     #[test]
