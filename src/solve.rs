@@ -192,9 +192,15 @@ impl Equations for ShootingProblem {
     }
 }
 
-/// Newton's settings for a run.
+/// Newton's settings for a run: damped Newton to the run's tolerance, with Broyden steps
+/// between exact Jacobians (`chord_contraction = 0.05`; [`crate::root::newton`] says what
+/// they save and why they are as safe as a Jacobian at every step).
 pub fn newton_settings(run: &Run) -> NewtonSettings {
-    NewtonSettings::with_tolerance(run.solver.tolerance)
+    NewtonSettings {
+        chord_contraction: 0.05,
+        broyden: true,
+        ..NewtonSettings::with_tolerance(run.solver.tolerance)
+    }
 }
 
 /// Builds a run's layout, shooting problem and starting point, the one place this is done.

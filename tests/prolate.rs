@@ -76,8 +76,19 @@ fn free_prolate_approaches_sphere_limit() {
 }
 
 #[test]
-fn newton_converges_quadratically() {
-    let (report, _) = solved(&default_run());
+fn exact_newton_converges_quadratically() {
+    // Exact Newton (a Jacobian at every step: `NewtonSettings::with_tolerance`) on the
+    // default solve's problem; the default takes Broyden steps between exact Jacobians
+    // (`solve::newton_settings`, the next test).
+    let run = default_run();
+    let prepared = spindle::solve::prepare(&run);
+    let report = spindle::root::solve(
+        &prepared.problem,
+        prepared.start.clone(),
+        spindle::root::NewtonSettings::with_tolerance(run.solver.tolerance),
+        run.solver.max_iterations,
+    );
+    assert!(report.converged());
     let r = &report.residual_history;
     assert!(r.len() >= 4, "{r:?}");
     // Each step at least squares the residual (up to a constant), down to the noise floor of
@@ -106,6 +117,12 @@ fn broyden_steps_reach_the_same_root_with_fewer_linearizations() {
     let run = parse("[fixed]\nreduced_volume = 0.9\nforce = 0\n[solver]\ntolerance = 1e-12\n");
     let prepared = spindle::solve::prepare(&run);
     let newton = spindle::root::NewtonSettings::with_tolerance(1e-13);
+    // The default solve's settings are these Broyden ones.
+    let default = spindle::solve::newton_settings(&run);
+    assert!(
+        default.broyden && default.chord_contraction == 0.05,
+        "{default:?}"
+    );
     let solve = |settings| {
         spindle::root::solve(
             &prepared.problem,

@@ -43,15 +43,16 @@
 //! `C0 = 1`), and the error estimate of [`crate::accuracy`] made with it within 1 % of the one
 //! made with the exact Jacobian there, from `1e-6` to `1e-12`.
 //!
-//! Off by default, because what it saves is the linearization whose quadratic step lands far
-//! below the tolerance. With `chord_contraction = 0.05` the default solve (the free prolate at
-//! `nu = 0.90`, `1e-10`) takes 3 linearizations instead of 4 and 4 residuals instead of 1:
-//! 3.87M instructions instead of 4.31M (62 plain shots instead of 69); a solve from the
-//! previous point of the family takes 1 linearization instead of 3 and 6 residuals instead of
-//! 1: 2.59M instead of 3.49M (42 shots instead of 56). But it stops just below the tolerance,
-//! where exact Newton overshoots it: `spindle bench` errors grow in many cells (within their
-//! tolerances: the free prolate at `1e-6` from `2.1e-10` to `1.2e-7`, the spontaneous
-//! curvature case at `1e-9` from `2.7e-12` to `4.4e-11`).
+//! Off in [`NewtonSettings::with_tolerance`] (exact Newton), on in a solve's settings
+//! (`solve::newton_settings`: `chord_contraction = 0.05`, `broyden = true`). There it saves
+//! linearizations and lands nearer the tolerance, where exact Newton's last quadratic step
+//! overshoots it: the default solve (the free prolate at `nu = 0.90`, `1e-10`) takes 3
+//! linearizations instead of 4 and 4 residuals instead of 1 (3.87M instructions instead of
+//! 4.31M when measured alone), a solve from the previous point of the family 1 linearization
+//! instead of 3; in `spindle bench` 21 of the 63 errors are within a factor of 10 below their
+//! tolerance instead of 14 (the free prolate at `1e-6`: `1.2e-7` instead of `2.1e-10`), none
+//! above it. The continuation corrector keeps plain chord steps: there Broyden's updates are
+//! a wash (+0.15 % on the prolate family's walk, -4.7 % on the Table 1 walk).
 //!
 //! **Inexact Newton.** From an iterate with residual `r` the next iterate has a residual of
 //! order `r^2`, and the step taken from it, of order `r^4`; the error of the next iterate's
