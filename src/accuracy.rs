@@ -30,8 +30,8 @@
 //! evaluation, and its estimate is a tenth of `x`'s. Above it, the solve is
 //! repeated on the refined problem from where it stands (Newton with its last Jacobian) and
 //! estimated again, up to [`MAX_REFINEMENTS`] times or until the refinement reaches
-//! round-off. The free prolate at the default `1e-10` is `1.2e-10` from the exact shape
-//! after Newton's last step (residual `5e-11`); Table 1 row j at `1e-7`, reached by a
+//! round-off. The free prolate at the default `1e-10` is an estimated `2.8e-10` from the
+//! exact shape after Newton's last step (residual `7.9e-11`); Table 1 row j at `1e-7`, reached by a
 //! continuation walked at `1e-6`, lands on a point that meets the residual test at `1e-7` but
 //! is `4.4e-7` away. Both are corrected.
 
@@ -114,6 +114,9 @@ pub fn hold(
             // integrator tolerance: a tenth) and the step's second order. The shape is
             // recorded on the solve's own problem: the observables its integration adds carry
             // that integration's error, which `e` exceeds by the condition number.
+            // (A sharper figure, from Newton's own residual, would take the estimate's Newton
+            // part as gone: with a Broyden Jacobian, 0.3 to 2 % off the exact one, it is not,
+            // and that figure fell 300 times below the error; `e / 10` covers it.)
             held.outcome.x -= &e.correction;
             held.estimate = Some(e.error / REFINEMENT + e.error * e.error);
             break;
