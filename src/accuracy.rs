@@ -35,9 +35,11 @@
 //! continuation walked at `1e-6`, lands on a point that meets the residual test at `1e-7` but
 //! is `4.4e-7` away. Both are corrected.
 
-use crate::root::{self, Counts, NewtonOutcome, NewtonSettings, Start, StartJacobian, StopReason};
+use crate::root::{
+    self, Counts, Factors, NewtonOutcome, NewtonSettings, Start, StartJacobian, StopReason,
+};
 use crate::shooting::ShootingProblem;
-use nalgebra::{DMatrix, DVector};
+use nalgebra::DVector;
 
 /// How much tighter the refined evaluation is than the solve's own.
 pub const REFINEMENT: f64 = 10.0;
@@ -69,6 +71,9 @@ pub struct Held {
     pub counts: Counts,
     /// How many refinements were made.
     pub refinements: usize,
+    /// The LU factors of the last outcome's Jacobian, if an estimate made them (for its
+    /// condition estimate, [`crate::root::condition_estimate_factored`]).
+    pub factors: Option<Factors>,
 }
 
 /// Estimates the error of a solve and, while it exceeds `tolerance`, refines it (module
@@ -88,12 +93,16 @@ pub fn hold(
         estimate: None,
         counts: Counts::default(),
         refinements: 0,
+        factors: None,
     };
     while held.outcome.stop == StopReason::Converged {
         let Some(jacobian) = held.outcome.jacobian.clone() else {
             break;
         };
-        let Some(e) = error_estimate(&held.problem, &held.outcome.x, &jacobian) else {
+        // Factored once for the estimate, a correction and the condition estimate; every
+        // path that replaces the outcome comes back here.
+        let factors = held.factors.insert(jacobian.clone().lu());
+        let Some(e) = error_estimate(&held.problem, &held.outcome.x, factors) else {
             held.estimate = None;
             break;
         };
@@ -181,11 +190,11 @@ pub struct Estimate {
 pub fn error_estimate(
     problem: &ShootingProblem,
     x: &DVector<f64>,
-    jacobian: &DMatrix<f64>,
+    factors: &Factors,
 ) -> Option<Estimate> {
     let fine = refined(problem);
     let evaluation = fine.evaluate(x, fine.integrator.rtol, false).ok()?;
-    let dx = jacobian.clone().lu().solve(&evaluation.residual)?;
+    let dx = factors.solve(&evaluation.residual)?;
     let error = problem
         .layout
         .scalar_columns()

@@ -327,10 +327,10 @@ pub fn finish(
             problem.layout.segments,
         )
     });
-    let jacobian_condition = outcome
-        .jacobian
-        .as_ref()
-        .and_then(crate::root::condition_estimate);
+    let jacobian_condition = outcome.jacobian.as_ref().and_then(|j| match &held.factors {
+        Some(factors) => crate::root::condition_estimate_factored(j, factors),
+        None => crate::root::condition_estimate(j),
+    });
     SolveReport {
         jacobian_condition,
         error_estimate: held.estimate.filter(|_| status == SolveStatus::Converged),

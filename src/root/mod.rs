@@ -12,6 +12,9 @@ pub use newton::{DampedNewton, NewtonSettings, NewtonState, StopReason};
 use argmin::core::{Executor, State, TerminationReason, TerminationStatus};
 use nalgebra::{DMatrix, DVector};
 
+/// The LU factors of a square Jacobian.
+pub type Factors = nalgebra::LU<f64, nalgebra::Dyn, nalgebra::Dyn>;
+
 /// A residual and its Jacobian at one point.
 #[derive(Clone, Debug)]
 pub struct Linearization {
@@ -191,12 +194,21 @@ pub fn condition_estimate(jacobian: &DMatrix<f64>) -> Option<f64> {
     if n == 0 || jacobian.ncols() != n {
         return None;
     }
+    condition_estimate_factored(jacobian, &jacobian.clone().lu())
+}
+
+/// [`condition_estimate`] through the LU factors `lu` of `jacobian` already at hand (the
+/// error estimate of [`crate::accuracy`] has just made them).
+pub fn condition_estimate_factored(jacobian: &DMatrix<f64>, lu: &Factors) -> Option<f64> {
+    let n = jacobian.nrows();
+    if n == 0 || jacobian.ncols() != n {
+        return None;
+    }
     let norm_1 = |m: &DMatrix<f64>| {
         m.column_iter()
             .map(|c| c.iter().map(|v| v.abs()).sum::<f64>())
             .fold(0.0, f64::max)
     };
-    let lu = jacobian.clone().lu();
     let finite = |x: DVector<f64>| Some(x).filter(|x| x.iter().all(|v| v.is_finite()));
     let solve = |b: &DVector<f64>| lu.solve(b).and_then(finite);
     // P J = L U, so J^T z = b is U^T L^T P z = b.
