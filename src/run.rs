@@ -27,7 +27,9 @@ pub struct SolverSettings {
     /// A fixed integrator tolerance (Dop853's `rtol = atol`, at most [`Self::tolerance`]: the
     /// residual cannot fall below the integrator's error), overriding a tenth of the tolerance;
     /// for studies of what the integrator's accuracy buys (`spindle bench
-    /// --integrator-factor`). The error estimate still holds the solve to the tolerance.
+    /// --integrator-factor`). The error estimate still holds the solve to the tolerance, less
+    /// surely above a tenth of it (at the tolerance itself it fell to a tenth of the error on
+    /// Table 1 row f at `1e-6`; `validation/bench/integrator/k1.txt`).
     pub integrator_tolerance: Option<f64>,
 }
 

@@ -85,10 +85,31 @@ fn the_integrator_factor_runs_dop853_at_it_and_is_refused_outside_0_1() {
         .filter(|r| r["case"] == "prolate-0.90")
         .collect();
     assert_eq!(prolate.len(), spindle::bench::TOLERANCES.len());
-    for r in prolate {
+    for r in &prolate {
         let (tolerance, error) = (r["tolerance"].as_f64().unwrap(), r["error"].as_f64());
         assert!(error.is_some_and(|e| e <= tolerance), "{r}");
     }
+    // The factor reaches Dop853: the same points, integrated ten times coarser than
+    // spindle's own, take fewer right-hand sides.
+    let own = spindle(&args, tmp.path());
+    let own: serde_json::Value = serde_json::from_slice(&own.stdout).unwrap();
+    let work = |rows: &[&serde_json::Value]| -> u64 {
+        rows.iter()
+            .map(|r| r["rhs_evaluations"].as_u64().unwrap())
+            .sum()
+    };
+    let own: Vec<_> = own
+        .as_array()
+        .unwrap()
+        .iter()
+        .filter(|r| r["case"] == "prolate-0.90")
+        .collect();
+    assert!(
+        work(&prolate) < work(&own),
+        "{} {}",
+        work(&prolate),
+        work(&own)
+    );
     for bad in ["2", "0", "-0.1", "nan"] {
         let out = spindle(
             &[&args[..], &["--integrator-factor", bad]].concat(),

@@ -132,6 +132,34 @@ fn the_exact_sphere_is_stationary_for_every_spontaneous_curvature() {
     assert_eq!(code, 0, "{json}");
     assert_eq!(json["repeats_dropped"], 2, "{json}");
     assert_eq!(json["points"], 203, "the file's count: {json}");
+    // Messages count points as the file does, repeats included: the bad radius is at the
+    // file's point 150.
+    let mut bad = repeated.clone();
+    bad[149].1 = -1.0;
+    let name = write(dir.path(), "bad.csv", &bad, false);
+    let out = common::spindle(&["check", &name], dir.path());
+    assert_eq!(out.status.code(), Some(2));
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert!(stderr.contains("point 150: r = -1"), "{stderr}");
+    // A coarse sphere (17 samples) measures nu = 1 - 1.0e-6, just outside the band, where
+    // the fixed reduced volume and height fail: it is re-solved as the sphere.
+    let coarse: Vec<_> = (0..=16)
+        .map(|i| {
+            let t = std::f64::consts::PI * i as f64 / 16.0;
+            (t, t.sin(), t.cos())
+        })
+        .collect();
+    let name = write(dir.path(), "coarse.csv", &coarse, false);
+    let (code, json) = check_json(dir.path(), &name);
+    assert_eq!(code, 0, "{json}");
+    assert_eq!(
+        json["resolved_at"],
+        serde_json::json!(["tension", "pressure"])
+    );
+    assert!(
+        json["reduced_volume"].as_f64().unwrap() < 1.0 - 1e-6,
+        "{json}"
+    );
 }
 
 #[test]

@@ -157,8 +157,11 @@ fn broyden_steps_reach_the_same_root_with_fewer_linearizations() {
         exact.counts
     );
     assert!(broyden.counts.residuals > exact.counts.residuals);
-    // Every Broyden step contracted by the factor asked for, without damping.
+    // Every step full (no damping), and each at least halved the residual (the Broyden ones
+    // contract by far more; a weaker step brings an exact Jacobian back).
     assert!(broyden.dampings.iter().all(|d| *d == 1.0));
+    let r = &broyden.residual_history;
+    assert!(r.windows(2).all(|w| w[1] <= 0.5 * w[0]), "{r:?}");
 }
 
 #[test]

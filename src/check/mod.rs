@@ -79,6 +79,9 @@ pub const DISTANCE_TOLERANCE: f64 = 1e-4;
 pub const RESIDUAL_TOLERANCE: f64 = 1e-2;
 /// A contour whose reduced volume is within this of 1 is re-solved as the sphere.
 pub const SPHERE_BAND: f64 = 1e-6;
+/// Within this below 1, a contour whose re-solve at its reduced volume and height fails is
+/// re-solved as the sphere instead.
+pub const SPHERE_FALLBACK: f64 = 1e-3;
 /// The tension the sphere is re-solved at (that of `configs/sphere.toml`).
 pub const SPHERE_TENSION: f64 = 3.0;
 
@@ -183,17 +186,13 @@ pub struct Prepared {
 }
 
 /// The contour without the samples that repeat the one before them exactly (`r`, `z` and `s`
-/// if given), and how many there were: a repeated point has no arclength between it and its
-/// twin, which the fit and the re-solve's start cannot use.
-fn without_repeats(raw: &RawContour) -> (RawContour, usize) {
+/// whatever its `s` says), and the file's index (from 0) of each sample kept: a repeated
+/// point has no arclength between it and its twin, which the fit and the re-solve's start
+/// cannot use.
+fn without_repeats(raw: &RawContour) -> (RawContour, Vec<usize>) {
     let n = raw.r.len();
     let keep: Vec<usize> = (0..n)
-        .filter(|&k| {
-            k == 0
-                || raw.r[k] != raw.r[k - 1]
-                || raw.z[k] != raw.z[k - 1]
-                || raw.s.as_ref().is_some_and(|s| s[k] != s[k - 1])
-        })
+        .filter(|&k| k == 0 || raw.r[k] != raw.r[k - 1] || raw.z[k] != raw.z[k - 1])
         .collect();
     let pick = |v: &[f64]| keep.iter().map(|&k| v[k]).collect::<Vec<f64>>();
     let contour = RawContour {
@@ -201,13 +200,17 @@ fn without_repeats(raw: &RawContour) -> (RawContour, usize) {
         r: pick(&raw.r),
         z: pick(&raw.z),
     };
-    (contour, n - keep.len())
+    (contour, keep)
 }
 
 /// Prepares a contour (see the module doc, step 1).
 pub fn prepare(raw: &RawContour, settings: &CheckSettings) -> Result<Prepared, CheckError> {
-    let (raw, repeats_dropped) = without_repeats(raw);
+    let file_points = raw.r.len();
+    let (raw, kept) = without_repeats(raw);
+    let repeats_dropped = file_points - kept.len();
     let raw = &raw;
+    // Messages count points as the file does, repeats included (1-based).
+    let file_point = |k: usize| kept[k] + 1;
     if let Some(x) = settings.scale
         && !(x.is_finite() && x > 0.0)
     {
@@ -232,7 +235,7 @@ pub fn prepare(raw: &RawContour, settings: &CheckSettings) -> Result<Prepared, C
     if let Some(k) = raw.r.iter().position(|r| *r < -tolerance) {
         return Err(CheckError::Geometry(format!(
             "point {}: r = {} is negative: r must be the distance from the axis",
-            k + 1,
+            file_point(k),
             raw.r[k]
         )));
     }
@@ -244,10 +247,15 @@ pub fn prepare(raw: &RawContour, settings: &CheckSettings) -> Result<Prepared, C
     if let Some(s) = &raw.s
         && let Some(k) = s.windows(2).position(|w| w[1] <= w[0])
     {
-        return Err(CheckError::Arclength { point: k + 2 });
+        return Err(CheckError::Arclength {
+            point: file_point(k + 1),
+        });
     }
     if let Some((first, second)) = crossing(&raw.r, &raw.z) {
-        return Err(CheckError::SelfIntersecting { first, second });
+        return Err(CheckError::SelfIntersecting {
+            first: file_point(first - 1),
+            second: file_point(second - 1),
+        });
     }
     let reversed = raw.z[0] < raw.z[n - 1];
     let order: Vec<usize> = if reversed {
@@ -283,7 +291,7 @@ pub fn prepare(raw: &RawContour, settings: &CheckSettings) -> Result<Prepared, C
         let rise = r[f] * r[f] - r[e] * r[e];
         if rise.is_nan() || rise <= 0.0 {
             return Err(CheckError::Geometry(format!(
-                "the {} end stops {:.3e} from the axis and its neighbour is no farther from it: a contour must leave the axis at its poles (add the pole points, or drop the repeated one)",
+                "the {} end stops {:.3e} from the axis and its neighbour is no farther from it: a contour must leave the axis at its poles (add the pole points)",
                 if north { "first" } else { "last" },
                 r[e] * unit
             )));
@@ -684,12 +692,25 @@ pub struct Resolve {
 /// Re-solves the scene of fixed reduced volume and height of the contour from the contour
 /// (see the module doc, step 3). `Err`: the scene itself is out of spindle's range.
 pub fn resolve(fit: &Fit, o: &ContourObservables, c0: f64) -> Result<Resolve, String> {
+    let sphere = (1.0 - o.reduced_volume).abs() <= SPHERE_BAND;
+    let first = resolve_as(fit, o, c0, sphere)?;
+    // A coarsely sampled sphere measures a reduced volume a little below 1 (17 samples:
+    // `1 - 1e-6`), where the scene of fixed reduced volume and height is nearly degenerate:
+    // if it fails that close to 1, the sphere's scene decides.
+    if !sphere && !first.report.converged() && 1.0 - o.reduced_volume <= SPHERE_FALLBACK {
+        return resolve_as(fit, o, c0, true);
+    }
+    Ok(first)
+}
+
+/// [`resolve`] at the sphere's scene if `sphere`, else at the contour's reduced volume and
+/// height.
+fn resolve_as(fit: &Fit, o: &ContourObservables, c0: f64, sphere: bool) -> Result<Resolve, String> {
     let symmetry = if o.mirror_symmetric {
         Symmetry::Mirror
     } else {
         Symmetry::None
     };
-    let sphere = (1.0 - o.reduced_volume).abs() <= SPHERE_BAND;
     let fixed = if sphere {
         [
             (Quantity::Tension, SPHERE_TENSION),

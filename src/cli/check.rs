@@ -4,9 +4,7 @@
 use super::{CheckArgs, deliver, exit};
 use anyhow::Context;
 use serde_json::{Value, json};
-use spindle::check::{
-    self, CheckReport, CheckSettings, DISTANCE_TOLERANCE, RESIDUAL_TOLERANCE, SPHERE_BAND,
-};
+use spindle::check::{self, CheckReport, CheckSettings, DISTANCE_TOLERANCE, RESIDUAL_TOLERANCE};
 use spindle::display::show;
 use spindle::output;
 use spindle::scene::Quantity;
@@ -156,7 +154,8 @@ fn text_of(report: &CheckReport, path: &str) -> String {
             let symmetry = if o.mirror_symmetric { "mirror" } else { "none" };
             let scene = match r.fixed {
                 ["tension", "pressure"] => format!(
-                    "as the sphere (reduced volume 1 to {SPHERE_BAND:.0e}), at fixed tension {} and pressure {}",
+                    "as the sphere (reduced volume 1 to {:.1e}, where fixed reduced volume and height are degenerate), at fixed tension {} and pressure {}",
+                    (1.0 - o.reduced_volume).abs(),
                     show(r.run.scene.get(Quantity::Tension).unwrap_or(f64::NAN)),
                     show(r.run.scene.get(Quantity::Pressure).unwrap_or(f64::NAN))
                 ),
