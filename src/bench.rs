@@ -329,6 +329,10 @@ pub struct BenchPoint {
     pub worst: Option<String>,
     /// The solve's own estimate of its error ([`crate::accuracy`]).
     pub estimate: Option<f64>,
+    /// Dop853's tolerance when fixed (`spindle bench --integrator-factor`); absent for
+    /// spindle's own, a tenth of the tolerance.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub integrator_tolerance: Option<f64>,
 }
 
 /// The reference of a case: at tolerance `1e-13` on twice the segments of the `1e-12` solve.
@@ -413,6 +417,7 @@ pub fn measure(
         error: measured.map(|m| m.0),
         worst: measured.map(|m| m.1.to_string()),
         estimate: report.error_estimate,
+        integrator_tolerance: run.solver.integrator_tolerance,
     }
 }
 

@@ -86,6 +86,8 @@ fn the_integrator_factor_runs_dop853_at_it_and_is_refused_outside_0_1() {
         .collect();
     assert_eq!(prolate.len(), spindle::bench::TOLERANCES.len());
     for r in &prolate {
+        // Recorded in the row: Dop853 at the tolerance itself (above round-off).
+        assert_eq!(r["integrator_tolerance"], r["tolerance"], "{r}");
         let (tolerance, error) = (r["tolerance"].as_f64().unwrap(), r["error"].as_f64());
         assert!(error.is_some_and(|e| e <= tolerance), "{r}");
     }

@@ -27,12 +27,12 @@ pub fn rows(points: &[BenchPoint], one_shot: f64) -> Value {
 /// `work_precision.csv`.
 pub fn csv(points: &[BenchPoint], one_shot: f64) -> String {
     let mut out = String::from(
-        "case,tolerance,seconds,shots,rhs_evaluations,iterations,continuation_steps,converged,error,worst,estimate\n",
+        "case,tolerance,seconds,shots,rhs_evaluations,iterations,continuation_steps,converged,error,worst,estimate,integrator_tolerance\n",
     );
     for p in points {
         let _ = writeln!(
             out,
-            "{},{:e},{:e},{},{},{},{},{},{},{},{}",
+            "{},{:e},{:e},{},{},{},{},{},{},{},{},{}",
             p.case,
             p.tolerance,
             p.seconds,
@@ -43,10 +43,13 @@ pub fn csv(points: &[BenchPoint], one_shot: f64) -> String {
             p.converged,
             p.error.map(|e| format!("{e:e}")).unwrap_or_default(),
             p.worst.as_deref().unwrap_or(""),
-            p.estimate.map(|e| format!("{e:e}")).unwrap_or_default()
+            p.estimate.map(|e| format!("{e:e}")).unwrap_or_default(),
+            p.integrator_tolerance
+                .map(|e| format!("{e:e}"))
+                .unwrap_or_default()
         );
     }
-    let _ = writeln!(out, "one-shot,1e-10,{one_shot:e},1,,,,,,,");
+    let _ = writeln!(out, "one-shot,1e-10,{one_shot:e},1,,,,,,,,");
     out
 }
 
