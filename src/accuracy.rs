@@ -96,7 +96,7 @@ pub fn hold(
         factors: None,
     };
     while held.outcome.stop == StopReason::Converged {
-        let Some(jacobian) = held.outcome.jacobian.clone() else {
+        let Some(jacobian) = held.outcome.jacobian.as_ref() else {
             break;
         };
         // Factored once for the estimate, a correction and the condition estimate; every
@@ -140,7 +140,7 @@ pub fn hold(
         };
         let start = Start {
             x: held.outcome.x.clone(),
-            jacobian: Some(StartJacobian::Nearby(jacobian)),
+            jacobian: Some(StartJacobian::Nearby(jacobian.clone())),
         };
         let next = root::solve(&fine, start, settings, max_iterations);
         held.counts += next.counts;
