@@ -674,6 +674,13 @@ pub fn previous_shape(fit: &Fit, o: &ContourObservables, c0: f64) -> PreviousSha
     }
 }
 
+impl Resolve {
+    /// Whether the contour was re-solved as the sphere (at fixed tension and pressure).
+    pub fn as_sphere(&self) -> bool {
+        self.fixed == [Quantity::Tension.key(), Quantity::Pressure.key()]
+    }
+}
+
 /// The re-solve of a contour's scene.
 #[derive(Clone, Debug)]
 pub struct Resolve {

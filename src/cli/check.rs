@@ -152,14 +152,15 @@ fn text_of(report: &CheckReport, path: &str) -> String {
         }
         Ok(r) => {
             let symmetry = if o.mirror_symmetric { "mirror" } else { "none" };
-            let scene = match r.fixed {
-                ["tension", "pressure"] => format!(
+            let scene = if r.as_sphere() {
+                format!(
                     "as the sphere (reduced volume 1 to {:.1e}, where fixed reduced volume and height are degenerate), at fixed tension {} and pressure {}",
                     (1.0 - o.reduced_volume).abs(),
                     show(r.run.scene.get(Quantity::Tension).unwrap_or(f64::NAN)),
                     show(r.run.scene.get(Quantity::Pressure).unwrap_or(f64::NAN))
-                ),
-                _ => "at fixed reduced volume and height".to_string(),
+                )
+            } else {
+                "at fixed reduced volume and height".to_string()
             };
             let _ = writeln!(
                 s,
@@ -171,7 +172,7 @@ fn text_of(report: &CheckReport, path: &str) -> String {
                     format!("NOT converged ({})", r.report.status.describe())
                 }
             );
-            if r.fixed == ["tension", "pressure"] {
+            if r.as_sphere() {
                 let _ = writeln!(
                     s,
                     "  (a sphere is stationary at every tension: the contour's P and Sigma above are one point of P = -2 Sigma + 2 C0 - C0^2, and are not compared)"
