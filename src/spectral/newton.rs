@@ -90,7 +90,8 @@ pub fn solve(
                 x,
             );
         }
-        let Some(dx) = j.clone().lu().solve(&(-&f)) else {
+        let dx = j.clone().lu().solve(&(-&f));
+        let Some(dx) = dx.filter(|dx| dx.iter().all(|v| v.is_finite())) else {
             return finish(
                 Status::SingularJacobian,
                 iteration,
@@ -100,16 +101,6 @@ pub fn solve(
                 x,
             );
         };
-        if !dx.iter().all(|v| v.is_finite()) {
-            return finish(
-                Status::SingularJacobian,
-                iteration,
-                residual,
-                last_step,
-                history,
-                x,
-            );
-        }
         let step = dx.amax();
         let mut lambda = 1.0;
         let mut accepted = None;
