@@ -4,25 +4,34 @@
 mod common;
 
 use common::spindle;
+use serde_json::Value;
+use std::path::Path;
 
-#[test]
-fn the_quick_bench_gives_every_decade_of_the_prolate_and_the_one_shot_row() {
-    let tmp = tempfile::tempdir().unwrap();
-    let out = spindle(
-        &["bench", "--quick", "--json", "--repeats", "1", "--out", "b"],
-        tmp.path(),
-    );
+/// The rows `spindle bench ARGS --json` prints (asserting it succeeded).
+fn bench_rows(args: &[&str], dir: &Path) -> Vec<Value> {
+    let args = [&["bench", "--json"][..], args].concat();
+    let out = spindle(&args, dir);
     assert!(
         out.status.success(),
         "{}",
         String::from_utf8_lossy(&out.stderr)
     );
-    let rows: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
-    let rows = rows.as_array().unwrap();
-    let prolate: Vec<_> = rows
-        .iter()
+    let rows: Value = serde_json::from_slice(&out.stdout).unwrap();
+    rows.as_array().unwrap().clone()
+}
+
+/// The free prolate's rows.
+fn prolate(rows: &[Value]) -> Vec<&Value> {
+    rows.iter()
         .filter(|r| r["case"] == "prolate-0.90")
-        .collect();
+        .collect()
+}
+
+#[test]
+fn the_quick_bench_gives_every_decade_of_the_prolate_and_the_one_shot_row() {
+    let tmp = tempfile::tempdir().unwrap();
+    let rows = bench_rows(&["--quick", "--repeats", "1", "--out", "b"], tmp.path());
+    let prolate = prolate(&rows);
     let tolerances: Vec<f64> = prolate
         .iter()
         .map(|r| r["tolerance"].as_f64().unwrap())
@@ -67,23 +76,12 @@ fn the_integrator_factor_runs_dop853_at_it_and_is_refused_outside_0_1() {
     // K = 1: Dop853 at each point's tolerance itself; the estimate still holds every
     // prolate point to its tolerance.
     let tmp = tempfile::tempdir().unwrap();
-    let args = ["bench", "--quick", "--json", "--repeats", "1"];
-    let out = spindle(
+    let args = ["--quick", "--repeats", "1"];
+    let rows = bench_rows(
         &[&args[..], &["--integrator-factor", "1"]].concat(),
         tmp.path(),
     );
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
-    let rows: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
-    let prolate: Vec<_> = rows
-        .as_array()
-        .unwrap()
-        .iter()
-        .filter(|r| r["case"] == "prolate-0.90")
-        .collect();
+    let prolate = prolate(&rows);
     assert_eq!(prolate.len(), spindle::bench::TOLERANCES.len());
     for r in &prolate {
         // Recorded in the row: Dop853 at the tolerance itself (above round-off).
@@ -93,19 +91,13 @@ fn the_integrator_factor_runs_dop853_at_it_and_is_refused_outside_0_1() {
     }
     // The factor reaches Dop853: the same points, integrated ten times coarser than
     // spindle's own, take fewer right-hand sides.
-    let own = spindle(&args, tmp.path());
-    let own: serde_json::Value = serde_json::from_slice(&own.stdout).unwrap();
-    let work = |rows: &[&serde_json::Value]| -> u64 {
+    let own_rows = bench_rows(&args, tmp.path());
+    let own = self::prolate(&own_rows);
+    let work = |rows: &[&Value]| -> u64 {
         rows.iter()
             .map(|r| r["rhs_evaluations"].as_u64().unwrap())
             .sum()
     };
-    let own: Vec<_> = own
-        .as_array()
-        .unwrap()
-        .iter()
-        .filter(|r| r["case"] == "prolate-0.90")
-        .collect();
     assert!(
         work(&prolate) < work(&own),
         "{} {}",
@@ -114,7 +106,7 @@ fn the_integrator_factor_runs_dop853_at_it_and_is_refused_outside_0_1() {
     );
     for bad in ["2", "0", "-0.1", "nan"] {
         let out = spindle(
-            &[&args[..], &["--integrator-factor", bad]].concat(),
+            &[&["bench"][..], &args, &["--integrator-factor", bad]].concat(),
             tmp.path(),
         );
         assert_eq!(out.status.code(), Some(2), "{bad}");
