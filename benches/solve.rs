@@ -4,7 +4,6 @@
 
 use criterion::{Criterion, criterion_group, criterion_main};
 use spindle::config;
-use spindle::guess::previous_from_shape;
 use spindle::integrate::{IntegratorSettings, shoot, shoot_variational};
 use spindle::model::Parameters;
 use spindle::model::variational::{initial_sensitivity, pack};
@@ -23,15 +22,17 @@ fn solves(c: &mut Criterion) {
         "solve free prolate nu=0.90 tol=1e-10 (default guess)",
         |b| b.iter(|| black_box(solve(black_box(&prolate)))),
     );
-    // From a continuation predictor: the previous point of the family, 0.01 away in nu.
+    // From a continuation predictor: the previous point of the family, 0.01 away in nu, with
+    // its unknowns and last Jacobian (`SolveReport::as_previous`).
     let previous = solve(&prolate);
-    let shape = previous.converged_shape().expect("the default converges");
     let mut next = config::default_run();
     next.scene = next
         .scene
         .with(Parameter::Fixed(Quantity::ReducedVolume), 0.89)
         .expect("a valid reduced volume");
-    next.guess = Guess::from_previous(Arc::new(previous_from_shape(shape, 0.0)));
+    next.guess = Guess::from_previous(Arc::new(
+        previous.as_previous(0.0).expect("the default converges"),
+    ));
     assert!(solve(&next).converged());
     c.bench_function(
         "solve free prolate nu=0.89 from the converged nu=0.90 (continuation predictor)",

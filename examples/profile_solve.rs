@@ -45,14 +45,13 @@ fn main() {
 fn from_previous() -> spindle::run::Run {
     use spindle::scene::{Parameter, Quantity};
     let previous = spindle::solve::solve(&spindle::config::default_run());
-    let shape = previous.converged_shape().expect("the default converges");
     let mut next = spindle::config::default_run();
     next.scene = next
         .scene
         .with(Parameter::Fixed(Quantity::ReducedVolume), 0.89)
         .expect("a valid reduced volume");
     next.guess = spindle::run::Guess::from_previous(std::sync::Arc::new(
-        spindle::guess::previous_from_shape(shape, 0.0),
+        previous.as_previous(0.0).expect("the default converges"),
     ));
     next
 }

@@ -232,6 +232,7 @@ pub fn previous_from_shape(shape: &crate::observables::Shape, c0: f64) -> Previo
                 r: p.r,
             })
             .collect(),
+        linearized: None,
     }
 }
 

@@ -236,6 +236,10 @@ pub struct PreviousShape {
     pub length: f64,
     /// The state along the meridian, in increasing arclength.
     pub samples: Vec<Sample>,
+    /// The solve it came from, when it is in memory: its unknowns and last Jacobian, which
+    /// start a scene nearby on the same mesh without a linearization
+    /// ([`crate::solve::SolveReport::as_previous`]).
+    pub linearized: Option<Arc<crate::shooting::Linearized>>,
 }
 
 /// The config's `[branch]`: a continuation from the run's shape.

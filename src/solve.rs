@@ -24,11 +24,12 @@ use crate::root::{
     self, Counts, Equations, Linearization, NewtonOutcome, NewtonSettings, Start, StartJacobian,
     StopReason,
 };
-use crate::run::{Family, Guess, MAX_SEGMENTS, Run};
+use crate::run::{Family, Guess, MAX_SEGMENTS, PreviousShape, Run};
 use crate::scene::{Parameter, Quantity};
-use crate::shooting::{Layout, ShootingProblem, residual};
+use crate::shooting::{Layout, Linearized, ShootingProblem, residual};
 use nalgebra::DVector;
 use serde::Serialize;
+use std::sync::Arc;
 use std::time::Instant;
 
 /// The bound on the unknowns' relative error (`condition * tolerance`) above which a
@@ -136,6 +137,10 @@ pub struct SolveReport {
     /// The estimated relative error of the converged unknowns, from one evaluation of the
     /// residual ten times more accurate ([`crate::accuracy`]); `None` unless converged.
     pub error_estimate: Option<f64>,
+    /// The converged unknowns with the last Jacobian, on the solve's mesh: a start for the
+    /// next point of a family ([`Self::as_previous`]). `None` unless converged (and for a
+    /// system with a continuation parameter).
+    pub linearized: Option<Arc<Linearized>>,
 }
 
 impl SolveReport {
@@ -154,6 +159,18 @@ impl SolveReport {
     /// The shape, if the solve converged.
     pub fn converged_shape(&self) -> Option<&Shape> {
         self.shape.as_ref().filter(|_| self.converged())
+    }
+
+    /// The converged solve as a Newton start for a scene nearby (the next point of a family):
+    /// [`crate::guess::previous_from_shape`] with the solve's unknowns and last Jacobian
+    /// ([`Self::linearized`]), so that a scene on the same mesh starts from the very point and
+    /// takes no linearization to get going. `c0` is the shape's spontaneous curvature; `None`
+    /// if the solve did not converge.
+    pub fn as_previous(&self, c0: f64) -> Option<PreviousShape> {
+        Some(PreviousShape {
+            linearized: self.linearized.clone(),
+            ..crate::guess::previous_from_shape(self.converged_shape()?, c0)
+        })
     }
 }
 
@@ -192,13 +209,22 @@ impl Equations for ShootingProblem {
     }
 }
 
+/// What a linearization of the shooting system costs in residual evaluations, for Newton's
+/// choice between a fresh Jacobian and more Broyden steps
+/// ([`NewtonSettings::jacobian_cost`]). Measured with callgrind on the default shape (8
+/// segments, `examples/profile_solve`'s evaluations): 814k instructions against 136k at the
+/// finest accuracy (`1e-11`), 584k against 106k at `1e-6`; six for both.
+pub const JACOBIAN_COST: f64 = 6.0;
+
 /// Newton's settings for a run: damped Newton to the run's tolerance, with Broyden steps
-/// between exact Jacobians (`chord_contraction = 0.05`; [`crate::root::newton`] says what
-/// they save and why they are as safe as a Jacobian at every step).
+/// between exact Jacobians (`chord_contraction = 0.05`, and a Jacobian only when it can pay
+/// for itself, [`JACOBIAN_COST`]; [`crate::root::newton`] says what they save and why they are
+/// as safe as a Jacobian at every step).
 pub fn newton_settings(run: &Run) -> NewtonSettings {
     NewtonSettings {
         chord_contraction: 0.05,
         broyden: true,
+        jacobian_cost: JACOBIAN_COST,
         ..NewtonSettings::with_tolerance(run.solver.tolerance)
     }
 }
@@ -210,12 +236,49 @@ pub fn newton_settings(run: &Run) -> NewtonSettings {
 /// is handed to Newton as its first linearization; a start that cannot be integrated keeps
 /// the scales of its nodes, and Newton reports why it failed.
 pub fn prepare(run: &Run) -> Prepared {
+    if let Some(prepared) = prepare_nearby(run) {
+        return prepared;
+    }
     let scalars = StartScalars::of(run);
     let (length, tension) = scalars.length_and_tension();
     let problem = problem_for(run, run.solver.segments_for(length, tension));
     let start = starting_point_from(scalars, run, &problem.layout, &problem);
     let x = problem.layout.encode(&start);
     prepare_at(problem, x, newton_settings(run).coarsest)
+}
+
+/// [`prepare`] from the previous point of a family with its Jacobian
+/// ([`SolveReport::as_previous`]): the problem on the previous solve's mesh and row scales,
+/// its converged unknowns as the start and its last Jacobian as Newton's, so that Newton's
+/// first step is the tangent predictor's and no linearization is made before it. `None`
+/// (the start is built as usual, from the previous contour) unless the run starts from such a
+/// point as it is ([`Guess::from_previous`], no starting value changed), on the same unknowns
+/// and rows, and on the same segments (or leaves them to spindle).
+fn prepare_nearby(run: &Run) -> Option<Prepared> {
+    let previous = run.guess.previous.as_ref()?;
+    let linearized = previous.linearized.as_ref()?;
+    if run.guess != Guess::from_previous(previous.clone())
+        || run
+            .solver
+            .segments
+            .is_some_and(|n| n != linearized.layout.segments)
+    {
+        return None;
+    }
+    let problem = problem_for(run, linearized.layout.segments);
+    if !problem.layout.same_mesh(&linearized.layout)
+        || linearized.x.len() != problem.layout.dimension()
+    {
+        return None;
+    }
+    Some(Prepared {
+        problem: problem.with_scales(linearized.scales),
+        start: Start {
+            x: linearized.x.clone(),
+            jacobian: Some(StartJacobian::Nearby(linearized.jacobian.clone())),
+        },
+        counts: Counts::default(),
+    })
 }
 
 /// The shooting problem of a run's scene and settings with `segments` segments per chain
@@ -331,7 +394,20 @@ pub fn finish(
         Some(factors) => crate::root::condition_estimate_factored(j, factors),
         None => crate::root::condition_estimate(j),
     });
+    let linearized = outcome
+        .jacobian
+        .as_ref()
+        .filter(|_| status == SolveStatus::Converged && problem.layout.parameter.is_none())
+        .map(|jacobian| {
+            Arc::new(Linearized {
+                layout: problem.layout.clone(),
+                scales: problem.scales,
+                x: outcome.x.clone(),
+                jacobian: jacobian.clone(),
+            })
+        });
     SolveReport {
+        linearized,
         jacobian_condition,
         error_estimate: held.estimate.filter(|_| status == SolveStatus::Converged),
         status,
@@ -495,6 +571,7 @@ fn by_continuation(
         return SolveReport {
             hint: Some(hint),
             shape: None,
+            linearized: None,
             wall_seconds: started.elapsed().as_secs_f64(),
             ..first
         };
@@ -551,6 +628,7 @@ fn by_continuation(
             shape: None,
             jacobian_condition: None,
             error_estimate: None,
+            linearized: None,
             // The run's own scene was never solved: no iterations, no residual of it.
             iterations: 0,
             residual: f64::INFINITY,
@@ -698,6 +776,56 @@ fn hint(
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn the_next_point_of_a_family_starts_from_the_previous_solve_at_no_linearization() {
+        let previous = solve(&crate::config::default_run());
+        let next = |previous: PreviousShape, change: fn(&mut Run)| {
+            let mut run = crate::config::default_run();
+            run.scene = run
+                .scene
+                .with(Parameter::Fixed(Quantity::ReducedVolume), 0.89)
+                .unwrap();
+            run.guess = Guess::from_previous(Arc::new(previous));
+            change(&mut run);
+            solve(&run)
+        };
+        let with = next(previous.as_previous(0.0).unwrap(), |_| {});
+        let contour = crate::guess::previous_from_shape(previous.converged_shape().unwrap(), 0.0);
+        let without = next(contour, |_| {});
+        assert!(with.converged() && without.converged());
+        assert_eq!(with.jacobian_evaluations, 0, "{:?}", with.residual_history);
+        assert!(without.jacobian_evaluations >= 1);
+        // Newton's first step is the tangent predictor's: the start's residual is the change
+        // of the reduced volume alone, and the first step takes it to the square of it.
+        assert!((with.residual_history[0] - 0.01).abs() < 1e-9);
+        assert!(with.residual_history[1] < 0.03 * 0.01);
+        // The same shape, to the tolerance.
+        let (a, b) = (&with.unknowns, &without.unknowns);
+        assert_eq!(a.len(), b.len());
+        for (u, v) in a.iter().zip(b.iter()) {
+            assert!((u - v).abs() <= 1e-9 * v.abs().max(1.0), "{u} vs {v}");
+        }
+        // A start changed by the run, or another mesh, is not that point: built as usual.
+        let guessed = next(previous.as_previous(0.0).unwrap(), |run| {
+            run.guess.tension = Some(-5.0)
+        });
+        let meshed = next(previous.as_previous(0.0).unwrap(), |run| {
+            run.solver.segments = Some(12)
+        });
+        for report in [guessed, meshed] {
+            assert!(report.converged());
+            assert!(report.jacobian_evaluations >= 1);
+        }
+        assert_eq!(
+            next(previous.as_previous(0.0).unwrap(), |run| run
+                .solver
+                .segments =
+                Some(8))
+            .jacobian_evaluations,
+            0
+        );
+    }
 
     #[test]
     fn a_start_whose_pole_series_diverges_fails_at_once() {

@@ -671,6 +671,7 @@ pub fn previous_shape(fit: &Fit, o: &ContourObservables, c0: f64) -> PreviousSha
         c0,
         length,
         samples,
+        linearized: None,
     }
 }
 

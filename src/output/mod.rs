@@ -158,6 +158,7 @@ pub fn read_previous(dir: &Path) -> Result<PreviousShape, ReadError> {
         c0,
         length,
         samples: contour,
+        linearized: None,
     })
 }
 

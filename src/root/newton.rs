@@ -34,6 +34,13 @@
 //! exact Jacobian that contracted by `q`, the next is predicted to contract by `q^2`
 //! (quadratic convergence); if that is weaker than `chord_contraction`, its trial is
 //! linearized at once instead of evaluating a residual that a linearization would follow.
+//! Both rules weigh the cost when [`NewtonSettings::jacobian_cost`] is set (a linearization
+//! costs that many residuals): a contraction `q` weaker than `chord_contraction` keeps the
+//! Jacobian all the same when `ln(tolerance / |F|) / ln q`, the residuals steps at that rate
+//! still need, is at most the cost (for a steady `q <= MAX_KEPT_RATE`). A solve from the
+//! previous point of a family with its Jacobian (`nu = 0.89` from `0.90`) goes from `1e-2` to
+//! `1e-10` at rates of 0.02 to 0.06 with no linearization at all, instead of taking one at
+//! `5e-9` (1.80M instructions instead of 2.69M).
 //! Between exact Jacobians the convergence is Broyden's, superlinear in theory and in practice
 //! linear at a rate of about `chord_contraction` or better, instead of quadratic; it is as
 //! safe: every iterate's residual is evaluated anew, convergence is confirmed at the finest
@@ -83,6 +90,10 @@ use super::{Counts, Equations, Linearization, StartJacobian};
 use argmin::core::{IterState, KV, Problem, Solver, State, TerminationReason, TerminationStatus};
 use nalgebra::{DMatrix, DVector, Dyn, LU};
 use serde::Serialize;
+
+/// The weakest contraction per step at which [`NewtonSettings::jacobian_cost`] predicts the
+/// steps left with a kept Jacobian: slower than that, the rate is no guide.
+pub const MAX_KEPT_RATE: f64 = 0.3;
 
 /// The argmin state the solver runs on: parameters, residuals and Jacobian as nalgebra types.
 pub type NewtonState = IterState<DVector<f64>, (), DMatrix<f64>, (), DVector<f64>, f64>;
@@ -141,6 +152,12 @@ pub struct NewtonSettings {
     /// it maps the step to the residual's change (Broyden steps instead of chord steps, with
     /// `chord_contraction` above zero; see the module docs).
     pub broyden: bool,
+    /// What a linearization costs, in residual evaluations (0: not weighed). With chord or
+    /// Broyden steps, a step that contracted by `q` weaker than `chord_contraction` keeps its
+    /// Jacobian all the same when steps at that rate are predicted to reach the tolerance in
+    /// at most this many residuals, which a fresh Jacobian could not undercut (see the module
+    /// docs).
+    pub jacobian_cost: f64,
     /// Accepted steps over which the residual must make progress (0: never stop for it).
     pub stagnation_window: usize,
     /// The share of the linear model's promise a window must make good: steps damped by
@@ -162,6 +179,7 @@ impl NewtonSettings {
             schedule: 1e-2,
             chord_contraction: 0.0,
             broyden: false,
+            jacobian_cost: 0.0,
             stagnation_window: 12,
             stagnation_share: 0.25,
             stagnation_factor: 0.5,
@@ -255,6 +273,18 @@ impl DampedNewton {
         let text = reason.describe().to_string();
         self.stop = Some(reason);
         state.terminate_with(TerminationReason::SolverExit(text))
+    }
+
+    /// Whether steps with a kept Jacobian, contracting `max |F|` by `q` each from `residual`,
+    /// are predicted to reach the tolerance within [`NewtonSettings::jacobian_cost`]
+    /// residuals: then a fresh Jacobian, which costs that many, cannot pay for itself. Only for
+    /// a steady rate, `q <= MAX_KEPT_RATE`.
+    fn kept_jacobian_finishes(&self, residual: f64, q: f64) -> bool {
+        let (tolerance, cost) = (self.settings.tolerance, self.settings.jacobian_cost);
+        if cost <= 0.0 || !(q > 0.0 && q <= MAX_KEPT_RATE) {
+            return false;
+        }
+        residual <= tolerance || (tolerance / residual).ln() / q.ln() <= cost
     }
 
     /// The accuracy for evaluations from an iterate whose residual is `residual`.
@@ -535,9 +565,9 @@ impl<E: Equations> Solver<E, NewtonState> for DampedNewton {
                 // from the last step is too weak for that (then the trial's Jacobian will be
                 // needed anyway).
                 let weak = self.settings.broyden
-                    && self
-                        .predicted
-                        .is_some_and(|q| q > self.settings.chord_contraction);
+                    && self.predicted.is_some_and(|q| {
+                        q > self.settings.chord_contraction && !self.kept_jacobian_finishes(cost, q)
+                    });
                 let together = self.fresh && damping == 1.0 && !near && (!chords || weak);
                 let accepted = self.try_step(problem, &trial, bound, together, (accuracy, finest));
                 if let Some((trial_residual, trial_jacobian)) = accepted {
@@ -546,7 +576,8 @@ impl<E: Equations> Solver<E, NewtonState> for DampedNewton {
                     self.residuals.push(trial_cost);
                     self.norms.push(trial_residual.norm());
                     self.cost = trial_cost;
-                    let contracted = trial_cost <= self.settings.chord_contraction * cost;
+                    let contracted = trial_cost <= self.settings.chord_contraction * cost
+                        || self.kept_jacobian_finishes(trial_cost, trial_cost / cost);
                     self.predicted =
                         (self.fresh && damping == 1.0).then(|| (trial_cost / cost).powi(2));
                     let (next_jacobian, fresh) = match trial_jacobian {
@@ -854,6 +885,42 @@ mod tests {
         );
         assert!(outcome.converged());
         assert_eq!(circle.jacobians.get(), 0);
+    }
+
+    #[test]
+    fn a_kept_jacobian_is_replaced_only_when_a_fresh_one_pays_for_itself() {
+        // Chord steps with 1.15 J: a steady rate of 1 - 1 / 1.15 = 0.13, weaker than the
+        // contraction of 0.05 asked for. From 1e-3 to 1e-13 that is about 12 more residuals.
+        let near = root() + DVector::from_vec(vec![1e-3, -2e-3]);
+        let jacobians_with = |jacobian_cost: f64| {
+            let settings = NewtonSettings {
+                chord_contraction: 0.05,
+                jacobian_cost,
+                ..NewtonSettings::with_tolerance(1e-13)
+            };
+            let circle = Circle::default();
+            let outcome = solve(
+                &circle,
+                Start {
+                    x: near.clone(),
+                    jacobian: Some(StartJacobian::Nearby(j(&root()) * 1.15)),
+                },
+                settings,
+                80,
+            );
+            assert!(outcome.converged(), "{:?}", outcome.stop);
+            assert!((&outcome.x - root()).amax() < 1e-12);
+            (circle.jacobians.get(), outcome.residual_history)
+        };
+        // Not weighed, or a Jacobian cheaper than the residuals left: a fresh one at once.
+        assert!(jacobians_with(0.0).0 >= 1);
+        assert!(jacobians_with(3.0).0 >= 1);
+        // Dearer than the residuals left: kept to the end, each step at the steady rate.
+        let (taken, history) = jacobians_with(20.0);
+        assert_eq!(taken, 0, "{history:?}");
+        for w in history.windows(2) {
+            assert!(w[1] <= MAX_KEPT_RATE * w[0], "{history:?}");
+        }
     }
 
     #[test]

@@ -151,6 +151,16 @@ pub fn end_rows(symmetry: Symmetry) -> usize {
 }
 
 impl Layout {
+    /// Whether `other` has the same unknowns, rows and mesh as this layout, whatever values
+    /// the two scenes fix: a point and a Jacobian of one are then a start for the other.
+    pub fn same_mesh(&self, other: &Layout) -> bool {
+        self.symmetry == other.symmetry
+            && self.segments == other.segments
+            && self.unknowns == other.unknowns
+            && self.parameter == other.parameter
+            && self.constraints == other.constraints
+    }
+
     /// The square layout for `scene` with `segments` segments per chain (at least one).
     pub fn new(scene: &Scene, segments: usize) -> Self {
         let segments = segments.max(1);

@@ -38,6 +38,23 @@ pub enum ShootingError {
 /// Row scales of the dynamic components (see [`residual::component_scales`]).
 pub type Scales = [f64; idx::DYNAMIC];
 
+/// A converged point of a shooting problem with the last Jacobian Newton held there (of the
+/// row-scaled system): a start for a scene nearby on the same mesh ([`Layout::same_mesh`]),
+/// the previous point of a family. From it, Newton's first step with this Jacobian is the
+/// tangent predictor's (`J dx = -F`, where `F` is the change of the fixed values), and the
+/// steps after it are Broyden's, at no linearization.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Linearized {
+    /// The layout it was solved on.
+    pub layout: Layout,
+    /// Its row scales (the Jacobian's rows are scaled by them).
+    pub scales: Scales,
+    /// The converged unknowns.
+    pub x: DVector<f64>,
+    /// The last Jacobian there.
+    pub jacobian: DMatrix<f64>,
+}
+
 /// The chains integrated at one point.
 #[derive(Clone, Debug)]
 pub struct Integrated {
