@@ -12,7 +12,11 @@
 //! config, `count` plain pole-to-equator shots instead (`spindle::bench::one_shot_seconds`,
 //! which solves the default once first): two counts give the instructions of one shot. With
 //! `previous`, `count` solves of the free prolate at `nu = 0.89` from the converged `0.90`
-//! (the previous point of the family, as `benches/solve.rs` times it).
+//! (the previous point of the family with its Jacobian, as `benches/solve.rs` times it).
+//! With `residual` or `jacobian`, `count` evaluations of the default shape's shooting residual
+//! (with its Jacobian) at its converged unknowns, to the accuracy given third (the finest, the
+//! integrator's `1e-11`, unless given): what a linearization costs against a residual
+//! (`solve::JACOBIAN_COST`).
 
 fn main() {
     let mut args = std::env::args().skip(1);
@@ -23,6 +27,20 @@ fn main() {
         .unwrap_or(200);
     if config.as_deref() == Some("shots") {
         std::hint::black_box(spindle::bench::one_shot_seconds(count));
+        return;
+    }
+    if let Some(which @ ("residual" | "jacobian")) = config.as_deref() {
+        let run = spindle::config::default_run();
+        let report = spindle::solve::solve(&run);
+        let problem = spindle::solve::prepare(&run).problem;
+        let accuracy: f64 = args
+            .next()
+            .map(|a| a.parse().expect("an accuracy"))
+            .unwrap_or(problem.integrator.rtol);
+        for _ in 0..count {
+            let evaluation = problem.evaluate(&report.unknowns, accuracy, which == "jacobian");
+            std::hint::black_box(evaluation.expect("the converged shape integrates"));
+        }
         return;
     }
     if config.as_deref() == Some("previous") {

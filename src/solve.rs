@@ -212,8 +212,9 @@ impl Equations for ShootingProblem {
 /// What a linearization of the shooting system costs in residual evaluations, for Newton's
 /// choice between a fresh Jacobian and more Broyden steps
 /// ([`NewtonSettings::jacobian_cost`]). Measured with callgrind on the default shape (8
-/// segments, `examples/profile_solve`'s evaluations): 814k instructions against 136k at the
-/// finest accuracy (`1e-11`), 584k against 106k at `1e-6`; six for both.
+/// segments; `profile_solve jacobian N` and `profile_solve residual N`, with `1e-6` as a third
+/// argument for the coarse figures): 814k instructions against 136k at the finest accuracy
+/// (`1e-11`), 584k against 106k at `1e-6`; about six for both.
 pub const JACOBIAN_COST: f64 = 6.0;
 
 /// Newton's settings for a run: damped Newton to the run's tolerance, with Broyden steps
