@@ -21,7 +21,12 @@
 //! largest relative change over the scalar unknowns, `max_i |dx_i| / max(|x_i|, 1)`: the measure
 //! `spindle bench` reports errors in.
 //!
-//! It costs one residual evaluation at the refined accuracy and one LU solve.
+//! It costs one residual evaluation at the refined accuracy and one LU solve. That residual
+//! comes from a recorded shot ([`ShootingProblem::record`], the same shots step for step), and
+//! when the estimate is within the tolerance that recording is the solve's shape: the output
+//! is integrated [`REFINEMENT`] times more accurately than the solve, at no integration
+//! beyond the estimate's (a recording at the solve's own accuracy cost 170k instructions, 2.7
+//! plain shots, on the default shape).
 //!
 //! # The tolerance holds
 //! [`hold`] makes the estimate a guarantee: a converged solve whose estimate exceeds the
@@ -38,7 +43,7 @@
 use crate::root::{
     self, Counts, Factors, NewtonOutcome, NewtonSettings, Start, StartJacobian, StopReason,
 };
-use crate::shooting::ShootingProblem;
+use crate::shooting::{Recorded, ShootingProblem};
 use nalgebra::DVector;
 
 /// How much tighter the refined evaluation is than the solve's own.
@@ -74,6 +79,11 @@ pub struct Held {
     /// The LU factors of the last outcome's Jacobian, if an estimate made them (for its
     /// condition estimate, [`crate::root::condition_estimate_factored`]).
     pub factors: Option<Factors>,
+    /// The shape at the last outcome's unknowns, when the last estimate was made there: it
+    /// recorded the shape with the refined integration its residual came from, which is then
+    /// the solve's output at no further integration. `None` after a correction (the unknowns
+    /// moved) or without an estimate.
+    pub recorded: Option<Recorded>,
 }
 
 /// Estimates the error of a solve and, while it exceeds `tolerance`, refines it (module
@@ -94,6 +104,7 @@ pub fn hold(
         counts: Counts::default(),
         refinements: 0,
         factors: None,
+        recorded: None,
     };
     while held.outcome.stop == StopReason::Converged {
         let Some(jacobian) = held.outcome.jacobian.as_ref() else {
@@ -114,6 +125,7 @@ pub fn hold(
             || held.refinements == MAX_REFINEMENTS
             || fine.integrator == held.problem.integrator
         {
+            held.recorded = Some(e.recorded);
             break;
         }
         held.refinements += 1;
@@ -167,7 +179,7 @@ pub fn refined(problem: &ShootingProblem) -> ShootingProblem {
 }
 
 /// An error estimate and what it was made from.
-#[derive(Clone, Debug, PartialEq)]
+#[derive(Clone, Debug)]
 pub struct Estimate {
     /// `max_i |dx_i| / max(|x_i|, 1)` over the scalar unknowns.
     pub error: f64,
@@ -177,6 +189,8 @@ pub struct Estimate {
     pub work: u64,
     /// The correction `dx = J^{-1} F_fine(x)` itself.
     pub correction: DVector<f64>,
+    /// The shape at `x`, recorded by the refined integration that gave `F_fine(x)`.
+    pub recorded: Recorded,
 }
 
 /// The estimated error of the converged unknowns `x` of `problem`: `max_i |dx_i| /
@@ -193,18 +207,21 @@ pub fn error_estimate(
     factors: &Factors,
 ) -> Option<Estimate> {
     let fine = refined(problem);
-    let evaluation = fine.evaluate(x, fine.integrator.rtol, false).ok()?;
-    let dx = factors.solve(&evaluation.residual)?;
+    let recorded = fine.record(x).ok()?;
+    let residual = fine.residual_of(&recorded);
+    let dx = factors.solve(&residual)?;
     let error = problem
         .layout
         .scalar_columns()
         .map(|(i, _)| dx[i].abs() / x[i].abs().max(1.0))
         .fold(0.0, f64::max);
+    let work = recorded.chains.iter().map(|c| c.path.rhs_evaluations).sum();
     error.is_finite().then_some(Estimate {
         error,
-        fine_residual: evaluation.residual.amax(),
-        work: evaluation.rhs_evaluations,
+        fine_residual: residual.amax(),
+        work,
         correction: dx,
+        recorded,
     })
 }
 

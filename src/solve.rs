@@ -359,10 +359,17 @@ pub fn finish(
     );
     counts += held.counts;
     let (problem, outcome) = (&held.problem, held.outcome);
-    let recorded = problem.record(&outcome.x);
-    let record_work: u64 = recorded
-        .as_ref()
-        .map_or(0, |r| r.chains.iter().map(|c| c.path.rhs_evaluations).sum());
+    // The error estimate recorded the shape at the last iterate, unless it moved it.
+    let (recorded, record_work) = match held.recorded {
+        Some(recorded) => (Ok(recorded), 0),
+        None => {
+            let recorded = problem.record(&outcome.x);
+            let work = recorded
+                .as_ref()
+                .map_or(0, |r| r.chains.iter().map(|c| c.path.rhs_evaluations).sum());
+            (recorded, work)
+        }
+    };
     let shape = recorded
         .ok()
         .map(|r| shape(&r, problem.layout.symmetry, run.solver.tolerance))

@@ -164,15 +164,20 @@ fn the_exact_sphere_is_stationary_for_every_spontaneous_curvature() {
 
 #[test]
 fn a_coarsely_sampled_point_force_shape_gives_back_its_force() {
-    // Table 1 row c (force 5.2576) sampled at 60 points, poles included.
+    // Table 1 row c (force 5.2576) sampled at 60 points, poles included: the recorded
+    // samples nearest to 58 evenly spaced arclengths (the recorded ones follow the
+    // integrator's steps, which are not a user's sampling).
     let run = common::config("table1-c");
     let (report, o) = common::solved(&run);
     let shape = report.converged_shape().unwrap();
     let contour = &shape.contour;
     let mut rows = vec![(0.0, 0.0, o.height)];
-    let step = contour.len() as f64 / 58.0;
     for k in 0..58 {
-        let p = &contour[((k as f64 + 0.5) * step) as usize];
+        let s = (k as f64 + 0.5) / 58.0 * o.length;
+        let p = contour
+            .iter()
+            .min_by(|a, b| (a.s - s).abs().total_cmp(&(b.s - s).abs()))
+            .unwrap();
         rows.push((p.s, p.r, p.z));
     }
     rows.push((o.length, 0.0, 0.0));
@@ -182,14 +187,15 @@ fn a_coarsely_sampled_point_force_shape_gives_back_its_force() {
     let (code, json) = check_json(dir.path(), &name);
     assert_eq!(code, 0, "{json}");
     let resolved = json["resolve"]["force"].as_f64().unwrap();
-    // The re-solve's force, relative error below 1e-4 (measured 2.4e-5: from the reduced
-    // volume the 60 samples give, 5e-7 off).
+    // The re-solve's force, relative error below 1e-4 (measured 2.7e-5: from the reduced
+    // volume the 60 samples give).
     assert!(
         (resolved - o.force).abs() < 1e-4 * o.force,
         "{resolved} vs {}",
         o.force
     );
-    // The equator estimate from the contour alone: within 1% (measured 0.4%).
+    // The equator estimate from the contour alone: within 1% (measured 1.3e-5 with these
+    // samples, 0.4% with every k-th recorded step).
     let equator = json["force"].as_f64().unwrap();
     assert!((equator - o.force).abs() < 1e-2 * o.force, "{equator}");
 }

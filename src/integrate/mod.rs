@@ -105,6 +105,8 @@ pub struct Path {
     pub states: Vec<State>,
     /// Right-hand-side evaluations spent.
     pub rhs_evaluations: u64,
+    /// The last full step (the final one is cut to land on the end).
+    pub last_step: f64,
 }
 
 /// The stop rule of a shot: the state left the physical domain.
@@ -263,6 +265,7 @@ pub fn record(
         s,
         states,
         rhs_evaluations: done.evaluations,
+        last_step: done.last_step,
     })
 }
 

@@ -79,6 +79,29 @@ pub struct Recording {
     pub truncation: f64,
     /// The samples.
     pub path: Path,
+    /// Each segment's end as [`ChainSpec::evaluate`] gives it: the quadratures and `z` of a
+    /// segment after the first taken over that segment alone.
+    pub segment_ends: Vec<State>,
+}
+
+impl Recording {
+    /// The chain's segment ends, as [`ChainSpec::evaluate`] returns them without derivatives.
+    pub fn chain(&self) -> Chain {
+        let segments = self
+            .segment_ends
+            .iter()
+            .map(|&end| SegmentEnd {
+                end,
+                derivative: None,
+            })
+            .collect();
+        Chain {
+            s0: self.s0,
+            truncation: self.truncation,
+            segments,
+            rhs_evaluations: self.path.rhs_evaluations,
+        }
+    }
 }
 
 /// Where a chain failed.
@@ -279,8 +302,11 @@ impl ChainSpec<'_> {
         })
     }
 
-    /// Integrates the chain once more, keeping every accepted step (for output), with the
-    /// quadratures and `z` accumulated along the whole chain.
+    /// Integrates the chain, keeping every accepted step (for output), with the quadratures
+    /// and `z` accumulated along the whole chain. The shots are [`Self::evaluate`]'s, step for
+    /// step (each segment from its node with its own quadratures, starting with the step its
+    /// predecessor ended on; the samples get the quadratures before them added), so
+    /// [`Recording::chain`] gives the same segment ends, bit for bit.
     pub fn record(&self, nodes: &[[f64; idx::DYNAMIC]]) -> Result<Recording, ChainError> {
         let rule = self.offset_rule();
         let (s0, state, truncation) = pole_start_value(self.slope, self.params, &rule);
@@ -292,30 +318,37 @@ impl ChainSpec<'_> {
             self.integrator,
         )
         .map_err(|e| self.fail(0, e))?;
+        let mut segment_ends = vec![*path.states.last().expect("a recorded shot has samples")];
         for (i, node) in nodes.iter().enumerate() {
             let segment = i + 1;
-            let mut start = self.start_of(node);
             let carried = *path.states.last().expect("a recorded shot has samples");
-            for c in idx::DYNAMIC..idx::LEN {
-                start[c] = carried[c];
-            }
-            let piece = record(
-                self.params,
-                start,
+            let span = (
                 self.length * self.breakpoints[segment],
                 self.length * self.breakpoints[segment + 1],
-                self.integrator,
-            )
-            .map_err(|e| self.fail(segment, e))?;
+            );
+            let settings = self
+                .integrator
+                .starting_with(path.last_step, span.1 - span.0);
+            let piece = record(self.params, self.start_of(node), span.0, span.1, &settings)
+                .map_err(|e| self.fail(segment, e))?;
+            segment_ends.push(*piece.states.last().expect("a recorded shot has samples"));
             // The first sample repeats the node.
             path.s.extend_from_slice(&piece.s[1..]);
-            path.states.extend_from_slice(&piece.states[1..]);
+            path.states.extend(piece.states[1..].iter().map(|y| {
+                let mut y = *y;
+                for c in idx::DYNAMIC..idx::LEN {
+                    y[c] += carried[c];
+                }
+                y
+            }));
             path.rhs_evaluations += piece.rhs_evaluations;
+            path.last_step = piece.last_step;
         }
         Ok(Recording {
             s0,
             truncation,
             path,
+            segment_ends,
         })
     }
 }

@@ -383,6 +383,14 @@ impl ShootingProblem {
             .collect::<Result<Vec<_>, _>>()?;
         Ok(Recorded { point, chains })
     }
+
+    /// The residual of a shape recorded on this problem ([`Self::record`]): the same rows as
+    /// [`Self::evaluate`] builds from the same integration, so that one recorded shot is both
+    /// the output and a residual evaluation.
+    pub fn residual_of(&self, recorded: &Recorded) -> DVector<f64> {
+        let chains: Vec<Chain> = recorded.chains.iter().map(Recording::chain).collect();
+        residual::assemble(&self.layout, &recorded.point, &chains, &self.scales, false).0
+    }
 }
 
 #[cfg(test)]
@@ -468,6 +476,29 @@ mod tests {
                 problem.evaluate(&x, finest, true).unwrap().residual,
                 lin.residual
             );
+        }
+    }
+
+    #[test]
+    fn a_recorded_shape_has_the_residual_of_its_evaluation() {
+        for toml in [PROLATE, SPINDLE, WHOLE] {
+            let prepared = crate::solve::prepare(&run(toml));
+            let (problem, x) = (prepared.problem, prepared.start.x);
+            let plain = problem
+                .evaluate(&x, problem.integrator.rtol, false)
+                .unwrap();
+            let recorded = problem.record(&x).unwrap();
+            // The same shots, step for step: the same residual, bit for bit.
+            assert_eq!(problem.residual_of(&recorded), plain.residual, "{toml}");
+            for (chain, recording) in plain.chains.iter().zip(&recorded.chains) {
+                assert_eq!(chain.rhs_evaluations, recording.path.rhs_evaluations);
+                assert_eq!(recording.segment_ends.len(), problem.layout.segments);
+                // The samples accumulate z and the quadratures along the chain: the last one
+                // is the sum of the segments'.
+                let last = recording.path.states.last().unwrap();
+                let total: f64 = recording.segment_ends.iter().map(|e| e[idx::AREA]).sum();
+                assert!((last[idx::AREA] - total).abs() <= 1e-14 * total, "{toml}");
+            }
         }
     }
 
