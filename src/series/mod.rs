@@ -6,6 +6,7 @@
 
 pub mod logseries;
 pub mod pole;
+mod power;
 mod recursion;
 pub mod scalar;
 

@@ -48,6 +48,7 @@ use super::logseries::{
     LogSeries, MAX_LOG, MAX_ORDER, cos_coefficient, sin_coefficient,
     sin_cos_minus_identity_coefficient,
 };
+use super::power::expand_power;
 use super::scalar::{Dual, Scalar};
 use crate::model::{Parameters, State, idx};
 use nalgebra::SMatrix;
@@ -418,21 +419,31 @@ pub struct OffsetRule {
 /// logarithms and costs a fraction of the general one.
 pub fn pole_start(a: f64, params: &Parameters, rule: &OffsetRule, with_eta: bool) -> PoleStart {
     let seed = |value, i| Dual::<4>::variable(value, i);
-    let eta = if with_eta {
-        seed(params.eta, 1)
+    let (s0, y, truncation) = if !with_eta && params.eta.is_zero() {
+        force_free_start(
+            seed(a, 0),
+            seed(params.sigma, 2),
+            seed(params.pressure, 3),
+            params.c0,
+            rule,
+        )
     } else {
-        Dual::constant(params.eta)
+        let eta = if with_eta {
+            seed(params.eta, 1)
+        } else {
+            Dual::constant(params.eta)
+        };
+        let expansion = expand(
+            seed(a, 0),
+            eta,
+            seed(params.sigma, 2),
+            seed(params.pressure, 3),
+            params.c0,
+            rule.series_order,
+        );
+        let (s0, truncation) = offset_and_truncation(&expansion, a, params, rule);
+        (s0, expansion.state_at(s0), truncation)
     };
-    let expansion = expand(
-        seed(a, 0),
-        eta,
-        seed(params.sigma, 2),
-        seed(params.pressure, 3),
-        params.c0,
-        rule.series_order,
-    );
-    let (s0, truncation) = offset_and_truncation(&expansion, a, params, rule);
-    let y = expansion.state_at(s0);
     let mut state = State::zeros();
     let mut jacobian = SMatrix::<f64, { idx::LEN }, 4>::zeros();
     for (i, component) in y.iter().enumerate() {
@@ -452,6 +463,11 @@ pub fn pole_start(a: f64, params: &Parameters, rule: &OffsetRule, with_eta: bool
 /// The pole start without derivatives (cheaper; for residual-only evaluations): the offset,
 /// the state there and the truncation estimate.
 pub fn pole_start_value(a: f64, params: &Parameters, rule: &OffsetRule) -> (f64, State, f64) {
+    if params.eta.is_zero() {
+        let (s0, y, truncation) =
+            force_free_start(a, params.sigma, params.pressure, params.c0, rule);
+        return (s0, State::from(y), truncation);
+    }
     let expansion = expand(
         a,
         params.eta,
@@ -462,6 +478,48 @@ pub fn pole_start_value(a: f64, params: &Parameters, rule: &OffsetRule) -> (f64,
     );
     let (s0, truncation) = offset_and_truncation(&expansion, a, params, rule);
     (s0, State::from(expansion.state_at(s0)), truncation)
+}
+
+/// The start at a force-free pole (`eta = 0`, not a derivative variable): the offset, the
+/// state there and the truncation estimate, as [`offset_and_truncation`] and
+/// [`PoleExpansion::state_at`] give them for [`expand`], but from the log-free series of
+/// module `series::power` (the same numbers; no log-series storage). When the storage allows
+/// the order `K + 2` that the estimate reads, that one expansion also gives the state, read
+/// at order `K`.
+fn force_free_start<T: Scalar>(
+    a: T,
+    sigma: T,
+    pressure: T,
+    c0: f64,
+    rule: &OffsetRule,
+) -> (f64, [T; idx::LEN], f64) {
+    let order = rule.series_order;
+    check_series_order(order);
+    let next = order + 2;
+    if next <= MAX_SERIES_ORDER {
+        let rows = expand_power(a, sigma, pressure, c0, next + 1);
+        let (s0, truncation) = offset_by(rule, &|s| rows.dropped_terms(next, s));
+        (s0, rows.state_at(order, s0), truncation)
+    } else {
+        let rows = expand_power(a, sigma, pressure, c0, order + 1);
+        let (s0, truncation) = offset_by(rule, &|s| rows.truncation_estimate(order, s));
+        (s0, rows.state_at(order, s0), truncation)
+    }
+}
+
+/// The offset `rule` gives for the truncation `estimate` (fixed, or [`choose_offset`]), and
+/// the estimate there.
+fn offset_by(rule: &OffsetRule, estimate: &dyn Fn(f64) -> f64) -> (f64, f64) {
+    let s0 = rule.fixed.unwrap_or_else(|| {
+        choose_offset(
+            estimate,
+            rule.series_order,
+            rule.tolerance,
+            rule.s_min,
+            rule.s_max,
+        )
+    });
+    (s0, estimate(s0))
 }
 
 /// The offset `rule` gives for `expansion` (of slope `a` and `params`), and the truncation
@@ -479,18 +537,6 @@ fn offset_and_truncation<T: Scalar>(
     params: &Parameters,
     rule: &OffsetRule,
 ) -> (f64, f64) {
-    let offset_by = |estimate: &dyn Fn(f64) -> f64| {
-        let s0 = rule.fixed.unwrap_or_else(|| {
-            choose_offset(
-                estimate,
-                rule.series_order,
-                rule.tolerance,
-                rule.s_min,
-                rule.s_max,
-            )
-        });
-        (s0, estimate(s0))
-    };
     if rule.series_order + 2 <= MAX_SERIES_ORDER {
         let next = expand(
             a,
@@ -500,9 +546,9 @@ fn offset_and_truncation<T: Scalar>(
             params.c0,
             rule.series_order + 2,
         );
-        offset_by(&|s| dropped_terms(&next, s))
+        offset_by(rule, &|s| dropped_terms(&next, s))
     } else {
-        offset_by(&|s| expansion.truncation_estimate(s))
+        offset_by(rule, &|s| expansion.truncation_estimate(s))
     }
 }
 
@@ -809,6 +855,72 @@ mod tests {
         }
         // The eta column of the general path is not zero: the force's s ln s terms.
         assert!(general.jacobian[(idx::PSI, 1)].abs() > 1e-3);
+    }
+
+    /// The start as the general recursion gives it: the expansion of order `K`, and the
+    /// estimate from that of order `K + 2` when the storage has room for it.
+    fn general_start(a: f64, p: &Parameters, rule: &OffsetRule) -> (f64, [Dual<4>; 8], f64) {
+        use super::super::recursion::expand_recursive;
+        const J: usize = MAX_LOG + 1;
+        let seed = |value, i| Dual::<4>::variable(value, i);
+        let (k, eta) = (rule.series_order, Dual::constant(p.eta));
+        let e = expand_recursive::<_, J>(
+            seed(a, 0),
+            eta,
+            seed(p.sigma, 2),
+            seed(p.pressure, 3),
+            p.c0,
+            k,
+        );
+        let (s0, truncation) = if k + 2 <= MAX_SERIES_ORDER {
+            let next = expand_recursive::<_, J>(a, p.eta, p.sigma, p.pressure, p.c0, k + 2);
+            offset_by(rule, &|s| dropped_terms(&next, s))
+        } else {
+            offset_by(rule, &|s| e.truncation_estimate(s))
+        };
+        (s0, e.state_at(s0), truncation)
+    }
+
+    /// The force-free starts (log-free series, one expansion) are the general path's numbers
+    /// exactly: offsets, states, derivatives and truncation estimates, at every order, for a
+    /// fixed and a chosen offset.
+    #[test]
+    fn force_free_starts_equal_the_general_recursion() {
+        for (a, sigma, pressure, c0) in [
+            (A, SIGMA, PRESSURE, C0),
+            (1.63, -5.1, 11.3, 0.0),
+            (2.0, 3.0, 6.0, -1.5),
+        ] {
+            let p = Parameters {
+                eta: 0.0,
+                sigma,
+                pressure,
+                c0,
+            };
+            for series_order in (1..=MAX_SERIES_ORDER).step_by(2) {
+                for fixed in [None, Some(0.02)] {
+                    let rule = OffsetRule {
+                        series_order,
+                        tolerance: 1e-10,
+                        fixed,
+                        s_min: 1e-6,
+                        s_max: 0.2,
+                    };
+                    let (s0, y, truncation) = general_start(a, &p, &rule);
+                    let (value_s0, value_y, value_truncation) = pole_start_value(a, &p, &rule);
+                    let start = pole_start(a, &p, &rule, false);
+                    assert_eq!((value_s0, value_truncation), (s0, truncation));
+                    assert_eq!((start.s0, start.truncation), (s0, truncation));
+                    for (i, yi) in y.iter().enumerate() {
+                        assert_eq!(value_y[i], yi.re, "order {series_order}, row {i}");
+                        assert_eq!(start.state[i], yi.re, "order {series_order}, row {i}");
+                        for col in 0..4 {
+                            assert_eq!(start.jacobian[(i, col)], yi.eps[col]);
+                        }
+                    }
+                }
+            }
+        }
     }
 
     #[test]

@@ -1,5 +1,6 @@
 //! The pole expansion computed order by order (Taylor mode): every coefficient once, no
-//! temporaries. This is the fast path behind [`super::pole::expand`]; the simple fixed-point
+//! temporaries. This is the general path behind [`super::pole::expand`] (a force-free pole
+//! takes the log-free form of it in module `series::power`); the simple fixed-point
 //! form in [`super::pole::expand_reference`] computes the same series with the generic algebra
 //! and the tests hold the two to round-off.
 //!
@@ -185,9 +186,10 @@ impl<T: Scalar, const J: usize> Rows<T, J> {
     }
 }
 
-/// The capacity in powers of `ln s` that [`expand_recursive`] needs: one (no logarithms) when
-/// `eta` and all its derivatives vanish, since every log term carries a factor `eta`; else
-/// `series_order + 3`. The series themselves have degree at most `k` at `s^k` with
+/// The pole expansion, by [`expand_recursive`] with the capacity in powers of `ln s` it needs,
+/// `series_order + 3`; when `eta` and all its derivatives vanish there are no logarithms
+/// (every log term carries a factor `eta`), and the log-free recursion of module
+/// `series::power` gives the same coefficients, bit for bit, at a fraction of the cost. The series themselves have degree at most `k` at `s^k` with
 /// `k <= series_order + 1` (`gamma_k`, the energy); the working sums are one degree higher
 /// before their top terms cancel (`psi_3` has `ln^2 s`, its right side a nominal `ln^3 s`),
 /// and their lengths count the nominal degree. The capacity is asserted on every product;
@@ -202,7 +204,8 @@ pub(crate) fn expand_log_capacity<T: Scalar>(
     series_order: usize,
 ) -> PoleExpansion<T> {
     if eta.is_zero() {
-        return expand_recursive::<T, 1>(a, eta, sigma, pressure, c0, series_order);
+        return super::power::expand_power(a, sigma, pressure, c0, series_order + 1)
+            .expansion(series_order);
     }
     match series_order {
         1 => expand_recursive::<T, 4>(a, eta, sigma, pressure, c0, series_order),
@@ -214,7 +217,7 @@ pub(crate) fn expand_log_capacity<T: Scalar>(
 }
 
 /// The pole expansion with `psi` exact through `s^(series_order + 1)`; see the module docs.
-fn expand_recursive<T: Scalar, const J: usize>(
+pub(super) fn expand_recursive<T: Scalar, const J: usize>(
     a: T,
     eta: T,
     sigma: T,
