@@ -199,61 +199,160 @@ pub fn condition_estimate(jacobian: &DMatrix<f64>) -> Option<f64> {
 
 /// [`condition_estimate`] through the LU factors `lu` of `jacobian` already at hand (the
 /// error estimate of [`crate::accuracy`] has just made them).
+///
+/// Every solve runs in place on one of three vectors allocated once, on the packed factors
+/// (`U` the upper triangle with the diagonal, `L` the strict lower triangle below a unit
+/// diagonal) without unpacking them, with the operations of nalgebra's `LU::solve` and of
+/// its triangular transposed solves on the unpacked `L` and `U`, in the same order, so the
+/// estimate is the one those give to the last bit.
 pub fn condition_estimate_factored(jacobian: &DMatrix<f64>, lu: &Factors) -> Option<f64> {
     let n = jacobian.nrows();
     if n == 0 || jacobian.ncols() != n {
         return None;
     }
-    let norm_1 = |m: &DMatrix<f64>| {
-        m.column_iter()
-            .map(|c| c.iter().map(|v| v.abs()).sum::<f64>())
-            .fold(0.0, f64::max)
+    let norm_1 = jacobian
+        .as_slice()
+        .chunks_exact(n)
+        .map(|c| c.iter().map(|v| v.abs()).sum::<f64>())
+        .fold(0.0, f64::max);
+    let packed = lu.lu_internal().as_slice();
+    let finite = |v: &DVector<f64>| v.as_slice().iter().all(|v| v.is_finite());
+    // J y = b in place: false if J is singular or y not finite.
+    let solve = |b: &mut DVector<f64>| {
+        lu.p().permute_rows(b);
+        packed::solve(packed, b.as_mut_slice()) && finite(b)
     };
-    let finite = |x: DVector<f64>| Some(x).filter(|x| x.iter().all(|v| v.is_finite()));
-    let solve = |b: &DVector<f64>| lu.solve(b).and_then(finite);
     // P J = L U, so J^T z = b is U^T L^T P z = b.
-    let (l, u) = (lu.l(), lu.u());
-    let solve_t = |b: &DVector<f64>| {
-        let w = u.tr_solve_upper_triangular(b)?;
-        let mut v = l.tr_solve_lower_triangular(&w)?;
-        lu.p().inv_permute_rows(&mut v);
-        finite(v)
+    let solve_t = |b: &mut DVector<f64>| {
+        if !packed::solve_transposed(packed, b.as_mut_slice()) {
+            return false;
+        }
+        lu.p().inv_permute_rows(b);
+        finite(b)
     };
-    let l1 = |v: &DVector<f64>| v.iter().map(|x| x.abs()).sum::<f64>();
+    let l1 = |v: &DVector<f64>| v.as_slice().iter().map(|x| x.abs()).sum::<f64>();
     let mut x = DVector::from_element(n, 1.0 / n as f64);
+    let mut y = DVector::zeros(n);
+    let mut z = DVector::zeros(n);
     let mut estimate = 0.0;
     for _ in 0..5 {
-        let Some(y) = solve(&x) else {
+        y.copy_from(&x);
+        if !solve(&mut y) {
             return Some(f64::INFINITY);
-        };
+        }
         estimate = l1(&y);
-        let signs = y.map(|v| if v >= 0.0 { 1.0 } else { -1.0 });
-        let Some(z) = solve_t(&signs) else {
+        for (s, v) in z.as_mut_slice().iter_mut().zip(y.as_slice()) {
+            *s = if *v >= 0.0 { 1.0 } else { -1.0 };
+        }
+        if !solve_t(&mut z) {
             return Some(f64::INFINITY);
-        };
-        let (j, zmax) = z
-            .iter()
-            .map(|v| v.abs())
-            .enumerate()
-            .fold(
-                (0, 0.0),
-                |best, (i, v)| if v > best.1 { (i, v) } else { best },
-            );
-        if zmax <= z.dot(&x) {
+        }
+        let (j, zmax) =
+            z.as_slice()
+                .iter()
+                .map(|v| v.abs())
+                .enumerate()
+                .fold(
+                    (0, 0.0),
+                    |best, (i, v)| if v > best.1 { (i, v) } else { best },
+                );
+        if zmax <= packed::dot(z.as_slice(), x.as_slice()) {
             break;
         }
-        x = DVector::zeros(n);
+        x.fill(0.0);
         x[j] = 1.0;
     }
     // The alternative bound, for matrices the iteration is blind to.
-    let b = DVector::from_fn(n, |i, _| {
+    for (i, b) in y.as_mut_slice().iter_mut().enumerate() {
         let sign = if i % 2 == 0 { 1.0 } else { -1.0 };
-        sign * (1.0 + i as f64 / (n.max(2) - 1) as f64)
-    });
-    if let Some(y) = solve(&b) {
+        *b = sign * (1.0 + i as f64 / (n.max(2) - 1) as f64);
+    }
+    if solve(&mut y) {
         estimate = f64::max(estimate, 2.0 * l1(&y) / (3.0 * n as f64));
     }
-    Some(norm_1(jacobian) * estimate)
+    Some(norm_1 * estimate)
+}
+
+/// Triangular solves on packed LU factors (column-major, `n x n`: `U` on and above the
+/// diagonal, `L` below it with a unit diagonal), each the same floating-point operations in
+/// the same order as nalgebra 0.34's on the unpacked factors: `solve` as
+/// `solve_lower_triangular_with_diag_mut(b, 1)` then `solve_upper_triangular_mut` (the
+/// solves of `LU::solve_mut` after the row permutation), `solve_transposed` as
+/// `U.tr_solve_upper_triangular_mut` then `L.tr_solve_lower_triangular_mut`, and [`dot`]
+/// as nalgebra's `dot` on dynamically sized vectors (8 accumulators).
+mod packed {
+    /// `L U x = b` in place; false if a diagonal entry of `U` is zero.
+    pub(super) fn solve(lu: &[f64], b: &mut [f64]) -> bool {
+        let n = b.len();
+        assert_eq!(lu.len(), n * n);
+        for i in 0..n.saturating_sub(1) {
+            let (head, tail) = b.split_at_mut(i + 1);
+            axpy(-head[i], &lu[i * n + i + 1..(i + 1) * n], tail);
+        }
+        for i in (0..n).rev() {
+            let diag = lu[i * n + i];
+            if diag == 0.0 {
+                return false;
+            }
+            let (head, tail) = b.split_at_mut(i);
+            let coeff = tail[0] / diag;
+            tail[0] = coeff;
+            axpy(-coeff, &lu[i * n..i * n + i], head);
+        }
+        true
+    }
+
+    /// `y += a x`, as nalgebra's `axpy(a, x, 1)`: `a * x_k * 1 + 1 * y_k`, the same as
+    /// `a * x_k + y_k`.
+    fn axpy(a: f64, x: &[f64], y: &mut [f64]) {
+        let x = &x[..y.len()];
+        for k in 0..y.len() {
+            y[k] += a * x[k];
+        }
+    }
+
+    /// `U^T L^T x = b` in place; false if a diagonal entry of `U` is zero.
+    pub(super) fn solve_transposed(lu: &[f64], b: &mut [f64]) -> bool {
+        let n = b.len();
+        assert_eq!(lu.len(), n * n);
+        for i in 0..n {
+            let (head, tail) = b.split_at_mut(i);
+            let dot = dot(&lu[i * n..i * n + i], head);
+            let diag = lu[i * n + i];
+            if diag == 0.0 {
+                return false;
+            }
+            tail[0] = (tail[0] - dot) / diag;
+        }
+        for i in (0..n).rev() {
+            let (head, tail) = b.split_at_mut(i + 1);
+            let dot = dot(&lu[i * n + i + 1..(i + 1) * n], tail);
+            head[i] -= dot;
+        }
+        true
+    }
+
+    /// `sum a_i b_i`, summed as nalgebra sums a dynamically sized dot product.
+    pub(super) fn dot(a: &[f64], b: &[f64]) -> f64 {
+        assert_eq!(a.len(), b.len());
+        let mut acc = [0.0; 8];
+        let mut chunks = a.chunks_exact(8).zip(b.chunks_exact(8));
+        for (x, y) in &mut chunks {
+            for k in 0..8 {
+                acc[k] += x[k] * y[k];
+            }
+        }
+        let mut res = 0.0;
+        res += acc[0] + acc[4];
+        res += acc[1] + acc[5];
+        res += acc[2] + acc[6];
+        res += acc[3] + acc[7];
+        let done = a.len() - a.len() % 8;
+        for (x, y) in a[done..].iter().zip(&b[done..]) {
+            res += x * y;
+        }
+        res
+    }
 }
 
 #[cfg(test)]
@@ -268,6 +367,138 @@ mod condition_tests {
                 .fold(0.0, f64::max)
         };
         norm_1(m) * norm_1(&m.clone().try_inverse().unwrap())
+    }
+
+    /// The estimate as it was computed through the unpacked factors `lu.l()` and `lu.u()` and
+    /// nalgebra's solves, which the packed solves must reproduce to the bit.
+    fn unpacked(jacobian: &DMatrix<f64>) -> Option<f64> {
+        let n = jacobian.nrows();
+        if n == 0 || jacobian.ncols() != n {
+            return None;
+        }
+        let lu = jacobian.clone().lu();
+        let norm_1 = |m: &DMatrix<f64>| {
+            m.column_iter()
+                .map(|c| c.iter().map(|v| v.abs()).sum::<f64>())
+                .fold(0.0, f64::max)
+        };
+        let finite = |x: DVector<f64>| Some(x).filter(|x| x.iter().all(|v| v.is_finite()));
+        let solve = |b: &DVector<f64>| lu.solve(b).and_then(finite);
+        let (l, u) = (lu.l(), lu.u());
+        let solve_t = |b: &DVector<f64>| {
+            let w = u.tr_solve_upper_triangular(b)?;
+            let mut v = l.tr_solve_lower_triangular(&w)?;
+            lu.p().inv_permute_rows(&mut v);
+            finite(v)
+        };
+        let l1 = |v: &DVector<f64>| v.iter().map(|x| x.abs()).sum::<f64>();
+        let mut x = DVector::from_element(n, 1.0 / n as f64);
+        let mut estimate = 0.0;
+        for _ in 0..5 {
+            let Some(y) = solve(&x) else {
+                return Some(f64::INFINITY);
+            };
+            estimate = l1(&y);
+            let signs = y.map(|v| if v >= 0.0 { 1.0 } else { -1.0 });
+            let Some(z) = solve_t(&signs) else {
+                return Some(f64::INFINITY);
+            };
+            let (j, zmax) = z
+                .iter()
+                .map(|v| v.abs())
+                .enumerate()
+                .fold(
+                    (0, 0.0),
+                    |best, (i, v)| if v > best.1 { (i, v) } else { best },
+                );
+            if zmax <= z.dot(&x) {
+                break;
+            }
+            x = DVector::zeros(n);
+            x[j] = 1.0;
+        }
+        let b = DVector::from_fn(n, |i, _| {
+            let sign = if i % 2 == 0 { 1.0 } else { -1.0 };
+            sign * (1.0 + i as f64 / (n.max(2) - 1) as f64)
+        });
+        if let Some(y) = solve(&b) {
+            estimate = f64::max(estimate, 2.0 * l1(&y) / (3.0 * n as f64));
+        }
+        Some(norm_1(jacobian) * estimate)
+    }
+
+    fn same(a: Option<f64>, b: Option<f64>) -> bool {
+        a.map(f64::to_bits) == b.map(f64::to_bits)
+    }
+
+    #[test]
+    fn the_packed_solves_give_the_unpacked_estimate_to_the_bit() {
+        let hilbert = DMatrix::from_fn(8, 8, |i, j| 1.0 / (i + j + 1) as f64);
+        let pivoting =
+            DMatrix::from_row_slice(3, 3, &[0.0, 2.0, 1.0, 1.0, 0.0, 3.0, 4.0, 1.0, 0.0]);
+        let mut singular = DMatrix::from_fn(5, 5, |i, j| ((i * 3 + j * 5) % 7) as f64 - 3.0);
+        singular.column_mut(2).fill(0.0);
+        for m in [
+            hilbert,
+            pivoting,
+            singular,
+            DMatrix::zeros(2, 2),
+            DMatrix::from_element(1, 1, -3.0),
+            DMatrix::zeros(2, 3),
+        ] {
+            let (packed, reference) = (condition_estimate(&m), unpacked(&m));
+            assert!(same(packed, reference), "{packed:?} vs {reference:?}");
+        }
+    }
+
+    proptest::proptest! {
+        #![proptest_config(proptest::test_runner::Config {
+            cases: 64,
+            failure_persistence: None,
+            rng_seed: proptest::test_runner::RngSeed::Fixed(31_337),
+            ..proptest::test_runner::Config::default()
+        })]
+        /// Random square matrices of every size up to 40 (some of 8 or more for the unrolled
+        /// dot products), graded over 12 decades by column, some with a repeated column
+        /// (singular, or nearly so after rounding).
+        #[test]
+        fn the_packed_estimate_is_the_unpacked_one_on_random_matrices(
+            n in 1usize..=40,
+            entries in proptest::collection::vec(-1.0f64..1.0, 40 * 40),
+            grade in 0.0f64..12.0,
+            repeat in proptest::bool::weighted(0.2),
+        ) {
+            let mut m = DMatrix::from_fn(n, n, |i, j| {
+                entries[i * 40 + j] * 10f64.powf(-grade * j as f64 / n as f64)
+            });
+            if repeat && n > 1 {
+                let first = m.column(0).clone_owned();
+                m.set_column(n - 1, &first);
+            }
+            let (packed, reference) = (condition_estimate(&m), unpacked(&m));
+            proptest::prop_assert!(same(packed, reference), "{:?} vs {:?}", packed, reference);
+            // The solves themselves, whose round-off the estimate sees only in part (the
+            // transposed ones only pick the next unit vector).
+            let lu = m.clone().lu();
+            let b = DVector::from_fn(n, |i, _| entries[40 * 40 - 1 - i]);
+            let bits = |v: &DVector<f64>| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
+            let mut x = b.clone();
+            lu.p().permute_rows(&mut x);
+            let solved = packed::solve(lu.lu_internal().as_slice(), x.as_mut_slice());
+            if let Some(reference) = lu.solve(&b) {
+                proptest::prop_assert!(solved && bits(&x) == bits(&reference));
+            }
+            let mut x = b.clone();
+            let solved = packed::solve_transposed(lu.lu_internal().as_slice(), x.as_mut_slice());
+            let reference = lu
+                .u()
+                .tr_solve_upper_triangular(&b)
+                .and_then(|w| lu.l().tr_solve_lower_triangular(&w));
+            proptest::prop_assert_eq!(solved, reference.is_some());
+            if let Some(reference) = reference {
+                proptest::prop_assert!(bits(&x) == bits(&reference));
+            }
+        }
     }
 
     #[test]
