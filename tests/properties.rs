@@ -58,6 +58,12 @@ fn plain(message: &str) -> Result<(), TestCaseError> {
     Ok(())
 }
 
+/// `message` with the temporary directory `dir` written `DIR`: its random name may spell
+/// anything `plain` looks for (`/tmp/.tmpXilf64` failed it once).
+fn outside(message: &str, dir: &Path) -> String {
+    message.replace(&*dir.to_string_lossy(), "DIR")
+}
+
 /// A random scene: the reduced volume and one other quantity (or tension and pressure), a
 /// spontaneous curvature, a symmetry, and solver settings.
 fn scene_text() -> impl Strategy<Value = String> {
@@ -335,7 +341,7 @@ proptest! {
                 prop_assert!(shape.samples.windows(2).all(|w| w[0].s < w[1].s));
                 prop_assert!(shape.samples.iter().all(|p| p.r >= 0.0 && p.s <= shape.length * (1.0 + 1e-12)));
             }
-            Err(e) => plain(&e.to_string())?,
+            Err(e) => plain(&outside(&e.to_string(), tmp.path()))?,
         }
         // Through a config: accepted, or an input error naming guess.from.
         let text = format!(
@@ -345,7 +351,7 @@ proptest! {
         if let Err(e) = config::parse(&text, "from.toml") {
             let message = e.to_string();
             prop_assert!(message.contains("guess.from"), "{message}");
-            plain(&message)?;
+            plain(&outside(&message, tmp.path()))?;
         }
     }
 }
