@@ -324,27 +324,30 @@ impl<T: Scalar> PoleExpansion<T> {
             s_min,
             s_max,
         )
+        .0
     }
 }
 
 /// The largest offset in `[s_min, s_max]` at which `estimate` (growing like `s^(K+1)` up to
-/// logarithms, `K` the series order) is at most `tolerance`; `s_min` if none is.
+/// logarithms, `K` the series order) is at most `tolerance`; `s_min` if none is. With it, the
+/// estimate there when the search evaluated it last (as it does unless it ends at `s_min`), so
+/// that the caller need not evaluate it again.
 fn choose_offset(
     estimate: impl Fn(f64) -> f64,
     series_order: usize,
     tolerance: f64,
     s_min: f64,
     s_max: f64,
-) -> f64 {
+) -> (f64, Option<f64>) {
     let exponent = (series_order + 1) as f64;
     let mut s = s_max;
     for _ in 0..8 {
         let e = estimate(s);
         if !e.is_finite() {
-            return s_min;
+            return (s_min, None);
         }
         if e <= tolerance && s >= s_max {
-            return s_max;
+            return (s_max, Some(e));
         }
         let ratio = if e > 0.0 {
             (tolerance / e).powf(1.0 / exponent).min(2.0)
@@ -360,12 +363,13 @@ fn choose_offset(
     }
     // The fixed point may sit just above the bound: step down until it holds.
     while s > s_min {
-        if estimate(s) <= tolerance {
-            break;
+        let e = estimate(s);
+        if e <= tolerance {
+            return (s, Some(e));
         }
         s = (s * 0.9).max(s_min);
     }
-    s
+    (s, None)
 }
 
 /// The truncation error at `s` of a series of order `K` measured by the first dropped terms
@@ -508,18 +512,21 @@ fn force_free_start<T: Scalar>(
 }
 
 /// The offset `rule` gives for the truncation `estimate` (fixed, or [`choose_offset`]), and
-/// the estimate there.
+/// the estimate there: the search's own last evaluation when it has one (the estimate is a
+/// pure function of `s`; at the default solve's converged point the search evaluates it six
+/// times, and evaluating it a seventh time cost 0.2k instructions of a 4.6k force-free start).
 fn offset_by(rule: &OffsetRule, estimate: &dyn Fn(f64) -> f64) -> (f64, f64) {
-    let s0 = rule.fixed.unwrap_or_else(|| {
-        choose_offset(
+    let (s0, known) = match rule.fixed {
+        Some(s0) => (s0, None),
+        None => choose_offset(
             estimate,
             rule.series_order,
             rule.tolerance,
             rule.s_min,
             rule.s_max,
-        )
-    });
-    (s0, estimate(s0))
+        ),
+    };
+    (s0, known.unwrap_or_else(|| estimate(s0)))
 }
 
 /// The offset `rule` gives for `expansion` (of slope `a` and `params`), and the truncation
