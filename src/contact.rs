@@ -213,30 +213,43 @@ fn facing_gap(nodes: &[Node]) -> Gap {
             }
         }
     }
-    let d2 = |i: usize, j: usize| distance2(sampled[i].p, sampled[j].p);
-    // One row of squared distances at a time, each computed once: the row test below compares
-    // every pair with both its neighbours along the row, which cost three distances a pair.
-    let mut row = vec![0.0; c];
-    for i in 0..c {
-        for (j, d) in row.iter_mut().enumerate().skip(i + 3) {
-            *d = d2(i, j);
-        }
-        for j in (i + 3)..c {
-            let here = row[j];
-            // A minimum along the row first (cheap), then against every valid neighbour.
-            if (j + 1 < c && row[j + 1] < here) || (j > i + 3 && row[j - 1] < here) {
-                continue;
+    // Squared distances one row at a time, each computed once, from coordinates stored apart
+    // (so a row is a vectorised loop); the test below compares every pair with its eight
+    // neighbours, in the rows before and after as well as its own, so three rows are held.
+    let xs: Vec<f64> = sampled.iter().map(|n| n.p[0]).collect();
+    let zs: Vec<f64> = sampled.iter().map(|n| n.p[1]).collect();
+    let fill = |row: &mut [f64], i: usize| {
+        if i + 3 < c {
+            let (x, z) = (xs[i], zs[i]);
+            let (row, xr, zr) = (&mut row[i + 3..c], &xs[i + 3..c], &zs[i + 3..c]);
+            for k in 0..row.len() {
+                row[k] = (x - xr[k]).powi(2) + (z - zr[k]).powi(2);
             }
-            let lower_neighbour = (-1i64..=1).any(|di| {
-                (-1i64..=1).any(|dj| {
-                    let (a, b) = (i as i64 + di, j as i64 + dj);
-                    (di, dj) != (0, 0)
-                        && a >= 0
-                        && (b as usize) < c
-                        && b > a + 2
-                        && d2(a as usize, b as usize) < here
-                })
-            });
+        }
+    };
+    // Row `i` holds `|p_i - p_j|^2` for `j >= i + 3`; the rows before and after, when there
+    // are, in `before` and `after`.
+    let (mut before, mut row, mut after) = (vec![0.0; c], vec![0.0; c], vec![0.0; c]);
+    fill(&mut row, 0);
+    fill(&mut after, 1);
+    let mut minima = Vec::new();
+    for i in 0..c.saturating_sub(3) {
+        if i > 0 {
+            // Shift: the row before is this one's, this one is the next, the next is new.
+            std::mem::swap(&mut before, &mut row);
+            std::mem::swap(&mut row, &mut after);
+            fill(&mut after, i + 1);
+        }
+        // A minimum along the row first (cheap), then against every valid neighbour:
+        // `(a, b)` for `a` in `i - 1..=i + 1` and `b` in `j - 1..=j + 1`, other than `(i, j)`,
+        // with `b < c` and `b > a + 2` (so `b >= a + 3`, where row `a` is set).
+        row_minima(&row[i + 3..c], &mut minima);
+        for j in minima.iter().map(|k| k + i + 3) {
+            let here = row[j];
+            let lower =
+                |r: &[f64], a: usize| (j - 1..=j + 1).any(|b| b < c && b > a + 2 && r[b] < here);
+            // (Along the row itself, the test above has just found none lower.)
+            let lower_neighbour = (i > 0 && lower(&before, i - 1)) || lower(&after, i + 1);
             if lower_neighbour || !facing(&sampled[i], &sampled[j]) {
                 continue;
             }
@@ -259,6 +272,48 @@ fn facing_gap(nodes: &[Node]) -> Gap {
     best
 }
 
+/// The positions `k` in `row` where no neighbour `row[k - 1]`, `row[k + 1]` (where there is
+/// one) is smaller, in increasing order, into `out` (cleared first). Eight at a time, without
+/// a branch until a chunk has one.
+// `!(a < b)` rather than `a >= b`: a NaN distance is then a minimum, as in the search this
+// replaced (the tests hold the two equal).
+#[allow(clippy::neg_cmp_op_on_partial_ord)]
+fn row_minima(row: &[f64], out: &mut Vec<usize>) {
+    out.clear();
+    let m = row.len();
+    if m < 2 {
+        out.extend(0..m);
+        return;
+    }
+    if !(row[1] < row[0]) {
+        out.push(0);
+    }
+    // Interior positions k = 1..m - 1, the window row[k - 1..=k + 1] at once.
+    let interior = m - 2;
+    let mut start = 0;
+    while start + 8 <= interior {
+        let w = &row[start..start + 10];
+        let mut mask = 0u32;
+        for l in 0..8 {
+            let (left, here, right) = (w[l], w[l + 1], w[l + 2]);
+            mask |= u32::from(!(right < here) & !(left < here)) << l;
+        }
+        while mask != 0 {
+            out.push(start + 1 + mask.trailing_zeros() as usize);
+            mask &= mask - 1;
+        }
+        start += 8;
+    }
+    for k in start + 1..m - 1 {
+        if !(row[k + 1] < row[k]) && !(row[k - 1] < row[k]) {
+            out.push(k);
+        }
+    }
+    if !(row[m - 2] < row[m - 1]) {
+        out.push(m - 1);
+    }
+}
+
 /// Whether the chord between two samples is within 30 degrees of perpendicular to both
 /// tangents (more than 60 degrees from each).
 fn facing(a: &Node, b: &Node) -> bool {
@@ -271,7 +326,12 @@ fn facing(a: &Node, b: &Node) -> bool {
     along(a.t) < 0.5 && along(b.t) < 0.5
 }
 
-/// Every two pieces, not neighbours, whose chords cross.
+/// Every two pieces, not neighbours, whose chords cross, in order (by the first piece, then
+/// the second).
+///
+/// Only pieces whose bounding boxes overlap can cross: a sweep over the pieces sorted by the
+/// bottom of their boxes pairs each with those that start below its top, and keeps those that
+/// overlap in `r` as well (the same pairs as a test of every two boxes).
 fn crossings(nodes: &[Node]) -> Vec<(usize, usize)> {
     let n = nodes.len();
     let boxes: Vec<[f64; 4]> = (0..n - 1)
@@ -285,16 +345,28 @@ fn crossings(nodes: &[Node]) -> Vec<(usize, usize)> {
             ]
         })
         .collect();
+    // A box with a NaN side overlaps nothing (every comparison with NaN is false).
+    let mut order: Vec<usize> = (0..n - 1)
+        .filter(|&k| boxes[k].iter().all(|v| !v.is_nan()))
+        .collect();
+    order.sort_unstable_by(|&a, &b| boxes[a][2].total_cmp(&boxes[b][2]));
     let mut found = Vec::new();
-    for a in 0..n - 1 {
-        for b in (a + 2)..n - 1 {
-            let (x, y) = (boxes[a], boxes[b]);
-            let overlap = x[0] <= y[1] && y[0] <= x[1] && x[2] <= y[3] && y[2] <= x[3];
-            if overlap && crosses(nodes, a, b) {
-                found.push((a, b));
+    for (rank, &a) in order.iter().enumerate() {
+        let x = boxes[a];
+        for &b in &order[rank + 1..] {
+            let y = boxes[b];
+            // Sorted by the bottom: y starts no lower than x, so they overlap in z exactly
+            // when y starts no higher than x's top, and no later box does if y does not.
+            if y[2] > x[3] {
+                break;
+            }
+            let (lo, hi) = (a.min(b), a.max(b));
+            if hi >= lo + 2 && x[0] <= y[1] && y[0] <= x[1] && crosses(nodes, lo, hi) {
+                found.push((lo, hi));
             }
         }
     }
+    found.sort_unstable();
     found
 }
 
@@ -490,5 +562,226 @@ mod tests {
             assert!(crossings(&nodes[..n / 2]).is_empty());
             assert!(facing_gap(&nodes[..n / 2]).distance > 0.0);
         }
+    }
+
+    /// The search as it was, comparing every two samples and every two boxes, for the tests
+    /// that the faster one finds the same gap.
+    mod brute {
+        use super::super::*;
+
+        /// Every two pieces, not neighbours, whose chords cross.
+        fn brute_crossings(nodes: &[Node]) -> Vec<(usize, usize)> {
+            let n = nodes.len();
+            let boxes: Vec<[f64; 4]> = (0..n - 1)
+                .map(|k| {
+                    let (p, q) = (nodes[k].p, nodes[k + 1].p);
+                    [
+                        p[0].min(q[0]),
+                        p[0].max(q[0]),
+                        p[1].min(q[1]),
+                        p[1].max(q[1]),
+                    ]
+                })
+                .collect();
+            let mut found = Vec::new();
+            for a in 0..n - 1 {
+                for b in (a + 2)..n - 1 {
+                    let (x, y) = (boxes[a], boxes[b]);
+                    let overlap = x[0] <= y[1] && y[0] <= x[1] && x[2] <= y[3] && y[2] <= x[3];
+                    if overlap && crosses(nodes, a, b) {
+                        found.push((a, b));
+                    }
+                }
+            }
+            found
+        }
+
+        pub(super) fn brute_facing_gap(nodes: &[Node]) -> Gap {
+            let n = nodes.len();
+            let (first, last) = (nodes[0], nodes[n - 1]);
+            let mut best = Gap {
+                distance: distance(first.p, last.p),
+                at: GapKind::Itself {
+                    s1: first.s,
+                    s2: last.s,
+                },
+            };
+            if n < 5 {
+                return best;
+            }
+            let stride = n.div_ceil(SEARCH_SAMPLES);
+            let mut coarse: Vec<usize> = (0..n).step_by(stride).collect();
+            if coarse.last() != Some(&(n - 1)) {
+                coarse.push(n - 1);
+            }
+            let c = coarse.len();
+            let window = |k: usize| {
+                let lo = coarse[k.saturating_sub(1)];
+                let hi = coarse[(k + 1).min(c - 1)];
+                lo..hi
+            };
+            // Crossings of coarse chords, confirmed among the fine pieces they cover.
+            let sampled: Vec<Node> = coarse.iter().map(|&i| nodes[i]).collect();
+            for (a, b) in brute_crossings(&sampled) {
+                for fa in window(a).chain([coarse[a]]) {
+                    for fb in window(b).chain([coarse[b]]) {
+                        if fb >= fa + 2 && fb + 1 < n && fa + 1 < n && crosses(nodes, fa, fb) {
+                            return Gap {
+                                distance: 0.0,
+                                at: GapKind::Itself {
+                                    s1: nodes[fa].s,
+                                    s2: nodes[fb].s,
+                                },
+                            };
+                        }
+                    }
+                }
+            }
+            let d2 = |i: usize, j: usize| distance2(sampled[i].p, sampled[j].p);
+            // One row of squared distances at a time, each computed once: the row test below compares
+            // every pair with both its neighbours along the row, which cost three distances a pair.
+            let mut row = vec![0.0; c];
+            for i in 0..c {
+                for (j, d) in row.iter_mut().enumerate().skip(i + 3) {
+                    *d = d2(i, j);
+                }
+                for j in (i + 3)..c {
+                    let here = row[j];
+                    // A minimum along the row first (cheap), then against every valid neighbour.
+                    if (j + 1 < c && row[j + 1] < here) || (j > i + 3 && row[j - 1] < here) {
+                        continue;
+                    }
+                    let lower_neighbour = (-1i64..=1).any(|di| {
+                        (-1i64..=1).any(|dj| {
+                            let (a, b) = (i as i64 + di, j as i64 + dj);
+                            (di, dj) != (0, 0)
+                                && a >= 0
+                                && (b as usize) < c
+                                && b > a + 2
+                                && d2(a as usize, b as usize) < here
+                        })
+                    });
+                    if lower_neighbour || !facing(&sampled[i], &sampled[j]) {
+                        continue;
+                    }
+                    // The closest full-resolution pair near the coarse one, refined on its pieces.
+                    let (mut fi, mut fj, mut closest) = (coarse[i], coarse[j], f64::INFINITY);
+                    for a in window(i).chain([coarse[i]]) {
+                        for b in window(j).chain([coarse[j]]) {
+                            let d = distance2(nodes[a].p, nodes[b].p);
+                            if b >= a + 3 && d < closest {
+                                (fi, fj, closest) = (a, b, d);
+                            }
+                        }
+                    }
+                    let refined = refine(nodes, fi, fj);
+                    if refined.distance < best.distance {
+                        best = refined;
+                    }
+                }
+            }
+            best
+        }
+    }
+
+    /// The same gap, to the bit and at the same place.
+    fn same(a: &Gap, b: &Gap) -> bool {
+        let bits = |g: &Gap| match g.at {
+            GapKind::Axis { s } => (0, s.to_bits(), 0),
+            GapKind::Itself { s1, s2 } => (1, s1.to_bits(), s2.to_bits()),
+            GapKind::None => (2, 0, 0),
+        };
+        a.distance.to_bits() == b.distance.to_bits() && bits(a) == bits(b)
+    }
+
+    /// A polyline of `steps.len() + 1` nodes: each step turns the heading by `turn` and then
+    /// goes `length` along it; the node's tangent is the heading, off by `skew`. With `grid`,
+    /// positions are rounded to quarters (exact ties between distances).
+    fn polyline(steps: &[(f64, f64, f64)], grid: bool) -> Vec<Node> {
+        let (mut p, mut heading, mut s) = ([1.0, 0.0], 0.0f64, 0.0);
+        let mut nodes = vec![Node {
+            s,
+            p,
+            t: [1.0, 0.0],
+        }];
+        for &(turn, length, skew) in steps {
+            heading += turn;
+            let next = [p[0] + length * heading.cos(), p[1] - length * heading.sin()];
+            let next = if grid {
+                next.map(|v| (v * 4.0).round() / 4.0)
+            } else {
+                next
+            };
+            s += distance(p, next).max(1e-9);
+            p = next;
+            let psi = heading + skew;
+            nodes.push(Node {
+                s,
+                p,
+                t: [psi.cos(), -psi.sin()],
+            });
+        }
+        nodes
+    }
+
+    proptest::proptest! {
+        #![proptest_config(proptest::test_runner::Config {
+            cases: 256,
+            failure_persistence: None,
+            rng_seed: proptest::test_runner::RngSeed::Fixed(4_711),
+            ..proptest::test_runner::Config::default()
+        })]
+        /// Random polylines, from a few samples to several hundred (decimated for the search),
+        /// smooth or winding, crossing themselves or not, on a grid (ties) or not: the sweep
+        /// and the three-row search find the gap the exhaustive search finds.
+        #[test]
+        fn the_pruned_search_finds_the_exhaustive_gap(
+            steps in proptest::collection::vec((-1.0f64..1.0, 0.05f64..1.0, -0.3f64..0.3), 4..400),
+            bend in 0.02f64..1.0,
+            grid in proptest::bool::weighted(0.3),
+        ) {
+            let steps: Vec<_> = steps.iter().map(|&(t, l, k)| (t * bend, l, k)).collect();
+            let nodes = polyline(&steps, grid);
+            let (fast, brute) = (facing_gap(&nodes), brute::brute_facing_gap(&nodes));
+            proptest::prop_assert!(same(&fast, &brute), "{:?} vs {:?}", fast, brute);
+        }
+    }
+
+    #[test]
+    fn the_pruned_search_finds_the_exhaustive_gap_of_meridians() {
+        // Convex, necked, dimpled and nearly touching meridians, at several resolutions (the
+        // longer ones decimated), and the figure eight.
+        let shapes: [(&dyn Fn(f64) -> f64, f64); 5] = [
+            (&|s: f64| s, PI),
+            (&|s: f64| PI * s / 4.0 - 0.4 * (PI * s).sin(), 4.0),
+            (&|s: f64| PI * s / 4.0 - 0.9 * (PI * s).sin(), 4.0),
+            // A dimple at each pole (psi < 0 near the north pole, > pi near the south).
+            (
+                &|s: f64| PI * s / 5.0 - 1.2 * (2.0 * PI * s / 5.0).sin(),
+                5.0,
+            ),
+            (
+                &|s: f64| PI * s / 5.0 - 1.6 * (2.0 * PI * s / 5.0).sin(),
+                5.0,
+            ),
+        ];
+        let mut checked = 0;
+        for (psi, length) in shapes {
+            for n in [12, 40, 127, 129, 300, 1000] {
+                let (contour, height, _) = meridian_of(psi, length, n);
+                let nodes = meridian(&contour, length, height);
+                let (fast, brute) = (facing_gap(&nodes), brute::brute_facing_gap(&nodes));
+                assert!(same(&fast, &brute), "n = {n}: {fast:?} vs {brute:?}");
+                checked += 1;
+            }
+        }
+        for n in [81, 801] {
+            let nodes = figure_eight(n);
+            for part in [&nodes[..], &nodes[..n / 2]] {
+                let (fast, brute) = (facing_gap(part), brute::brute_facing_gap(part));
+                assert!(same(&fast, &brute), "{fast:?} vs {brute:?}");
+            }
+        }
+        assert_eq!(checked, 30);
     }
 }
