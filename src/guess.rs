@@ -25,7 +25,7 @@ use crate::model::idx;
 use crate::run::{Family, Guess, PreviousShape, Profile, Run, Sample};
 use crate::scene::{Quantity, Scene};
 use crate::shooting::{ChainSpec, Layout, Point};
-use std::f64::consts::PI;
+use std::f64::consts::{FRAC_PI_4, PI};
 
 /// A spheroid with semi-axes `b` (equatorial) and `c` (polar).
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -73,9 +73,36 @@ impl Spheroid {
         (self.b * theta.cos()).hypot(self.c * theta.sin())
     }
 
-    /// Arclength from the north pole to the point at angle `theta`, by Gauss–Legendre.
-    fn arclength(&self, theta: f64) -> f64 {
-        gauss_legendre(0.0, theta, |t| self.speed(t))
+    /// Arclength between the points at angles `from` and `to`, by Gauss–Legendre in panels
+    /// at most `pi / 4` wide.
+    fn arclength_between(&self, from: f64, to: f64) -> f64 {
+        gauss_legendre(from, to, |t| self.speed(t))
+    }
+
+    /// The angles `theta` at which the arclength from the north pole is each of `s`
+    /// (increasing), each by Newton from the one before: from `theta_(i-1)`, whose arclength
+    /// is known, the first step is along the tangent, `(s_i - s_(i-1)) / speed`, and every
+    /// iteration integrates only the increment. (Each from `theta = 0` with the proportional
+    /// guess, the eight of a default start took 226k instructions, 7 % of the solve.)
+    fn angles(&self, s: &[f64]) -> Vec<f64> {
+        let (mut theta, mut at) = (0.0, 0.0);
+        s.iter()
+            .map(|&target| {
+                debug_assert!(target >= at, "arclengths must increase");
+                let from = (theta, at);
+                theta += (target - at) / self.speed(theta);
+                for _ in 0..30 {
+                    at = from.1 + self.arclength_between(from.0, theta);
+                    let step = (at - target) / self.speed(theta);
+                    theta -= step;
+                    if step.abs() < 1e-14 {
+                        break;
+                    }
+                }
+                at = from.1 + self.arclength_between(from.0, theta);
+                theta
+            })
+            .collect()
     }
 
     /// Meridional length: half the perimeter of the ellipse with semi-axes `b`, `c`, by the
@@ -136,16 +163,24 @@ impl Spheroid {
     /// ([`crate::model::gamma_on_profile`]); it vanishes at the equator, as the mirror
     /// condition wants.
     pub fn state_at(&self, s: f64, params: &crate::model::Parameters) -> [f64; idx::DYNAMIC] {
+        self.states_at(&[s], params)[0]
+    }
+
+    /// [`Self::state_at`] at each of the increasing arclengths `s`.
+    pub fn states_at(
+        &self,
+        s: &[f64],
+        params: &crate::model::Parameters,
+    ) -> Vec<[f64; idx::DYNAMIC]> {
+        self.angles(s)
+            .into_iter()
+            .map(|theta| self.state_at_angle(theta, params))
+            .collect()
+    }
+
+    /// The dynamic state at the point of angle `theta`.
+    fn state_at_angle(&self, theta: f64, params: &crate::model::Parameters) -> [f64; idx::DYNAMIC] {
         let (b, c) = (self.b, self.c);
-        // theta with arclength(theta) = s, by Newton from the proportional guess.
-        let mut theta = PI * s / (PI * (self.b + self.c) / 2.0);
-        for _ in 0..30 {
-            let step = (self.arclength(theta) - s) / self.speed(theta);
-            theta -= step;
-            if step.abs() < 1e-14 {
-                break;
-            }
-        }
         let (st, ct) = theta.sin_cos();
         // `speed(theta)`, from the sine and cosine at hand.
         let v = (b * ct).hypot(c * st);
@@ -236,8 +271,8 @@ pub fn previous_from_shape(shape: &crate::observables::Shape, c0: f64) -> Previo
     }
 }
 
-/// 16-point Gauss–Legendre on `[lo, hi]`, in two panels (the integrands are smooth; a guess
-/// needs no more than about eight digits).
+/// 16-point Gauss–Legendre on `[lo, hi]`, in panels at most `pi / 4` wide (the integrands
+/// are smooth; a guess needs no more than about eight digits).
 fn gauss_legendre(lo: f64, hi: f64, f: impl Fn(f64) -> f64) -> f64 {
     const X: [f64; 8] = [
         0.095_012_509_837_637_44,
@@ -259,7 +294,7 @@ fn gauss_legendre(lo: f64, hi: f64, f: impl Fn(f64) -> f64) -> f64 {
         0.062_253_523_938_647_89,
         0.027_152_459_411_754_09,
     ];
-    let panels = 2;
+    let panels = ((hi - lo).abs() / FRAC_PI_4).ceil().max(1.0) as usize;
     let width = (hi - lo) / panels as f64;
     let mut total = 0.0;
     for p in 0..panels {
@@ -424,17 +459,17 @@ pub fn starting_point_from(
     let spheroid_nodes = || -> Vec<[f64; idx::DYNAMIC]> {
         spheroid_once
             .get_or_init(|| -> Vec<[f64; idx::DYNAMIC]> {
-                (1..layout.segments)
-                    .map(|i| {
-                        let s = breakpoints[i] * point.length * scale;
-                        let mut n = spheroid.state_at(s, &point.params);
-                        // Lengths shrink by `scale`, curvatures and gamma grow by it.
-                        n[idx::PSI_S] *= scale;
-                        n[idx::GAMMA] *= scale;
-                        n[idx::R] /= scale;
-                        n
-                    })
-                    .collect()
+                let s: Vec<f64> = (1..layout.segments)
+                    .map(|i| breakpoints[i] * point.length * scale)
+                    .collect();
+                let mut nodes = spheroid.states_at(&s, &point.params);
+                for n in &mut nodes {
+                    // Lengths shrink by `scale`, curvatures and gamma grow by it.
+                    n[idx::PSI_S] *= scale;
+                    n[idx::GAMMA] *= scale;
+                    n[idx::R] /= scale;
+                }
+                nodes
             })
             .clone()
     };
@@ -515,6 +550,34 @@ mod tests {
         assert!(s.c > s.b);
         let s = Spheroid::matching(Spheroid::length, 3.5, 0.05, 20.0);
         assert_relative_eq!(s.length(), 3.5, max_relative = 1e-10);
+    }
+
+    #[test]
+    fn the_angles_walked_node_to_node_have_the_arclengths_asked_for() {
+        // Prolate, oblate and far from the sphere, on meshes from one node to the cap's 63 and
+        // a graded one; each angle's arclength from the pole in 64 panels (1 / 64 of a turn).
+        let graded: Vec<f64> = (1..8).map(|i| 3.0 * (i as f64 / 8.0).powi(2)).collect();
+        for aspect in [0.4, 1.0, 1.6, 5.0] {
+            let spheroid = Spheroid::with_aspect(aspect);
+            let half = spheroid.length() / 2.0;
+            for count in [1, 7, 63] {
+                let s: Vec<f64> = (1..=count)
+                    .map(|i| 2.0 * half * i as f64 / (count + 1) as f64)
+                    .collect();
+                let graded = graded.iter().map(|g| g * half / 3.0);
+                for s in [s, graded.collect()] {
+                    for (&target, theta) in s.iter().zip(spheroid.angles(&s)) {
+                        let fine = (0..64)
+                            .map(|k| {
+                                let (lo, hi) = (k as f64 / 64.0, (k + 1) as f64 / 64.0);
+                                spheroid.arclength_between(lo * theta, hi * theta)
+                            })
+                            .sum::<f64>();
+                        assert_relative_eq!(fine, target, epsilon = 1e-12, max_relative = 1e-12);
+                    }
+                }
+            }
+        }
     }
 
     #[test]
