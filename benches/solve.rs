@@ -6,7 +6,7 @@ use criterion::{Criterion, criterion_group, criterion_main};
 use spindle::config;
 use spindle::integrate::{IntegratorSettings, shoot, shoot_variational};
 use spindle::model::Parameters;
-use spindle::model::variational::{initial_sensitivity, pack};
+use spindle::model::variational::{extended_rhs, initial_sensitivity, pack};
 use spindle::run::Guess;
 use spindle::scene::{Parameter, Quantity};
 use spindle::series::{OffsetRule, pole_start, pole_start_value};
@@ -70,7 +70,13 @@ fn kernels(c: &mut Criterion) {
     let ext = pack(&y0, &initial_sensitivity());
     c.bench_function(
         "one pole-to-equator shot with variational equations (1e-10)",
-        |b| b.iter(|| black_box(shoot_variational(&p, ext, s0, length / 2.0, &settings).unwrap())),
+        |b| {
+            b.iter(|| {
+                black_box(
+                    shoot_variational(extended_rhs, &p, ext, s0, length / 2.0, &settings).unwrap(),
+                )
+            })
+        },
     );
     c.bench_function(
         "pole series start with derivatives (order 7, force fixed at 0)",

@@ -13,7 +13,6 @@
 
 pub mod dop853;
 
-use crate::model::variational::{Extended, extended_rhs};
 use crate::model::{Parameters, State, idx, rhs};
 use nalgebra::SVector;
 
@@ -224,23 +223,17 @@ pub fn shoot(
     })
 }
 
-/// Integrates the shape equations with their variational equations.
-pub fn shoot_variational(
+/// Integrates the shape equations with their variational equations: `field` is
+/// [`crate::model::variational::extended_rhs`], or its variant without the `eta` column.
+pub fn shoot_variational<const N: usize>(
+    field: impl Fn(&SVector<f64, N>, &Parameters) -> SVector<f64, N>,
     params: &Parameters,
-    y0: Extended,
+    y0: SVector<f64, N>,
     s_start: f64,
     s_end: f64,
     settings: &IntegratorSettings,
-) -> Result<Shot<Extended>, ShotError> {
-    let done = run(
-        extended_rhs,
-        params,
-        y0,
-        s_start,
-        s_end,
-        settings,
-        |_, _| {},
-    )?;
+) -> Result<Shot<SVector<f64, N>>, ShotError> {
+    let done = run(field, params, y0, s_start, s_end, settings, |_, _| {})?;
     Ok(Shot {
         end: done.end,
         rhs_evaluations: done.evaluations,
@@ -333,7 +326,7 @@ mod reference {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::model::variational::{initial_sensitivity, pack};
+    use crate::model::variational::{extended_rhs, initial_sensitivity, pack};
     use crate::series::{OffsetRule, pole_start_value};
     use approx::assert_relative_eq;
     use ode_solvers::dop_shared::IntegrationError;
@@ -505,7 +498,7 @@ mod tests {
         };
         let settings = IntegratorSettings::with_tolerance(1e-10);
         agrees_with_ode_solvers(extended_rhs, &wild, ext, (s0, 3.0 * equator), &settings);
-        assert!(shoot_variational(&wild, ext, s0, 3.0 * equator, &settings).is_err());
+        assert!(shoot_variational(extended_rhs, &wild, ext, s0, 3.0 * equator, &settings).is_err());
     }
 
     #[test]

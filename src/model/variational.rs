@@ -7,7 +7,10 @@
 //! columns of `S` into one vector of length [`EXT_LEN`] for the integrator. No residual row
 //! contains the bending energy, so its row of `S` is not integrated (it is zero in
 //! [`unpack`]): every column carries the first [`SENS_ROWS`] components only, which saves a
-//! ninth of the work of a linearised shot.
+//! ninth of the work of a linearised shot. Nor is the `eta` column when `eta` is not an
+//! unknown (a fixed force, the free vesicle's zero among them): [`extended_rhs_without_eta`]
+//! integrates `8 + 7 x 6` components instead of `8 + 7 x 7`, and [`unpack_columns`] leaves
+//! that column zero.
 
 use super::{Parameters, State, idx};
 use nalgebra::{SMatrix, SVector};
@@ -23,6 +26,9 @@ const _: () = assert!(
 );
 /// Length of the extended state `(y, vec S)`.
 pub const EXT_LEN: usize = idx::LEN + SENS_ROWS * SENS_COLS;
+/// Length of the extended state without the `eta` column, for shots whose `eta` is not an
+/// unknown (a fixed force): [`pack_columns`] with `K = SENS_COLS - 1`.
+pub const EXT_LEN_WITHOUT_ETA: usize = idx::LEN + SENS_ROWS * (SENS_COLS - 1);
 
 /// Column of `eta` in the sensitivity matrix.
 pub const COL_ETA: usize = idx::DYNAMIC;
@@ -41,6 +47,8 @@ pub const SENSITIVITY_WEIGHT: f64 = 1e-3;
 
 /// The extended state.
 pub type Extended = SVector<f64, EXT_LEN>;
+/// The extended state without the `eta` column.
+pub type ExtendedWithoutEta = SVector<f64, EXT_LEN_WITHOUT_ETA>;
 /// The sensitivity matrix `dy / d(y0_dyn, eta, Sigma, P)` (its energy row is zero).
 pub type Sensitivity = SMatrix<f64, { idx::LEN }, SENS_COLS>;
 
@@ -103,32 +111,86 @@ fn parameter_jacobian_with(y: &State, (sn, cs): (f64, f64)) -> SMatrix<f64, { id
 }
 
 /// Packs a state and its sensitivity into an extended state (sensitivities weighted by
-/// [`SENSITIVITY_WEIGHT`]).
+/// [`SENSITIVITY_WEIGHT`]), all [`SENS_COLS`] columns.
 pub fn pack(y: &State, sens: &Sensitivity) -> Extended {
-    let mut ext = Extended::zeros();
-    ext.fixed_rows_mut::<{ idx::LEN }>(0).copy_from(y);
-    for c in 0..SENS_COLS {
-        ext.fixed_rows_mut::<SENS_ROWS>(column_base(c))
-            .copy_from(&(sens.fixed_view::<SENS_ROWS, 1>(0, c) * SENSITIVITY_WEIGHT));
-    }
-    ext
+    pack_columns::<EXT_LEN, SENS_COLS>(y, sens)
 }
 
 /// Splits an extended state into the state and its (unweighted) sensitivity.
 pub fn unpack(ext: &Extended) -> (State, Sensitivity) {
+    unpack_columns::<EXT_LEN, SENS_COLS>(ext)
+}
+
+/// The right-hand side of the extended system (in the weighted sensitivities).
+#[inline]
+pub fn extended_rhs(ext: &Extended, p: &Parameters) -> Extended {
+    extended_rhs_columns::<EXT_LEN, SENS_COLS>(ext, p)
+}
+
+/// [`extended_rhs`] without the `eta` column.
+#[inline]
+pub fn extended_rhs_without_eta(ext: &ExtendedWithoutEta, p: &Parameters) -> ExtendedWithoutEta {
+    extended_rhs_columns::<EXT_LEN_WITHOUT_ETA, { SENS_COLS - 1 }>(ext, p)
+}
+
+/// The sensitivity column that column `k` of an extended state with `K` columns carries:
+/// every column when `K = SENS_COLS`; when `K = SENS_COLS - 1`, every column but `eta`'s.
+/// (A shot whose `eta` is fixed need not integrate it: a seventh of a linearised shot's
+/// sensitivity work, 8 + 7 x 6 components instead of 8 + 7 x 7.)
+const fn carried<const K: usize>(k: usize) -> usize {
+    if K == SENS_COLS || k < COL_ETA {
+        k
+    } else {
+        k + 1
+    }
+}
+
+/// Checks, at compile time, that `N` is the length of an extended state with `K` columns.
+const fn check_extended<const N: usize, const K: usize>() {
+    assert!(
+        K == SENS_COLS || K == SENS_COLS - 1,
+        "all columns, or all but eta's"
+    );
+    assert!(
+        N == idx::LEN + SENS_ROWS * K,
+        "the extended length of K columns"
+    );
+}
+
+/// [`pack`] for an extended state of `K` columns ([`carried`]); the columns it leaves out are
+/// not stored.
+pub fn pack_columns<const N: usize, const K: usize>(
+    y: &State,
+    sens: &Sensitivity,
+) -> SVector<f64, N> {
+    const { check_extended::<N, K>() };
+    let mut ext = SVector::<f64, N>::zeros();
+    ext.fixed_rows_mut::<{ idx::LEN }>(0).copy_from(y);
+    for k in 0..K {
+        ext.fixed_rows_mut::<SENS_ROWS>(column_base(k))
+            .copy_from(&(sens.fixed_view::<SENS_ROWS, 1>(0, carried::<K>(k)) * SENSITIVITY_WEIGHT));
+    }
+    ext
+}
+
+/// [`unpack`] for an extended state of `K` columns: the columns it does not carry are zero.
+pub fn unpack_columns<const N: usize, const K: usize>(
+    ext: &SVector<f64, N>,
+) -> (State, Sensitivity) {
+    const { check_extended::<N, K>() };
     let y = State::from(ext.fixed_rows::<{ idx::LEN }>(0));
     let mut sens = Sensitivity::zeros();
-    for c in 0..SENS_COLS {
-        sens.fixed_view_mut::<SENS_ROWS, 1>(0, c)
-            .copy_from(&(ext.fixed_rows::<SENS_ROWS>(column_base(c)) / SENSITIVITY_WEIGHT));
+    for k in 0..K {
+        sens.fixed_view_mut::<SENS_ROWS, 1>(0, carried::<K>(k))
+            .copy_from(&(ext.fixed_rows::<SENS_ROWS>(column_base(k)) / SENSITIVITY_WEIGHT));
     }
     (y, sens)
 }
 
-/// Where column `c` of the sensitivity starts in the extended state.
+/// Where column `k` of the sensitivity starts in the extended state.
 #[inline]
-fn column_base(c: usize) -> usize {
-    idx::LEN + SENS_ROWS * c
+fn column_base(k: usize) -> usize {
+    idx::LEN + SENS_ROWS * k
 }
 
 /// The sensitivity at the start of a segment: identity on the dynamic start components.
@@ -140,19 +202,24 @@ pub fn initial_sensitivity() -> Sensitivity {
     sens
 }
 
-/// The right-hand side of the extended system (in the weighted sensitivities).
+/// [`extended_rhs`] for an extended state of `K` columns ([`carried`]).
 #[inline]
-pub fn extended_rhs(ext: &Extended, p: &Parameters) -> Extended {
+pub fn extended_rhs_columns<const N: usize, const K: usize>(
+    ext: &SVector<f64, N>,
+    p: &Parameters,
+) -> SVector<f64, N> {
+    const { check_extended::<N, K>() };
     let y = State::from(ext.fixed_rows::<{ idx::LEN }>(0));
     let trig = y[idx::PSI].sin_cos();
     let f = super::rhs_with(&y, p, trig);
     let jy = state_jacobian_with(&y, p, trig);
     let jp = parameter_jacobian_with(&y, trig);
-    let mut out = Extended::zeros();
+    let mut out = SVector::<f64, N>::zeros();
     out.fixed_rows_mut::<{ idx::LEN }>(0).copy_from(&f);
     let jy = jy.fixed_rows::<SENS_ROWS>(0);
-    for c in 0..SENS_COLS {
-        let base = column_base(c);
+    for k in 0..K {
+        let c = carried::<K>(k);
+        let base = column_base(k);
         let dyn_part = ext.fixed_rows::<{ idx::DYNAMIC }>(base);
         let mut col = jy * dyn_part;
         if c >= idx::DYNAMIC {
@@ -232,5 +299,39 @@ mod tests {
         let (y2, s2) = unpack(&pack(&y, &sens));
         assert_eq!(y, y2);
         assert_eq!(sens, s2);
+        // Without eta's column: the same but for that column, which comes back zero.
+        sens[(2, COL_ETA)] = 1.5;
+        let (y3, s3) =
+            unpack_columns::<EXT_LEN_WITHOUT_ETA, { SENS_COLS - 1 }>(&pack_columns::<
+                EXT_LEN_WITHOUT_ETA,
+                { SENS_COLS - 1 },
+            >(&y, &sens));
+        assert_eq!(y, y3);
+        sens.set_column(COL_ETA, &State::zeros());
+        assert_eq!(sens, s3);
+    }
+
+    #[test]
+    fn the_system_without_eta_is_the_full_one_without_its_column() {
+        let (y, p) = generic();
+        let mut sens = initial_sensitivity();
+        for (k, v) in sens.iter_mut().enumerate() {
+            *v += 0.01 * k as f64 - 0.2;
+        }
+        let full = unpack(&extended_rhs(&pack(&y, &sens), &p));
+        let without =
+            unpack_columns::<EXT_LEN_WITHOUT_ETA, { SENS_COLS - 1 }>(&extended_rhs_without_eta(
+                &pack_columns::<EXT_LEN_WITHOUT_ETA, { SENS_COLS - 1 }>(&y, &sens),
+                &p,
+            ));
+        assert_eq!(full.0, without.0);
+        for c in 0..SENS_COLS {
+            let expected = if c == COL_ETA {
+                State::zeros()
+            } else {
+                full.1.column(c).into_owned()
+            };
+            assert_eq!(without.1.column(c).into_owned(), expected, "column {c}");
+        }
     }
 }

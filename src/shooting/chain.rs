@@ -14,11 +14,12 @@
 
 use crate::integrate::{IntegratorSettings, Path, ShotError, record, shoot, shoot_variational};
 use crate::model::variational::{
-    COL_ETA, COL_PRESSURE, COL_SIGMA, Sensitivity, initial_sensitivity, pack, unpack,
+    COL_ETA, COL_PRESSURE, COL_SIGMA, EXT_LEN, EXT_LEN_WITHOUT_ETA, SENS_COLS, Sensitivity,
+    extended_rhs, extended_rhs_without_eta, initial_sensitivity, pack_columns, unpack_columns,
 };
 use crate::model::{Parameters, State, idx, rhs};
 use crate::series::{OffsetRule, pole_start, pole_start_value};
-use nalgebra::SMatrix;
+use nalgebra::{SMatrix, SVector};
 
 /// A pole series whose truncation estimate at `s0` exceeds this is not an approximation at
 /// all (every converged run holds it below a tenth of its tolerance): integrating from it
@@ -40,9 +41,9 @@ pub struct SegmentDerivative {
     pub start: SMatrix<f64, { idx::LEN }, { idx::DYNAMIC }>,
     /// With respect to the chain's pole slope (segment 0).
     pub slope: State,
-    /// With respect to `(eta, Sigma, P)`. For segment 0 with [`ChainSpec::eta_free`] false
-    /// the `eta` column lacks the pole series' share (only the direct dependence of the
-    /// shot is in it); the Jacobian reads that column only when `eta` is an unknown.
+    /// With respect to `(eta, Sigma, P)`. With [`ChainSpec::eta_free`] false the `eta` column
+    /// is zero: neither the pole series nor the shots carry it (the Jacobian reads that
+    /// column only when `eta` is an unknown).
     pub params: SMatrix<f64, { idx::LEN }, 3>,
     /// With respect to the length `L`.
     pub length: State,
@@ -173,21 +174,25 @@ impl ChainSpec<'_> {
     ) -> Result<Leg, ChainError> {
         let fail = |e| self.fail(segment, e);
         if with_derivatives {
-            let shot = shoot_variational(
-                self.params,
-                pack(start, &initial_sensitivity()),
-                s_start,
-                s_end,
-                settings,
-            )
-            .map_err(fail)?;
-            let (end, sens) = unpack(&shot.end);
-            Ok(Leg {
-                end,
-                sensitivity: Some(sens),
-                last_step: shot.last_step,
-                evaluations: shot.rhs_evaluations,
-            })
+            // The eta column only where eta is an unknown.
+            let leg = if self.eta_free {
+                linearized_leg::<EXT_LEN, SENS_COLS>(
+                    extended_rhs,
+                    self.params,
+                    start,
+                    (s_start, s_end),
+                    settings,
+                )
+            } else {
+                linearized_leg::<EXT_LEN_WITHOUT_ETA, { SENS_COLS - 1 }>(
+                    extended_rhs_without_eta,
+                    self.params,
+                    start,
+                    (s_start, s_end),
+                    settings,
+                )
+            };
+            leg.map_err(fail)
         } else {
             let shot = shoot(self.params, *start, s_start, s_end, settings).map_err(fail)?;
             Ok(Leg {
@@ -354,6 +359,26 @@ impl ChainSpec<'_> {
 }
 
 /// Adds the direct dependence of a segment end on `(eta, Sigma, P)`.
+/// A shot with its sensitivity, integrating the `K` sensitivity columns of
+/// [`variational::carried`](crate::model::variational) (the others are zero).
+fn linearized_leg<const N: usize, const K: usize>(
+    field: fn(&SVector<f64, N>, &Parameters) -> SVector<f64, N>,
+    params: &Parameters,
+    start: &State,
+    (s_start, s_end): (f64, f64),
+    settings: &IntegratorSettings,
+) -> Result<Leg, ShotError> {
+    let y0 = pack_columns::<N, K>(start, &initial_sensitivity());
+    let shot = shoot_variational(field, params, y0, s_start, s_end, settings)?;
+    let (end, sens) = unpack_columns::<N, K>(&shot.end);
+    Ok(Leg {
+        end,
+        sensitivity: Some(sens),
+        last_step: shot.last_step,
+        evaluations: shot.rhs_evaluations,
+    })
+}
+
 fn add_direct(params: &mut SMatrix<f64, { idx::LEN }, 3>, sens: &Sensitivity) {
     for (k, col) in [COL_ETA, COL_SIGMA, COL_PRESSURE].into_iter().enumerate() {
         for row in 0..idx::LEN {
@@ -714,12 +739,10 @@ mod tests {
     }
 
     #[test]
-    fn eta_column_without_eta_free_is_the_direct_part_only() {
-        // `pole_start` leaves the eta column of the series' Jacobian zero unless eta is
-        // seeded, so with `eta_free = false` the eta column of a segment-0 derivative holds
-        // only the dependence through the integration from a fixed start state; every
-        // other column, and every column of later segments (which start at nodes), is the
-        // same as with eta seeded.
+    fn without_eta_free_the_eta_column_is_left_out_and_the_others_are_the_same() {
+        // With `eta_free = false` neither the series (`pole_start`) nor the shots carry
+        // eta's column (the Jacobian reads it only when eta is an unknown); every other
+        // column of every segment is the same as with eta seeded.
         for toml in [PROLATE, SPINDLE] {
             let mut fixed = Setup::from_config(toml, 4).for_differences();
             fixed.eta_free = false;
@@ -735,10 +758,7 @@ mod tests {
             for (segment, (sa, sb)) in a.segments.iter().zip(&b.segments).enumerate() {
                 let (da, db) = (sa.derivative.unwrap(), sb.derivative.unwrap());
                 assert!(same(&da.slope, &db.slope) && same(&da.length, &db.length));
-                for k in 0..3 {
-                    if k == 0 && segment == 0 {
-                        continue;
-                    }
+                for k in 1..3 {
                     let (ca, cb) = (da.params.column(k).into_owned(), db.params.column(k));
                     assert!(same(&ca, &cb.into_owned()), "segment {segment}, column {k}");
                 }
@@ -747,49 +767,16 @@ mod tests {
                     assert!(same(&ca, &cb.into_owned()), "segment {segment}, node {c}");
                 }
             }
-            // Segment 0: the eta column is d end / d eta at the fixed series start ...
-            let spec = fixed.spec();
-            let rule = spec.offset_rule();
-            let (s0, start, _) = pole_start_value(fixed.slope, &fixed.params, &rule);
-            let to = fixed.length * fixed.breakpoints[1];
-            let h = 1e-5 * (1.0 + fixed.params.eta.abs());
-            let shot = |d: f64| {
-                let params = Parameters {
-                    eta: fixed.params.eta + d,
-                    ..fixed.params
-                };
-                shoot(&params, start, s0, to, &fixed.integrator)
-                    .unwrap()
-                    .end
-            };
-            let direct = (shot(h) - shot(-h)) / (2.0 * h);
-            let column = a.segments[0]
-                .derivative
-                .unwrap()
-                .params
-                .column(0)
-                .into_owned();
-            let scale = 1.0 + direct.amax();
-            for row in 0..idx::ENERGY {
-                assert!(
-                    (column[row] - direct[row]).abs() < DERIVATIVE_TOLERANCE * scale,
-                    "row {row}: {} vs {}",
-                    column[row],
-                    direct[row]
-                );
+            // The eta column is not integrated: zero in every segment, where with eta
+            // seeded it is far from negligible (in segment 0, the series' s ln s terms
+            // and the shot's direct dependence; in later ones the direct one).
+            for (segment, (sa, sb)) in a.segments.iter().zip(&b.segments).enumerate() {
+                let (da, db) = (sa.derivative.unwrap(), sb.derivative.unwrap());
+                assert_eq!(da.params.column(0).amax(), 0.0, "segment {segment}");
+                let scale = 1.0 + db.start.amax();
+                let seeded = db.params.column(0).rows(0, idx::ENERGY).amax();
+                assert!(seeded > 1e-3 * scale, "segment {segment}: {seeded:e}");
             }
-            // ... which misses the series' own dependence on eta (the s ln s terms):
-            // seeding eta adds it, and it is far from negligible.
-            // (At s0 it moves psi by -(s0/2) ln s0 per unit eta, a few hundredths; at the
-            // segment end 0.3 to 0.8 of the column's scale is seen.)
-            let full = b.segments[0]
-                .derivative
-                .unwrap()
-                .params
-                .column(0)
-                .into_owned();
-            let series = (full - column).rows(0, idx::ENERGY).amax();
-            assert!(series > 1e-2 * scale, "the series contributes {series:e}");
         }
     }
 }
