@@ -258,7 +258,14 @@ pub fn prepare(run: &Run) -> Prepared {
 fn prepare_nearby(run: &Run) -> Option<Prepared> {
     let previous = run.guess.previous.as_ref()?;
     let linearized = previous.linearized.as_ref()?;
-    if run.guess != Guess::from_previous(previous.clone())
+    // The guess must be the previous shape's and nothing else. Compared without the shape
+    // itself (the same `Arc` on both sides): its deep comparison, samples and Jacobian, cost
+    // 33k instructions, 2 % of the solve.
+    let bare = |guess: &Guess| Guess {
+        previous: None,
+        ..guess.clone()
+    };
+    if bare(&run.guess) != bare(&Guess::from_previous(previous.clone()))
         || run
             .solver
             .segments
@@ -272,11 +279,22 @@ fn prepare_nearby(run: &Run) -> Option<Prepared> {
     {
         return None;
     }
+    let problem = problem.with_scales(linearized.scales);
+    // Where only a target moved, the previous solve's chains give the residual at its
+    // unknowns (the first of about seven residuals this solve needs).
+    let residual = linearized
+        .known
+        .as_ref()
+        .and_then(|known| problem.residual_known(&linearized.x, known));
     Some(Prepared {
-        problem: problem.with_scales(linearized.scales),
+        problem,
         start: Start {
             x: linearized.x.clone(),
-            jacobian: Some(StartJacobian::Nearby(linearized.jacobian.clone())),
+            jacobian: Some(StartJacobian::NearbyKnown {
+                jacobian: linearized.jacobian.clone(),
+                factors: linearized.factors.clone(),
+                residual,
+            }),
         },
         counts: Counts::default(),
     })
@@ -359,17 +377,24 @@ pub fn finish(
     );
     counts += held.counts;
     let (problem, outcome) = (&held.problem, held.outcome);
-    // The error estimate recorded the shape at the last iterate, unless it moved it.
-    let (recorded, record_work) = match held.recorded {
-        Some(recorded) => (Ok(recorded), 0),
+    // The error estimate recorded the shape at the last iterate, unless it moved it. (That
+    // recording is the refined problem's; one made here is this problem's own integration,
+    // which the next point of a family can take its first residual from.)
+    let (recorded, record_work, own) = match held.recorded {
+        Some(recorded) => (Ok(recorded), 0, false),
         None => {
             let recorded = problem.record(&outcome.x);
             let work = recorded
                 .as_ref()
                 .map_or(0, |r| r.chains.iter().map(|c| c.path.rhs_evaluations).sum());
-            (recorded, work)
+            (recorded, work, true)
         }
     };
+    let known = recorded
+        .as_ref()
+        .ok()
+        .filter(|_| own)
+        .map(|r| problem.known(r));
     let shape = recorded
         .ok()
         .map(|r| shape(&r, problem.layout.symmetry, run.solver.tolerance))
@@ -412,6 +437,8 @@ pub fn finish(
                 scales: problem.scales,
                 x: outcome.x.clone(),
                 jacobian: jacobian.clone(),
+                factors: held.factors.clone(),
+                known,
             })
         });
     SolveReport {
@@ -833,6 +860,50 @@ mod tests {
             .jacobian_evaluations,
             0
         );
+    }
+
+    #[test]
+    fn the_next_point_of_a_family_takes_its_first_residual_from_the_previous_chains() {
+        let previous = solve(&crate::config::default_run());
+        let shape = previous.as_previous(0.0).unwrap();
+        let linearized = shape.linearized.as_ref().unwrap();
+        assert!(linearized.known.is_some() && linearized.factors.is_some());
+        // The same start with the residual and factors worked out anew.
+        let mut bare = shape.clone();
+        bare.linearized = Some(Arc::new(crate::shooting::Linearized {
+            known: None,
+            factors: None,
+            ..(**linearized).clone()
+        }));
+        let next = |previous: PreviousShape, nu: f64| {
+            let mut run = crate::config::default_run();
+            run.scene = run
+                .scene
+                .with(Parameter::Fixed(Quantity::ReducedVolume), nu)
+                .unwrap();
+            run.guess = Guess::from_previous(Arc::new(previous));
+            (run.clone(), solve(&run))
+        };
+        let ((run, known), (_, computed)) = (next(shape.clone(), 0.89), next(bare, 0.89));
+        // The known residual is the one Newton would evaluate, bit for bit: the same
+        // iterates, one residual fewer.
+        assert!(known.converged());
+        assert_eq!(known.unknowns, computed.unknowns);
+        assert_eq!(known.residual_history, computed.residual_history);
+        assert_eq!(
+            known.residual_evaluations + 1,
+            computed.residual_evaluations
+        );
+        let problem = prepare_nearby(&run).unwrap().problem;
+        let direct = problem.evaluate(&linearized.x, problem.integrator.rtol, false);
+        let from_chains = problem.residual_known(&linearized.x, linearized.known.as_ref().unwrap());
+        assert_eq!(from_chains, Some(direct.unwrap().residual));
+        // Another spontaneous curvature integrates differently: no residual from the chains.
+        let mut bent = run.clone();
+        bent.scene.c0 = 0.1;
+        let problem = problem_for(&bent, 8).with_scales(linearized.scales);
+        let known = linearized.known.as_ref().unwrap();
+        assert_eq!(problem.residual_known(&linearized.x, known), None);
     }
 
     #[test]

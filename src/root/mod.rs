@@ -70,6 +70,17 @@ pub enum StartJacobian {
     /// A Jacobian from elsewhere (a nearby point): Newton evaluates the residual at the start
     /// and takes chord steps with it while they contract.
     Nearby(DMatrix<f64>),
+    /// [`Self::Nearby`] with what is known already: the Jacobian's LU factors, and the
+    /// residual at the start at the finest accuracy (the previous point of a family, whose
+    /// recorded chains give it).
+    NearbyKnown {
+        /// The Jacobian.
+        jacobian: DMatrix<f64>,
+        /// Its LU factors, if made.
+        factors: Option<Factors>,
+        /// The residual at the start at the finest accuracy, if known.
+        residual: Option<DVector<f64>>,
+    },
 }
 
 impl Start {

@@ -16,7 +16,9 @@
 //! Armijo test, or a Jacobian that no longer factorises, is replaced by a fresh one at the
 //! current iterate before any damping. A kept Jacobian keeps its LU factors: a chord step costs
 //! its residual and two triangular solves. A Jacobian handed in with the start
-//! ([`crate::root::StartJacobian::Nearby`], the last point of a branch) is used the same way.
+//! ([`crate::root::StartJacobian::Nearby`], the last point of a branch) is used the same way;
+//! [`crate::root::StartJacobian::NearbyKnown`] hands in its factors too, and may hand in the
+//! start's residual (the previous point of a family: `solve::prepare_nearby`).
 //! The root found is the same (the residual is always evaluated anew), only the path to it is
 //! linear instead of quadratic, at a rate bounded by the contraction.
 //!
@@ -359,6 +361,20 @@ impl DampedNewton {
                 self.fresh = false;
                 return Some((residual, jacobian));
             }
+            Some(StartJacobian::NearbyKnown {
+                jacobian,
+                factors,
+                residual,
+            }) => {
+                let residual = match residual {
+                    Some(residual) => residual,
+                    None => self.residual_at(problem, x, finest)?,
+                };
+                self.factors = factors.and_then(Factors::from_lu);
+                self.start_is_finest = true;
+                self.fresh = false;
+                return Some((residual, jacobian));
+            }
             Some(StartJacobian::AtStart(lin, accuracy)) => (lin, accuracy.max(finest)),
             None => {
                 // Its residual is unknown: the coarsest accuracy first.
@@ -453,7 +469,11 @@ struct Factors {
 impl Factors {
     /// The factors of `jacobian`, or `None` if it is numerically singular.
     fn new(jacobian: &DMatrix<f64>) -> Option<Self> {
-        let lu = jacobian.clone().lu();
+        Self::from_lu(jacobian.clone().lu())
+    }
+
+    /// [`Self::new`] from the matrix's LU factors, made already.
+    fn from_lu(lu: crate::root::Factors) -> Option<Self> {
         // Partial pivoting leaves |U_ii| ordered only loosely; a pivot ratio at round-off
         // level means the Jacobian is numerically singular (a bifurcation, or a degenerate
         // scene).

@@ -35,7 +35,7 @@ struct Leg {
 }
 
 /// Derivatives of a segment end.
-#[derive(Clone, Copy, Debug)]
+#[derive(Clone, Copy, Debug, PartialEq)]
 pub struct SegmentDerivative {
     /// With respect to the dynamic components of the segment's start node (segments >= 1).
     pub start: SMatrix<f64, { idx::LEN }, { idx::DYNAMIC }>,
@@ -50,7 +50,7 @@ pub struct SegmentDerivative {
 }
 
 /// The end of a segment.
-#[derive(Clone, Copy, Debug)]
+#[derive(Clone, Copy, Debug, PartialEq)]
 pub struct SegmentEnd {
     /// The state at the end (quadratures over this segment, plus the series for segment 0).
     pub end: State,
@@ -59,7 +59,7 @@ pub struct SegmentEnd {
 }
 
 /// One evaluated chain.
-#[derive(Clone, Debug)]
+#[derive(Clone, Debug, PartialEq)]
 pub struct Chain {
     /// The pole offset used.
     pub s0: f64,

@@ -43,7 +43,13 @@ pub type Scales = [f64; idx::DYNAMIC];
 /// the previous point of a family. From it, Newton's first step with this Jacobian is the
 /// tangent predictor's (`J dx = -F`, where `F` is the change of the fixed values), and the
 /// steps after it are Broyden's, at no linearization.
-#[derive(Clone, Debug, PartialEq)]
+///
+/// What it keeps beside them saves the next solve work it would repeat: the LU factors of
+/// the Jacobian, and the chains of the shape recorded at `x`, from which a problem that
+/// integrates `x` the same way has its residual there without integrating
+/// ([`ShootingProblem::residual_known`]; a new target of a fixed reduced volume or height
+/// changes only the rows that subtract it).
+#[derive(Clone, Debug)]
 pub struct Linearized {
     /// The layout it was solved on.
     pub layout: Layout,
@@ -53,6 +59,36 @@ pub struct Linearized {
     pub x: DVector<f64>,
     /// The last Jacobian there.
     pub jacobian: DMatrix<f64>,
+    /// Its LU factors, when the solve made them.
+    pub factors: Option<crate::root::Factors>,
+    /// The chains integrated at `x` for the output, when they are the solve's own
+    /// integration of it.
+    pub known: Option<KnownChains>,
+}
+
+/// Equal when the unknowns, the Jacobian and the chains are; the factors are a function of
+/// the Jacobian.
+impl PartialEq for Linearized {
+    fn eq(&self, other: &Self) -> bool {
+        self.layout == other.layout
+            && self.scales == other.scales
+            && self.x == other.x
+            && self.jacobian == other.jacobian
+            && self.known == other.known
+    }
+}
+
+/// Chains integrated at a point, with everything their integration depended on.
+#[derive(Clone, Debug, PartialEq)]
+pub struct KnownChains {
+    /// The point.
+    pub point: Point,
+    /// Its chains (segment ends, without derivatives).
+    pub chains: Vec<Chain>,
+    /// The integrator settings, pole offset rule and breakpoints they were integrated with.
+    integrator: IntegratorSettings,
+    offset: OffsetRule,
+    breakpoints: Vec<f64>,
 }
 
 /// The chains integrated at one point.
@@ -382,6 +418,31 @@ impl ShootingProblem {
             .map(|(spec, nodes)| spec.record(nodes))
             .collect::<Result<Vec<_>, _>>()?;
         Ok(Recorded { point, chains })
+    }
+
+    /// The chains of a shape recorded on this problem, for [`Self::residual_known`].
+    pub fn known(&self, recorded: &Recorded) -> KnownChains {
+        KnownChains {
+            point: recorded.point.clone(),
+            chains: recorded.chains.iter().map(Recording::chain).collect(),
+            integrator: self.integrator,
+            offset: self.offset,
+            breakpoints: self.breakpoints.clone(),
+        }
+    }
+
+    /// The residual at `x` from chains integrated before, when this problem would integrate
+    /// `x` exactly as they were: the same point but for its targets, the same integrator
+    /// settings, offset rule and breakpoints. It is then, bit for bit, the residual
+    /// [`Self::evaluate`] gives at the finest accuracy (as [`Self::record`] makes the same
+    /// shots): `None` when anything differs.
+    pub fn residual_known(&self, x: &DVector<f64>, known: &KnownChains) -> Option<DVector<f64>> {
+        let point = self.check(x).ok()?;
+        let same = point.integrates_as(&known.point)
+            && self.integrator_at(self.integrator.rtol) == known.integrator
+            && self.offset == known.offset
+            && self.breakpoints == known.breakpoints;
+        same.then(|| residual::assemble(&self.layout, &point, &known.chains, &self.scales, false).0)
     }
 
     /// The residual of a shape recorded on this problem ([`Self::record`]): the same rows as

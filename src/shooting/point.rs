@@ -27,6 +27,17 @@ pub struct Point {
 }
 
 impl Point {
+    /// Whether `other` integrates to the same chains: everything equal but the targets
+    /// (which only the rows that subtract them read).
+    pub fn integrates_as(&self, other: &Point) -> bool {
+        self.slope == other.slope
+            && self.slope_south == other.slope_south
+            && self.params == other.params
+            && self.tension_split == other.tension_split
+            && self.length == other.length
+            && self.nodes == other.nodes
+    }
+
     /// The target of `constraint` (NaN if the point has none).
     pub fn target(&self, constraint: Constraint) -> f64 {
         match constraint {
