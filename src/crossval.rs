@@ -154,7 +154,7 @@ pub struct Row {
     pub spectral: f64,
     /// `spectral - shooting`.
     pub difference: f64,
-    /// [`error`] of the spectral value.
+    /// [`relative_error`] of the spectral value.
     pub error: f64,
     /// The accuracy the spectral side can reach (module documentation); `None` if the
     /// quantity is not judged or the sweep has nothing to say.
@@ -174,7 +174,7 @@ pub struct SweepPoint {
     pub converged: bool,
     /// Newton steps.
     pub iterations: usize,
-    /// [`error`] against shooting of every quantity of [`QUANTITIES`], in order (`None`
+    /// [`relative_error`] against shooting of every quantity of [`QUANTITIES`], in order (`None`
     /// when not converged).
     pub errors: Vec<Option<f64>>,
     /// The largest error of the judged quantities.
