@@ -2,7 +2,7 @@
 //!
 //! A contour `r, z` (optionally `s`), sampled however its solver sampled it, is
 //!
-//! 1. read ([`parse`]) and prepared ([`prepare`]): turned so that the north pole (the end
+//! 1. read ([`parse()`]) and prepared ([`prepare`]): turned so that the north pole (the end
 //!    with the larger `z`) comes first, checked to be closed (both ends within
 //!    [`AXIS_TOLERANCE`] of the largest radius from the axis; an end off the axis by less
 //!    than that is joined to it by the parabola `z = z_pole + k r^2` through the last two

@@ -1,7 +1,7 @@
 //! The spindle map (the paper's Section "Numerical mapping of spindle shapes"): free prolates
 //! at a list of reduced volumes `nu0`, each continued at fixed area and length in the pressure
 //! (inflating: `P` falling; on request also deflating), every shape classified
-//! ([`classify`]), and per branch every class boundary and every inflection of `Sigma(nu)` and
+//! ([`classify()`]), and per branch every class boundary and every inflection of `Sigma(nu)` and
 //! `P(nu)` located on the branch ([`locate`]).
 //!
 //! The map is a list of independent [`Job`]s: the free prolate family itself (walked in `nu`

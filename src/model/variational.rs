@@ -157,7 +157,7 @@ const fn check_extended<const N: usize, const K: usize>() {
     );
 }
 
-/// [`pack`] for an extended state of `K` columns ([`carried`]); the columns it leaves out are
+/// [`pack`] for an extended state of `K` columns (all, or all but `eta`'s); the columns it leaves out are
 /// not stored.
 pub fn pack_columns<const N: usize, const K: usize>(
     y: &State,
@@ -202,7 +202,7 @@ pub fn initial_sensitivity() -> Sensitivity {
     sens
 }
 
-/// [`extended_rhs`] for an extended state of `K` columns ([`carried`]).
+/// [`extended_rhs`] for an extended state of `K` columns (all, or all but `eta`'s).
 #[inline]
 pub fn extended_rhs_columns<const N: usize, const K: usize>(
     ext: &SVector<f64, N>,

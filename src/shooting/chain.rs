@@ -360,7 +360,7 @@ impl ChainSpec<'_> {
 
 /// Adds the direct dependence of a segment end on `(eta, Sigma, P)`.
 /// A shot with its sensitivity, integrating the `K` sensitivity columns of
-/// [`variational::carried`](crate::model::variational) (the others are zero).
+/// `variational::carried` (the others are zero).
 fn linearized_leg<const N: usize, const K: usize>(
     field: fn(&SVector<f64, N>, &Parameters) -> SVector<f64, N>,
     params: &Parameters,
