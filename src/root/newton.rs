@@ -477,8 +477,15 @@ impl Factors {
         // Partial pivoting leaves |U_ii| ordered only loosely; a pivot ratio at round-off
         // level means the Jacobian is numerically singular (a bifurcation, or a degenerate
         // scene).
-        let pivots = lu.u().diagonal().map(f64::abs);
-        let regular = pivots.min() > 1e-13 * pivots.max();
+        // (The diagonal of the packed factors is U's: `lu.u()` would copy U out first, 33k
+        // instructions for the default run's 32 x 32 against a few hundred.)
+        let packed = lu.lu_internal();
+        let (min, max, finite) = (0..packed.nrows().min(packed.ncols()))
+            .map(|i| packed[(i, i)].abs())
+            .fold((f64::INFINITY, 0.0f64, true), |(lo, hi, finite), p| {
+                (lo.min(p), hi.max(p), finite && p.is_finite())
+            });
+        let regular = finite && min > 1e-13 * max;
         regular.then_some(Self {
             lu,
             updates: Vec::new(),
