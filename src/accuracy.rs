@@ -23,7 +23,8 @@
 //!
 //! It costs one residual evaluation at the refined accuracy and one LU solve. That residual
 //! comes from a recorded shot ([`ShootingProblem::record`], the same shots step for step), and
-//! when the estimate is within the tolerance that recording is the solve's shape: the output
+//! when the unknowns stay where the estimate was made (it is within the tolerance, or [`hold`]
+//! can refine no further) that recording is the solve's shape: the output
 //! is integrated [`REFINEMENT`] times more accurately than the solve, at no integration
 //! beyond the estimate's (a recording at the solve's own accuracy cost 170k instructions, 2.7
 //! plain shots, on the default shape).

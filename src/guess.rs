@@ -337,10 +337,14 @@ impl StartScalars {
 
     /// The start's length and tension, as [`start_length_and_tension`].
     pub fn length_and_tension(&self) -> (f64, f64) {
-        let params = &self.point.params;
-        let tension = params.sigma.max(tether_tension(params.eta));
-        (self.point.length, tension)
+        (self.point.length, shooting_tension(&self.point.params))
     }
+}
+
+/// The tension the segments are chosen for ([`crate::run::auto_segments`]): `Sigma`, or a
+/// pole force's tether tension if that is larger.
+pub fn shooting_tension(params: &crate::model::Parameters) -> f64 {
+    params.sigma.max(tether_tension(params.eta))
 }
 
 /// The tension of a tether pulled by `eta`, `Sigma = eta^2 / 2`.

@@ -279,6 +279,16 @@ fn prepare_nearby(run: &Run) -> Option<Prepared> {
     {
         return None;
     }
+    // Segments left to spindle follow the start's length and tension (`auto_segments`), as
+    // `prepare` chooses them: a family whose tension grows is carried to a finer mesh, not
+    // kept on the first point's.
+    if run.solver.segments.is_none() {
+        let start = problem.layout.decode(&linearized.x);
+        let tension = crate::guess::shooting_tension(&start.params);
+        if run.solver.segments_for(start.length, tension) != linearized.layout.segments {
+            return None;
+        }
+    }
     let problem = problem.with_scales(linearized.scales);
     // Where only a target moved, the previous solve's chains give the residual at its
     // unknowns (the first of about seven residuals this solve needs).
@@ -860,6 +870,16 @@ mod tests {
             .jacobian_evaluations,
             0
         );
+        // A previous point on a mesh of its own does not fix the next one's where spindle
+        // chooses it: the next is built on `auto_segments`' mesh (as a family whose tension
+        // grows is carried to finer ones).
+        let mut finer = crate::config::default_run();
+        finer.solver.segments = Some(12);
+        let on_twelve = solve(&finer);
+        assert_eq!(on_twelve.segments, 12);
+        let report = next(on_twelve.as_previous(0.0).unwrap(), |_| {});
+        assert!(report.converged() && report.jacobian_evaluations >= 1);
+        assert_eq!(report.segments, 8);
     }
 
     #[test]

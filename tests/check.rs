@@ -194,10 +194,10 @@ fn a_coarsely_sampled_point_force_shape_gives_back_its_force() {
         "{resolved} vs {}",
         o.force
     );
-    // The equator estimate from the contour alone: within 1% (measured 1.8e-5 with these
+    // The equator estimate from the contour alone: within 1e-3 (measured 1.8e-5 with these
     // samples, 0.4% with every k-th recorded step).
     let equator = json["force"].as_f64().unwrap();
-    assert!((equator - o.force).abs() < 1e-2 * o.force, "{equator}");
+    assert!((equator - o.force).abs() < 1e-3 * o.force, "{equator}");
 }
 
 #[test]

@@ -155,6 +155,23 @@ impl ChainSpec<'_> {
         y
     }
 
+    /// Refuses a pole series that is no approximation at all ([`SERIES_DIVERGES`]): only for
+    /// an offset spindle chose (it tried down to the smallest one); a fixed offset that is too
+    /// far out is the user's to change, and the solve reports it as
+    /// `pole_series_inaccurate`. (Written to catch NaN as well.)
+    fn check_series(&self, rule: &OffsetRule, s0: f64, truncation: f64) -> Result<(), ChainError> {
+        if rule.fixed.is_none() && (truncation.is_nan() || truncation > SERIES_DIVERGES) {
+            return Err(self.fail(
+                0,
+                ShotError::Unphysical {
+                    s: s0,
+                    reason: "the pole series does not converge even at the smallest offset: the pole slope or force of this point is far too large",
+                },
+            ));
+        }
+        Ok(())
+    }
+
     fn fail(&self, segment: usize, source: ShotError) -> ChainError {
         ChainError {
             pole: self.pole,
@@ -226,18 +243,7 @@ impl ChainSpec<'_> {
             let (s0, state, truncation) = pole_start_value(self.slope, self.params, &rule);
             (s0, state, None, truncation)
         };
-        // Only for an offset spindle chose (it tried down to the smallest one); a fixed
-        // offset that is too far out is the user's to change, and the solve reports it as
-        // `pole_series_inaccurate`. (Written to catch NaN as well.)
-        if rule.fixed.is_none() && (truncation.is_nan() || truncation > SERIES_DIVERGES) {
-            return Err(self.fail(
-                0,
-                ShotError::Unphysical {
-                    s: s0,
-                    reason: "the pole series does not converge even at the smallest offset: the pole slope or force of this point is far too large",
-                },
-            ));
-        }
+        self.check_series(&rule, s0, truncation)?;
         let first = self.leg(
             0,
             &state,
@@ -315,6 +321,7 @@ impl ChainSpec<'_> {
     pub fn record(&self, nodes: &[[f64; idx::DYNAMIC]]) -> Result<Recording, ChainError> {
         let rule = self.offset_rule();
         let (s0, state, truncation) = pole_start_value(self.slope, self.params, &rule);
+        self.check_series(&rule, s0, truncation)?;
         let mut path = record(
             self.params,
             state,
@@ -358,7 +365,6 @@ impl ChainSpec<'_> {
     }
 }
 
-/// Adds the direct dependence of a segment end on `(eta, Sigma, P)`.
 /// A shot with its sensitivity, integrating the `K` sensitivity columns of
 /// `variational::carried` (the others are zero).
 fn linearized_leg<const N: usize, const K: usize>(
@@ -379,6 +385,7 @@ fn linearized_leg<const N: usize, const K: usize>(
     })
 }
 
+/// Adds the direct dependence of a segment end on `(eta, Sigma, P)`.
 fn add_direct(params: &mut SMatrix<f64, { idx::LEN }, 3>, sens: &Sensitivity) {
     for (k, col) in [COL_ETA, COL_SIGMA, COL_PRESSURE].into_iter().enumerate() {
         for row in 0..idx::LEN {

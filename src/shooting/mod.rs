@@ -407,12 +407,15 @@ impl ShootingProblem {
     }
 
     /// Integrates the shape at `x` once more at the finest accuracy, keeping every accepted
-    /// step.
+    /// step: the shots of [`Self::evaluate`] at that accuracy, step for step
+    /// ([`Self::residual_of`]).
     pub fn record(&self, x: &DVector<f64>) -> Result<Recorded, ShootingError> {
         let point = self.check(x)?;
         let south = point.south_params();
+        // The settings of an evaluation at the finest accuracy, so that the shots are its.
+        let integrator = self.integrator_at(self.integrator.rtol);
         let chains = self
-            .specs(&point, &south, &self.integrator)
+            .specs(&point, &south, &integrator)
             .iter()
             .zip(&point.nodes)
             .map(|(spec, nodes)| spec.record(nodes))
@@ -425,7 +428,7 @@ impl ShootingProblem {
         KnownChains {
             point: recorded.point.clone(),
             chains: recorded.chains.iter().map(Recording::chain).collect(),
-            integrator: self.integrator,
+            integrator: self.integrator_at(self.integrator.rtol),
             offset: self.offset,
             breakpoints: self.breakpoints.clone(),
         }
