@@ -27,8 +27,9 @@ use std::time::Instant;
 /// The tolerances swept, one per decade.
 pub const TOLERANCES: [f64; 9] = [1e-4, 1e-5, 1e-6, 1e-7, 1e-8, 1e-9, 1e-10, 1e-11, 1e-12];
 
-/// The quantities whose error is measured.
-pub const QUANTITIES: [&str; 7] = [
+/// The quantities whose error is measured: every scalar `solve` reports of the shape (the
+/// pole slope too, which is often the worst: `validation/scipy/results.txt`).
+pub const QUANTITIES: [&str; 8] = [
     "reduced_volume",
     "length",
     "height",
@@ -36,6 +37,7 @@ pub const QUANTITIES: [&str; 7] = [
     "tension",
     "force",
     "energy",
+    "pole_slope",
 ];
 
 /// A case: a name (as in `spindle validate` where it has one) and its run.
