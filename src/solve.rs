@@ -214,7 +214,10 @@ impl Equations for ShootingProblem {
 /// ([`NewtonSettings::jacobian_cost`]). Measured with callgrind on the default shape (8
 /// segments; `profile_solve jacobian N` and `profile_solve residual N`, with `1e-6` as a third
 /// argument for the coarse figures): 814k instructions against 136k at the finest accuracy
-/// (`1e-11`), 584k against 106k at `1e-6`; about six for both.
+/// (`1e-11`), 584k against 106k at `1e-6`; about six for both. After the cuts that followed
+/// (the log-free pole series, the Jacobian without the `eta` column) 727k against 109k and
+/// 512k against 79k, 6.7 and 6.5: kept at six, which errs toward a fresh Jacobian (the
+/// tables of the README were measured with it).
 pub const JACOBIAN_COST: f64 = 6.0;
 
 /// Newton's settings for a run: damped Newton to the run's tolerance, with Broyden steps
