@@ -213,6 +213,30 @@ fn facing_gap(nodes: &[Node]) -> Gap {
             }
         }
     }
+    for (i, j) in facing_minima(&sampled) {
+        // The closest full-resolution pair near the coarse one, refined on its pieces.
+        let (mut fi, mut fj, mut closest) = (coarse[i], coarse[j], f64::INFINITY);
+        for a in window(i).chain([coarse[i]]) {
+            for b in window(j).chain([coarse[j]]) {
+                let d = distance2(nodes[a].p, nodes[b].p);
+                if b >= a + 3 && d < closest {
+                    (fi, fj, closest) = (a, b, d);
+                }
+            }
+        }
+        let refined = refine(nodes, fi, fj);
+        if refined.distance < best.distance {
+            best = refined;
+        }
+    }
+    best
+}
+
+/// The pairs `(i, j)`, `j >= i + 3`, whose squared distance no valid neighbouring pair
+/// `(i +- 1, j +- 1)` undercuts and whose chord faces both tangents ([`facing`]): the
+/// discrete double normals, in order (by `i`, then `j`).
+fn facing_minima(sampled: &[Node]) -> Vec<(usize, usize)> {
+    let c = sampled.len();
     // Squared distances one row at a time, each computed once, from coordinates stored apart
     // (so a row is a vectorised loop); the test below compares every pair with its eight
     // neighbours, in the rows before and after as well as its own, so three rows are held.
@@ -232,7 +256,7 @@ fn facing_gap(nodes: &[Node]) -> Gap {
     let (mut before, mut row, mut after) = (vec![0.0; c], vec![0.0; c], vec![0.0; c]);
     fill(&mut row, 0);
     fill(&mut after, 1);
-    let mut minima = Vec::new();
+    let (mut minima, mut found) = (Vec::new(), Vec::new());
     for i in 0..c.saturating_sub(3) {
         if i > 0 {
             // Shift: the row before is this one's, this one is the next, the next is new.
@@ -250,26 +274,12 @@ fn facing_gap(nodes: &[Node]) -> Gap {
                 |r: &[f64], a: usize| (j - 1..=j + 1).any(|b| b < c && b > a + 2 && r[b] < here);
             // (Along the row itself, the test above has just found none lower.)
             let lower_neighbour = (i > 0 && lower(&before, i - 1)) || lower(&after, i + 1);
-            if lower_neighbour || !facing(&sampled[i], &sampled[j]) {
-                continue;
-            }
-            // The closest full-resolution pair near the coarse one, refined on its pieces.
-            let (mut fi, mut fj, mut closest) = (coarse[i], coarse[j], f64::INFINITY);
-            for a in window(i).chain([coarse[i]]) {
-                for b in window(j).chain([coarse[j]]) {
-                    let d = distance2(nodes[a].p, nodes[b].p);
-                    if b >= a + 3 && d < closest {
-                        (fi, fj, closest) = (a, b, d);
-                    }
-                }
-            }
-            let refined = refine(nodes, fi, fj);
-            if refined.distance < best.distance {
-                best = refined;
+            if !lower_neighbour && facing(&sampled[i], &sampled[j]) {
+                found.push((i, j));
             }
         }
     }
-    best
+    found
 }
 
 /// The positions `k` in `row` where no neighbour `row[k - 1]`, `row[k + 1]` (where there is
@@ -564,13 +574,13 @@ mod tests {
         }
     }
 
-    /// The search as it was, comparing every two samples and every two boxes, for the tests
-    /// that the faster one finds the same gap.
+    /// The searches as they were, comparing every two samples and every two boxes, for the
+    /// tests that the faster ones find the same pairs.
     mod brute {
         use super::super::*;
 
         /// Every two pieces, not neighbours, whose chords cross.
-        fn brute_crossings(nodes: &[Node]) -> Vec<(usize, usize)> {
+        pub(super) fn crossings(nodes: &[Node]) -> Vec<(usize, usize)> {
             let n = nodes.len();
             let boxes: Vec<[f64; 4]> = (0..n - 1)
                 .map(|k| {
@@ -596,61 +606,14 @@ mod tests {
             found
         }
 
-        pub(super) fn brute_facing_gap(nodes: &[Node]) -> Gap {
-            let n = nodes.len();
-            let (first, last) = (nodes[0], nodes[n - 1]);
-            let mut best = Gap {
-                distance: distance(first.p, last.p),
-                at: GapKind::Itself {
-                    s1: first.s,
-                    s2: last.s,
-                },
-            };
-            if n < 5 {
-                return best;
-            }
-            let stride = n.div_ceil(SEARCH_SAMPLES);
-            let mut coarse: Vec<usize> = (0..n).step_by(stride).collect();
-            if coarse.last() != Some(&(n - 1)) {
-                coarse.push(n - 1);
-            }
-            let c = coarse.len();
-            let window = |k: usize| {
-                let lo = coarse[k.saturating_sub(1)];
-                let hi = coarse[(k + 1).min(c - 1)];
-                lo..hi
-            };
-            // Crossings of coarse chords, confirmed among the fine pieces they cover.
-            let sampled: Vec<Node> = coarse.iter().map(|&i| nodes[i]).collect();
-            for (a, b) in brute_crossings(&sampled) {
-                for fa in window(a).chain([coarse[a]]) {
-                    for fb in window(b).chain([coarse[b]]) {
-                        if fb >= fa + 2 && fb + 1 < n && fa + 1 < n && crosses(nodes, fa, fb) {
-                            return Gap {
-                                distance: 0.0,
-                                at: GapKind::Itself {
-                                    s1: nodes[fa].s,
-                                    s2: nodes[fb].s,
-                                },
-                            };
-                        }
-                    }
-                }
-            }
+        /// The discrete double normals, every pair against every valid neighbour.
+        pub(super) fn facing_minima(sampled: &[Node]) -> Vec<(usize, usize)> {
+            let c = sampled.len();
             let d2 = |i: usize, j: usize| distance2(sampled[i].p, sampled[j].p);
-            // One row of squared distances at a time, each computed once: the row test below compares
-            // every pair with both its neighbours along the row, which cost three distances a pair.
-            let mut row = vec![0.0; c];
+            let mut found = Vec::new();
             for i in 0..c {
-                for (j, d) in row.iter_mut().enumerate().skip(i + 3) {
-                    *d = d2(i, j);
-                }
                 for j in (i + 3)..c {
-                    let here = row[j];
-                    // A minimum along the row first (cheap), then against every valid neighbour.
-                    if (j + 1 < c && row[j + 1] < here) || (j > i + 3 && row[j - 1] < here) {
-                        continue;
-                    }
+                    let here = d2(i, j);
                     let lower_neighbour = (-1i64..=1).any(|di| {
                         (-1i64..=1).any(|dj| {
                             let (a, b) = (i as i64 + di, j as i64 + dj);
@@ -661,37 +624,24 @@ mod tests {
                                 && d2(a as usize, b as usize) < here
                         })
                     });
-                    if lower_neighbour || !facing(&sampled[i], &sampled[j]) {
-                        continue;
-                    }
-                    // The closest full-resolution pair near the coarse one, refined on its pieces.
-                    let (mut fi, mut fj, mut closest) = (coarse[i], coarse[j], f64::INFINITY);
-                    for a in window(i).chain([coarse[i]]) {
-                        for b in window(j).chain([coarse[j]]) {
-                            let d = distance2(nodes[a].p, nodes[b].p);
-                            if b >= a + 3 && d < closest {
-                                (fi, fj, closest) = (a, b, d);
-                            }
-                        }
-                    }
-                    let refined = refine(nodes, fi, fj);
-                    if refined.distance < best.distance {
-                        best = refined;
+                    if !lower_neighbour && facing(&sampled[i], &sampled[j]) {
+                        found.push((i, j));
                     }
                 }
             }
-            best
+            found
         }
     }
 
-    /// The same gap, to the bit and at the same place.
-    fn same(a: &Gap, b: &Gap) -> bool {
-        let bits = |g: &Gap| match g.at {
-            GapKind::Axis { s } => (0, s.to_bits(), 0),
-            GapKind::Itself { s1, s2 } => (1, s1.to_bits(), s2.to_bits()),
-            GapKind::None => (2, 0, 0),
-        };
-        a.distance.to_bits() == b.distance.to_bits() && bits(a) == bits(b)
+    /// The sweep and the three-row search find the pairs the exhaustive searches find.
+    fn same_pairs(nodes: &[Node]) -> Result<(), String> {
+        if nodes.len() >= 2 && crossings(nodes) != brute::crossings(nodes) {
+            return Err(format!("crossings of {} nodes differ", nodes.len()));
+        }
+        if facing_minima(nodes) != brute::facing_minima(nodes) {
+            return Err(format!("facing minima of {} nodes differ", nodes.len()));
+        }
+        Ok(())
     }
 
     /// A polyline of `steps.len() + 1` nodes: each step turns the heading by `turn` and then
@@ -731,26 +681,25 @@ mod tests {
             rng_seed: proptest::test_runner::RngSeed::Fixed(4_711),
             ..proptest::test_runner::Config::default()
         })]
-        /// Random polylines, from a few samples to several hundred (decimated for the search),
-        /// smooth or winding, crossing themselves or not, on a grid (ties) or not: the sweep
-        /// and the three-row search find the gap the exhaustive search finds.
+        /// Random polylines, from a few samples to several hundred, smooth or winding,
+        /// crossing themselves or not, on a grid (ties) or not: the sweep and the three-row
+        /// search find the pairs the exhaustive searches find.
         #[test]
-        fn the_pruned_search_finds_the_exhaustive_gap(
+        fn the_pruned_search_finds_the_exhaustive_pairs(
             steps in proptest::collection::vec((-1.0f64..1.0, 0.05f64..1.0, -0.3f64..0.3), 4..400),
             bend in 0.02f64..1.0,
             grid in proptest::bool::weighted(0.3),
         ) {
             let steps: Vec<_> = steps.iter().map(|&(t, l, k)| (t * bend, l, k)).collect();
             let nodes = polyline(&steps, grid);
-            let (fast, brute) = (facing_gap(&nodes), brute::brute_facing_gap(&nodes));
-            proptest::prop_assert!(same(&fast, &brute), "{:?} vs {:?}", fast, brute);
+            proptest::prop_assert_eq!(same_pairs(&nodes), Ok(()));
         }
     }
 
     #[test]
-    fn the_pruned_search_finds_the_exhaustive_gap_of_meridians() {
-        // Convex, necked, dimpled and nearly touching meridians, at several resolutions (the
-        // longer ones decimated), and the figure eight.
+    fn the_pruned_search_finds_the_exhaustive_pairs_of_meridians() {
+        // Convex, necked, dimpled and nearly touching meridians, at several resolutions, and
+        // the figure eight.
         let shapes: [(&dyn Fn(f64) -> f64, f64); 5] = [
             (&|s: f64| s, PI),
             (&|s: f64| PI * s / 4.0 - 0.4 * (PI * s).sin(), 4.0),
@@ -765,23 +714,24 @@ mod tests {
                 5.0,
             ),
         ];
-        let mut checked = 0;
+        let (mut checked, mut minima) = (0, 0);
         for (psi, length) in shapes {
             for n in [12, 40, 127, 129, 300, 1000] {
                 let (contour, height, _) = meridian_of(psi, length, n);
                 let nodes = meridian(&contour, length, height);
-                let (fast, brute) = (facing_gap(&nodes), brute::brute_facing_gap(&nodes));
-                assert!(same(&fast, &brute), "n = {n}: {fast:?} vs {brute:?}");
+                assert_eq!(same_pairs(&nodes), Ok(()), "n = {n}");
                 checked += 1;
+                minima += facing_minima(&nodes).len();
             }
         }
         for n in [81, 801] {
             let nodes = figure_eight(n);
             for part in [&nodes[..], &nodes[..n / 2]] {
-                let (fast, brute) = (facing_gap(part), brute::brute_facing_gap(part));
-                assert!(same(&fast, &brute), "{fast:?} vs {brute:?}");
+                assert_eq!(same_pairs(part), Ok(()));
             }
         }
         assert_eq!(checked, 30);
+        // Not vacuous: the necked and dimpled ones have double normals.
+        assert!(minima > 0);
     }
 }
