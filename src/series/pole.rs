@@ -306,12 +306,7 @@ impl<T: Scalar> PoleExpansion<T> {
                 self.gamma.eval_term(order, s).value().abs(),
             ]
         };
-        let last = terms(k);
-        let prev = if k >= 3 { terms(k - 2) } else { [0.0; 3] };
-        last.iter()
-            .zip(prev)
-            .map(|(l, p)| if p > 0.0 { l * (l / p).min(1.0) } else { *l })
-            .fold(0.0, f64::max)
+        truncation_from(terms(k), (k >= 3).then(|| terms(k - 2)))
     }
 
     /// The largest offset in `[s_min, s_max]` at which [`Self::truncation_estimate`] is at most
@@ -370,6 +365,15 @@ fn choose_offset(
         s = (s * 0.9).max(s_min);
     }
     (s, None)
+}
+
+/// [`PoleExpansion::truncation_estimate`] from the last retained terms of `psi / s`, `psi_s`
+/// and `gamma` and those of two orders before (`None` for a series of a single order).
+pub(super) fn truncation_from(last: [f64; 3], prev: Option<[f64; 3]>) -> f64 {
+    last.iter()
+        .zip(prev.unwrap_or([0.0; 3]))
+        .map(|(l, p)| if p > 0.0 { l * (l / p).min(1.0) } else { *l })
+        .fold(0.0, f64::max)
 }
 
 /// The truncation error at `s` of a series of order `K` measured by the first dropped terms

@@ -328,12 +328,7 @@ impl<T: Scalar> PowerRows<T> {
                 (self.gamma[order].value() * s_k).abs(),
             ]
         };
-        let last = terms(k);
-        let prev = if k >= 3 { terms(k - 2) } else { [0.0; 3] };
-        last.iter()
-            .zip(prev)
-            .map(|(l, p)| if p > 0.0 { l * (l / p).min(1.0) } else { *l })
-            .fold(0.0, f64::max)
+        super::pole::truncation_from(terms(k), (k >= 3).then(|| terms(k - 2)))
     }
 
     /// The first dropped terms of the expansion of order `next_order - 2`, read from this one
