@@ -153,7 +153,7 @@ pub fn hold(
         };
         let start = Start {
             x: held.outcome.x.clone(),
-            jacobian: Some(StartJacobian::Nearby(jacobian.clone())),
+            jacobian: Some(StartJacobian::nearby(jacobian.clone())),
         };
         let next = root::solve(&fine, start, settings, max_iterations);
         held.counts += next.counts;
@@ -216,7 +216,7 @@ pub fn error_estimate(
         .scalar_columns()
         .map(|(i, _)| dx[i].abs() / x[i].abs().max(1.0))
         .fold(0.0, f64::max);
-    let work = recorded.chains.iter().map(|c| c.path.rhs_evaluations).sum();
+    let work = recorded.rhs_evaluations();
     error.is_finite().then_some(Estimate {
         error,
         fine_residual: residual.amax(),

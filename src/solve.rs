@@ -26,7 +26,7 @@ use crate::root::{
 };
 use crate::run::{Family, Guess, MAX_SEGMENTS, PreviousShape, Run};
 use crate::scene::{Parameter, Quantity};
-use crate::shooting::{Layout, Linearized, ShootingProblem, residual};
+use crate::shooting::{Layout, Linearized, Recorded, ShootingProblem, residual};
 use nalgebra::DVector;
 use serde::Serialize;
 use std::sync::Arc;
@@ -303,7 +303,7 @@ fn prepare_nearby(run: &Run) -> Option<Prepared> {
         problem,
         start: Start {
             x: linearized.x.clone(),
-            jacobian: Some(StartJacobian::NearbyKnown {
+            jacobian: Some(StartJacobian::Nearby {
                 jacobian: linearized.jacobian.clone(),
                 factors: linearized.factors.clone(),
                 residual,
@@ -397,9 +397,7 @@ pub fn finish(
         Some(recorded) => (Ok(recorded), 0, false),
         None => {
             let recorded = problem.record(&outcome.x);
-            let work = recorded
-                .as_ref()
-                .map_or(0, |r| r.chains.iter().map(|c| c.path.rhs_evaluations).sum());
+            let work = recorded.as_ref().map_or(0, Recorded::rhs_evaluations);
             (recorded, work, true)
         }
     };

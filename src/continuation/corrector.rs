@@ -204,7 +204,7 @@ pub fn correct(
     let closed = Closed { problem, condition };
     let start = Start {
         x: predictor,
-        jacobian: Some(StartJacobian::Nearby(condition.border(jacobian))),
+        jacobian: Some(StartJacobian::nearby(condition.border(jacobian))),
     };
     let outcome = root::solve(&closed, start, settings, max_iterations);
     if outcome.converged() {

@@ -67,13 +67,12 @@ pub struct Start {
 pub enum StartJacobian {
     /// Residual and Jacobian at the start itself, computed to `accuracy`.
     AtStart(Linearization, f64),
-    /// A Jacobian from elsewhere (a nearby point): Newton evaluates the residual at the start
-    /// and takes chord steps with it while they contract.
-    Nearby(DMatrix<f64>),
-    /// [`Self::Nearby`] with what is known already: the Jacobian's LU factors, and the
-    /// residual at the start at the finest accuracy (the previous point of a family, whose
-    /// recorded chains give it).
-    NearbyKnown {
+    /// A Jacobian from elsewhere (a nearby point), with which Newton takes chord steps while
+    /// they contract, and what is known already ([`Self::nearby`] for none of it): the
+    /// Jacobian's LU factors, and the residual at the start at the finest accuracy (the
+    /// previous point of a family, whose recorded chains give it). Newton makes what is not
+    /// given.
+    Nearby {
         /// The Jacobian.
         jacobian: DMatrix<f64>,
         /// Its LU factors, if made.
@@ -81,6 +80,17 @@ pub enum StartJacobian {
         /// The residual at the start at the finest accuracy, if known.
         residual: Option<DVector<f64>>,
     },
+}
+
+impl StartJacobian {
+    /// A Jacobian from a nearby point, with neither its factors nor the start's residual.
+    pub fn nearby(jacobian: DMatrix<f64>) -> Self {
+        Self::Nearby {
+            jacobian,
+            factors: None,
+            residual: None,
+        }
+    }
 }
 
 impl Start {

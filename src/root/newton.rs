@@ -16,9 +16,9 @@
 //! Armijo test, or a Jacobian that no longer factorises, is replaced by a fresh one at the
 //! current iterate before any damping. A kept Jacobian keeps its LU factors: a chord step costs
 //! its residual and two triangular solves. A Jacobian handed in with the start
-//! ([`crate::root::StartJacobian::Nearby`], the last point of a branch) is used the same way;
-//! [`crate::root::StartJacobian::NearbyKnown`] hands in its factors too, and may hand in the
-//! start's residual (the previous point of a family: `solve::prepare_nearby`).
+//! ([`crate::root::StartJacobian::Nearby`], the last point of a branch) is used the same way,
+//! with its factors and the start's residual when they are known (the previous point of a
+//! family: `solve::prepare_nearby`).
 //! The root found is the same (the residual is always evaluated anew), only the path to it is
 //! linear instead of quadratic, at a rate bounded by the contraction.
 //!
@@ -354,18 +354,12 @@ impl DampedNewton {
         let finest = Self::finest(problem);
         let near = self.settings.tolerance.sqrt();
         let (lin, accuracy) = match self.start.take() {
-            Some(StartJacobian::Nearby(jacobian)) => {
-                // A start close to a known solution: its residual at the finest accuracy.
-                let residual = self.residual_at(problem, x, finest)?;
-                self.start_is_finest = true;
-                self.fresh = false;
-                return Some((residual, jacobian));
-            }
-            Some(StartJacobian::NearbyKnown {
+            Some(StartJacobian::Nearby {
                 jacobian,
                 factors,
                 residual,
             }) => {
+                // A start close to a known solution: its residual at the finest accuracy.
                 let residual = match residual {
                     Some(residual) => residual,
                     None => self.residual_at(problem, x, finest)?,
@@ -891,7 +885,7 @@ mod tests {
             &circle,
             Start {
                 x: near.clone(),
-                jacobian: Some(StartJacobian::Nearby(-j(&root()))),
+                jacobian: Some(StartJacobian::nearby(-j(&root()))),
             },
             settings,
             50,
@@ -905,7 +899,7 @@ mod tests {
             &circle,
             Start {
                 x: near,
-                jacobian: Some(StartJacobian::Nearby(j(&root()))),
+                jacobian: Some(StartJacobian::nearby(j(&root()))),
             },
             settings,
             50,
@@ -930,7 +924,7 @@ mod tests {
                 &circle,
                 Start {
                     x: near.clone(),
-                    jacobian: Some(StartJacobian::Nearby(j(&root()) * 1.15)),
+                    jacobian: Some(StartJacobian::nearby(j(&root()) * 1.15)),
                 },
                 settings,
                 80,
@@ -964,7 +958,7 @@ mod tests {
             &circle,
             Start {
                 x: near.clone(),
-                jacobian: Some(StartJacobian::Nearby(j(&root()))),
+                jacobian: Some(StartJacobian::nearby(j(&root()))),
             },
             settings,
             50,
@@ -977,7 +971,7 @@ mod tests {
             &circle,
             Start {
                 x: near,
-                jacobian: Some(StartJacobian::Nearby(-j(&root()))),
+                jacobian: Some(StartJacobian::nearby(-j(&root()))),
             },
             settings,
             50,
@@ -990,7 +984,7 @@ mod tests {
             &circle,
             Start {
                 x: root() + DVector::from_vec(vec![1e-3, 0.0]),
-                jacobian: Some(StartJacobian::Nearby(DMatrix::zeros(2, 2))),
+                jacobian: Some(StartJacobian::nearby(DMatrix::zeros(2, 2))),
             },
             settings,
             50,

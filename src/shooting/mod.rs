@@ -142,6 +142,13 @@ pub struct Recorded {
     pub chains: Vec<Recording>,
 }
 
+impl Recorded {
+    /// The right-hand-side evaluations the recording took.
+    pub fn rhs_evaluations(&self) -> u64 {
+        self.chains.iter().map(|c| c.path.rhs_evaluations).sum()
+    }
+}
+
 /// The shooting system for one layout.
 #[derive(Clone, Debug)]
 pub struct ShootingProblem {
