@@ -16,7 +16,7 @@
 //! With `residual` or `jacobian`, `count` evaluations of the default shape's shooting residual
 //! (with its Jacobian) at its converged unknowns, to the accuracy given third (the finest, the
 //! integrator's `1e-11`, unless given): what a linearization costs against a residual
-//! (`solve::JACOBIAN_COST`).
+//! (`solve::JACOBIAN_COST`), on the segments `SEGS` names in the environment if set.
 
 fn main() {
     let mut args = std::env::args().skip(1);
@@ -30,9 +30,12 @@ fn main() {
         return;
     }
     if let Some(which @ ("residual" | "jacobian")) = config.as_deref() {
-        let run = spindle::config::default_run();
+        let mut run = spindle::config::default_run();
+        if let Ok(n) = std::env::var("SEGS") {
+            run.solver.segments = Some(n.parse().expect("a count"));
+        }
         let report = spindle::solve::solve(&run);
-        let problem = spindle::solve::prepare(&run).problem;
+        let problem = spindle::solve::problem_of(&run, &report);
         let accuracy: f64 = args
             .next()
             .map(|a| a.parse().expect("an accuracy"))

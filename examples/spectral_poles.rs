@@ -55,21 +55,23 @@ fn main() {
             o.tension, o.height, o.energy, o.eta
         );
         if row == "a" {
-            // The tether: the tube radius R is r where the meridian is most nearly parallel
-            // to the axis (min |cos psi|) in the first quarter; the tube ends (the flare)
-            // where r first exceeds 2 R.
+            // The tether: the tube radius R is its waist, the least r at a local minimum of
+            // the sampled r in the first quarter (the tube also bulges near the pole, where
+            // cos psi vanishes too: the least |cos psi| alone picks either); the tube ends
+            // (the flare) where r first exceeds 2 R.
             let c = &shape.contour;
             let q = c
-                .iter()
-                .filter(|p| p.s > 0.0 && p.s < 0.25 * o.length)
-                .min_by(|a, b| a.psi.cos().abs().total_cmp(&b.psi.cos().abs()))
-                .expect("contour points");
+                .windows(3)
+                .filter(|w| w[1].s < 0.25 * o.length && w[0].r > w[1].r && w[1].r < w[2].r)
+                .map(|w| &w[1])
+                .min_by(|a, b| a.r.total_cmp(&b.r))
+                .expect("a waist in the first quarter");
             let flare = c
                 .iter()
                 .find(|p| p.s > q.s && p.r > 2.0 * q.r)
                 .map_or(f64::NAN, |p| p.s);
             println!(
-                "The tether: tube radius R = {:.4} (r at s = {:.4}, where |cos psi| is least, {:.1e}); \
+                "The tether: tube radius R = {:.4} (its waist, at s = {:.4}, |cos psi| = {:.1e} there); \
                  the tube runs from the pole to the flare at s = {:.4} (r = 2R), of L = {:.4}.\n",
                 q.r,
                 q.s,

@@ -33,7 +33,8 @@
 //! [`hold`] makes the estimate a guarantee: a converged solve whose estimate exceeds the
 //! tolerance is refined. Below [`LINEAR`] the estimate's correction is that refinement:
 //! `x - dx` is the refined problem's Newton step from `x`, so it is taken, at no further
-//! evaluation, and its estimate is a tenth of `x`'s. Above it, the solve is
+//! evaluation, and its estimate is a tenth of `x`'s (plus its square); if that still exceeds
+//! the tolerance, the corrected point is estimated again on the refined problem. Above it, the solve is
 //! repeated on the refined problem from where it stands (Newton with its last Jacobian) and
 //! estimated again, up to [`MAX_REFINEMENTS`] times or until the refinement reaches
 //! round-off. The free prolate at the default `1e-10` is an estimated `2.8e-10` from the
@@ -98,6 +99,19 @@ pub fn hold(
     newton: NewtonSettings,
     max_iterations: u64,
 ) -> Held {
+    hold_recorded(tolerance, problem, outcome, (newton, max_iterations), None)
+}
+
+/// [`hold`] with the refined problem's recording of an iterate made already (Newton's final
+/// evaluation, `solve`'s shooting system): the first estimate takes it when it is of the
+/// outcome's unknowns, at no integration (its work was Newton's).
+pub fn hold_recorded(
+    tolerance: f64,
+    problem: &ShootingProblem,
+    outcome: NewtonOutcome,
+    (newton, max_iterations): (NewtonSettings, u64),
+    mut recorded: Option<(DVector<f64>, Recorded)>,
+) -> Held {
     let mut held = Held {
         problem: problem.clone(),
         outcome,
@@ -114,13 +128,20 @@ pub fn hold(
         // Factored once for the estimate, a correction and the condition estimate; every
         // path that replaces the outcome comes back here.
         let factors = held.factors.insert(jacobian.clone().lu());
-        let Some(e) = error_estimate(&held.problem, &held.outcome.x, factors) else {
+        let made = recorded
+            .take()
+            .filter(|(x, _)| *x == held.outcome.x)
+            .map(|(_, r)| r);
+        let reused = made.is_some();
+        let Some(e) = estimate_from(&held.problem, &held.outcome.x, factors, made) else {
             held.estimate = None;
             break;
         };
         held.estimate = Some(e.error);
-        held.counts.work += e.work;
-        held.counts.residuals += 1;
+        if !reused {
+            held.counts.work += e.work;
+            held.counts.residuals += 1;
+        }
         let fine = refined(&held.problem);
         if e.error <= tolerance
             || held.refinements == MAX_REFINEMENTS
@@ -140,8 +161,15 @@ pub fn hold(
             // part as gone: with a Broyden Jacobian, 0.3 to 2 % off the exact one, it is not,
             // and that figure fell 300 times below the error; `e / 10` covers it.)
             held.outcome.x -= &e.correction;
-            held.estimate = Some(e.error / REFINEMENT + e.error * e.error);
-            break;
+            let corrected = e.error / REFINEMENT + e.error * e.error;
+            held.estimate = Some(corrected);
+            if corrected <= tolerance || held.refinements == MAX_REFINEMENTS {
+                break;
+            }
+            // Still above the tolerance (an estimate just over ten times it): the corrected
+            // point is estimated again, on the refined problem whose Newton step it took.
+            held.problem = fine;
+            continue;
         }
         // Far from the refined root: Newton on the refined problem, asked for a residual as
         // many times smaller than it has now as the error must shrink, and a tenth more.
@@ -207,8 +235,21 @@ pub fn error_estimate(
     x: &DVector<f64>,
     factors: &Factors,
 ) -> Option<Estimate> {
+    estimate_from(problem, x, factors, None)
+}
+
+/// [`error_estimate`] from the refined problem's recording at `x` when it was made already.
+fn estimate_from(
+    problem: &ShootingProblem,
+    x: &DVector<f64>,
+    factors: &Factors,
+    recorded: Option<Recorded>,
+) -> Option<Estimate> {
     let fine = refined(problem);
-    let recorded = fine.record(x).ok()?;
+    let recorded = match recorded {
+        Some(recorded) => recorded,
+        None => fine.record(x).ok()?,
+    };
     let residual = fine.residual_of(&recorded);
     let dx = factors.solve(&residual)?;
     let error = problem
@@ -231,6 +272,52 @@ mod tests {
     use super::*;
     use crate::config::parse;
     use crate::solve::{problem_for, solve};
+
+    #[test]
+    fn a_recording_made_already_is_the_estimate_s_own_at_no_work() {
+        // Newton's final evaluation hands the estimate the refined recording of its last
+        // iterate: the estimate is the one it would make itself, and costs nothing more. A
+        // recording of other unknowns is not taken.
+        let run = parse("[fixed]\nreduced_volume = 0.9\nforce = 0.0\n", "t").unwrap();
+        let prepared = crate::solve::prepare(&run);
+        let outcome = crate::solve::newton(&run, &prepared);
+        let (problem, x) = (&prepared.problem, outcome.x.clone());
+        let settings = (
+            crate::solve::newton_settings(&run),
+            run.solver.max_iterations,
+        );
+        let alone = hold(
+            run.solver.tolerance,
+            problem,
+            outcome.clone(),
+            settings.0,
+            settings.1,
+        );
+        let recorded = refined(problem).record(&x).unwrap();
+        let work = recorded.rhs_evaluations();
+        let given = (x.clone(), recorded.clone());
+        let with = hold_recorded(
+            run.solver.tolerance,
+            problem,
+            outcome.clone(),
+            settings,
+            Some(given),
+        );
+        assert_eq!(with.estimate, alone.estimate);
+        assert!(alone.estimate.unwrap() <= run.solver.tolerance);
+        assert_eq!(with.counts.work + work, alone.counts.work);
+        assert_eq!(with.counts.residuals + 1, alone.counts.residuals);
+        let moved = (&x * (1.0 + 1e-9), recorded);
+        let other = hold_recorded(
+            run.solver.tolerance,
+            problem,
+            outcome,
+            settings,
+            Some(moved),
+        );
+        assert_eq!(other.counts, alone.counts);
+        assert_eq!(other.estimate, alone.estimate);
+    }
 
     #[test]
     fn the_refined_problem_is_ten_times_tighter_down_to_round_off() {

@@ -189,7 +189,17 @@ pub fn follow(
         report.wall_seconds = started.elapsed().as_secs_f64();
         return report;
     }
-    let problem = crate::solve::problem_for(run, report.start.segments);
+    let (problem, x) = match crate::solve::continuation_start_on(run, &report.start) {
+        Ok(on) => on,
+        Err(e) => {
+            report.start.status = crate::solve::SolveStatus::RecordFailed;
+            report.start.hint = Some(format!(
+                "the converged start could not be carried onto the branch's mesh: {e}"
+            ));
+            report.wall_seconds = started.elapsed().as_secs_f64();
+            return report;
+        }
+    };
     let two_arms = settings.to.len() > 1;
     let mut arms_points: Vec<Vec<Point>> = Vec::new();
     for (arm, &target) in settings.to.iter().enumerate() {
@@ -209,13 +219,8 @@ pub fn follow(
             points: Vec::new(),
             progress: &mut *progress,
         };
-        let outcome = continuation::continue_branch(
-            &problem,
-            &report.start.unknowns,
-            &continuation,
-            &run.solver,
-            &mut recorder,
-        );
+        let outcome =
+            continuation::continue_branch(&problem, &x, &continuation, &run.solver, &mut recorder);
         let mut points = recorder.points;
         if arm > 0 && points.first().is_some_and(|p| p.arclength == 0.0) {
             // The start (a stop, if it sits on one) belongs to the first arm.

@@ -24,10 +24,12 @@ use crate::root::{
     self, Counts, Equations, Linearization, NewtonOutcome, NewtonSettings, Start, StartJacobian,
     StopReason,
 };
-use crate::run::{Family, Guess, MAX_SEGMENTS, PreviousShape, Run};
+use crate::run::{
+    Family, Guess, MAX_SEGMENTS, MIN_AUTO_SEGMENTS, PreviousShape, Run, auto_segments,
+};
 use crate::scene::{Parameter, Quantity};
 use crate::shooting::{Layout, Linearized, Recorded, ShootingProblem, residual};
-use nalgebra::DVector;
+use nalgebra::{DMatrix, DVector};
 use serde::Serialize;
 use std::sync::Arc;
 use std::time::Instant;
@@ -196,29 +198,86 @@ impl Equations for ShootingProblem {
             .map_err(|e| e.to_string())
     }
 
+    /// Below `1e-2` [`JACOBIAN_ACCURACY`] (`1e-6`), the Jacobian from the variational
+    /// equations integrated to [`JACOBIAN_ACCURACY`] and the residual from a plain integration
+    /// to `accuracy`: the two cost less than the variational equations integrated to
+    /// `accuracy` (on the default shape, counted in right-hand sides at about 2.3k and 0.45k
+    /// instructions each: 496k against 717k at `1e-10`, 452k against 466k at `1e-8`).
     fn linearize(&self, x: &DVector<f64>, accuracy: f64) -> Result<(Linearization, u64), String> {
-        self.evaluate(x, accuracy, true)
-            .map(|e| {
-                let linearization = Linearization {
-                    residual: e.residual,
-                    jacobian: e.jacobian.expect("asked for"),
-                };
-                (linearization, e.rhs_evaluations)
-            })
-            .map_err(|e| e.to_string())
+        let coarse = jacobian_accuracy(accuracy);
+        let e = self.evaluate(x, coarse, true).map_err(|e| e.to_string())?;
+        let mut work = e.rhs_evaluations;
+        let residual = if coarse > accuracy {
+            let (residual, n) = self.residual(x, accuracy)?;
+            work += n;
+            residual
+        } else {
+            e.residual
+        };
+        let linearization = Linearization {
+            residual,
+            jacobian: e.jacobian.expect("asked for"),
+        };
+        Ok((linearization, work))
+    }
+
+    /// The variational equations alone, to [`JACOBIAN_ACCURACY`] below `1e-6` as in
+    /// [`Self::linearize`]: the residual, known already, is not integrated again.
+    fn jacobian(&self, x: &DVector<f64>, accuracy: f64) -> Result<(DMatrix<f64>, u64), String> {
+        let e = self
+            .evaluate(x, jacobian_accuracy(accuracy), true)
+            .map_err(|e| e.to_string())?;
+        Ok((e.jacobian.expect("asked for"), e.rhs_evaluations))
     }
 }
 
+/// The accuracy a solve's Jacobian is integrated to when its residual is asked for to
+/// `accuracy`: [`JACOBIAN_ACCURACY`] below `1e-2` of it, `accuracy` itself above.
+fn jacobian_accuracy(accuracy: f64) -> f64 {
+    if accuracy <= 1e-2 * JACOBIAN_ACCURACY {
+        JACOBIAN_ACCURACY
+    } else {
+        accuracy
+    }
+}
+
+/// The accuracy a solve's Jacobians are integrated to when Newton asks for a much finer
+/// residual ([`ShootingProblem`]'s `linearize`). On the default shape
+/// (`cargo run --release --example jacobian_accuracy`) the Jacobian at `1e-4` is within
+/// `||J^-1 dJ|| = 2e-5` of the one at `1e-13` on eight segments and `3e-3` on two (at
+/// `1e-6`: `2.6e-6` and `6.7e-5`), so a Newton step with it contracts by that factor besides
+/// the quadratic term ([`JACOBIAN_CONTRACTION`]); every residual is still evaluated at the
+/// accuracy Newton asks for, so the root is the same. On two segments it took 87 right-hand
+/// sides of the variational system against 111 at `1e-6` when it was chosen (the default
+/// solve: 1.40M instructions against 1.45M); with the state's error alone controlled
+/// ([`crate::integrate::shoot_variational`]) 64 against 88, and the contraction `2.6e-3`.
+pub const JACOBIAN_ACCURACY: f64 = 1e-4;
+
+/// The strongest contraction a Newton step with a Jacobian at [`JACOBIAN_ACCURACY`] is
+/// predicted to make ([`NewtonSettings::contraction_floor`]): `||J^-1 dJ||` of such a
+/// Jacobian on the default shape's two segments, `3e-3` (`examples/jacobian_accuracy.rs`). A
+/// Broyden step of the previous-point solve contracted by `3e-4` once and by `2e-3` right
+/// after: without the floor its final evaluation was predicted a step early and missed.
+pub const JACOBIAN_CONTRACTION: f64 = 3e-3;
+
 /// What a linearization of the shooting system costs in residual evaluations, for Newton's
 /// choice between a fresh Jacobian and more Broyden steps
-/// ([`NewtonSettings::jacobian_cost`]). Measured with callgrind on the default shape (8
-/// segments; `profile_solve jacobian N` and `profile_solve residual N`, with `1e-6` as a third
-/// argument for the coarse figures): 814k instructions against 136k at the finest accuracy
-/// (`1e-11`), 584k against 106k at `1e-6`; about six for both. After the cuts that followed
-/// (the log-free pole series, the Jacobian without the `eta` column) 727k against 109k and
-/// 512k against 79k, 6.7 and 6.5: kept at six, which errs toward a fresh Jacobian (the
-/// tables of the README were measured with it).
-pub const JACOBIAN_COST: f64 = 6.0;
+/// ([`NewtonSettings::jacobian_cost`]). Measured with callgrind on the default shape
+/// (`profile_solve jacobian N` and `profile_solve residual N`, with `1e-6` as a third argument
+/// for the coarse figures): on 8 segments 814k instructions against 136k at the finest
+/// accuracy (`1e-11`), 584k against 106k at `1e-6`; about six for both. After the cuts that
+/// followed (the log-free pole series, the Jacobian without the `eta` column) 727k against
+/// 109k and 512k against 79k, 6.7 and 6.5. On the two segments the default solve now
+/// converges on, 228k against 37k at `1e-6` (6.1), and at the finest 592k against 98k, or
+/// 326k with the Jacobian at [`JACOBIAN_ACCURACY`] (3.3). Six until the Jacobian was
+/// integrated at `1e-4` with the state's error alone controlled
+/// ([`crate::integrate::shoot_variational`]): now (`SEGS=2` and `SEGS=8 profile_solve
+/// jacobian N 1e-4` against `profile_solve residual N`) 136k against 100k at the finest on two
+/// segments (1.35) and 303k against 107k on eight (2.83). Two, between them: the default solve
+/// takes a third Jacobian at `5.7e-5` and two steps to `1.6e-13` instead of four Broyden steps
+/// to `1.2e-11` (1.127M instructions instead of 1.173M; the last of those steps is now the
+/// final evaluation, [`Solving`]).
+pub const JACOBIAN_COST: f64 = 2.0;
 
 /// Newton's settings for a run: damped Newton to the run's tolerance, with Broyden steps
 /// between exact Jacobians (`chord_contraction = 0.05`, and a Jacobian only when it can pay
@@ -229,6 +288,7 @@ pub fn newton_settings(run: &Run) -> NewtonSettings {
         chord_contraction: 0.05,
         broyden: true,
         jacobian_cost: JACOBIAN_COST,
+        contraction_floor: JACOBIAN_CONTRACTION,
         ..NewtonSettings::with_tolerance(run.solver.tolerance)
     }
 }
@@ -243,13 +303,25 @@ pub fn prepare(run: &Run) -> Prepared {
     if let Some(prepared) = prepare_nearby(run) {
         return prepared;
     }
-    let scalars = StartScalars::of(run);
+    prepare_from(run, StartScalars::of(run))
+}
+
+/// [`prepare`]'s start from the run's scalars, worked out already.
+fn prepare_from(run: &Run, scalars: StartScalars) -> Prepared {
     let (length, tension) = scalars.length_and_tension();
     let problem = problem_for(run, run.solver.segments_for(length, tension));
     let start = starting_point_from(scalars, run, &problem.layout, &problem);
     let x = problem.layout.encode(&start);
-    prepare_at(problem, x, newton_settings(run).coarsest)
+    prepare_at(problem, x, SPHEROID_START_ACCURACY)
 }
+
+/// The accuracy a start from spindle's own spheroid (or a guess's scalars) is linearized to:
+/// coarser than Newton's coarsest, as such a start is far from the root (the default's
+/// residual is `0.3`), and a Jacobian at `1e-4` is within `||J^-1 dJ|| = 3e-3` of the exact
+/// one on the default shape's two segments (`examples/jacobian_accuracy.rs`): the default
+/// solve costs 1.25M instructions instead of 1.32M at `1e-6`. (Newton's coarsest itself at
+/// `1e-4` lost the onset of the map's `nu0 = 0.46` branch at tolerance `1e-12`.)
+pub const SPHEROID_START_ACCURACY: f64 = 1e-4;
 
 /// [`prepare`] from the previous point of a family with its Jacobian
 /// ([`SolveReport::as_previous`]): the problem on the previous solve's mesh and row scales,
@@ -288,17 +360,20 @@ fn prepare_nearby(run: &Run) -> Option<Prepared> {
     if run.solver.segments.is_none() {
         let start = problem.layout.decode(&linearized.x);
         let tension = crate::guess::shooting_tension(&start.params);
-        if run.solver.segments_for(start.length, tension) != linearized.layout.segments {
+        if !auto_mesh(linearized.layout.segments, start.length, tension) {
             return None;
         }
     }
     let problem = problem.with_scales(linearized.scales);
     // Where only a target moved, the previous solve's chains give the residual at its
-    // unknowns (the first of about seven residuals this solve needs).
-    let residual = linearized
-        .known
-        .as_ref()
-        .and_then(|known| problem.residual_known(&linearized.x, known));
+    // unknowns (the first of about six residuals this solve needs): bit for bit an
+    // evaluation's when they were integrated on this problem, ten times more accurate when
+    // they are the error estimate's recording, on the refined problem.
+    let residual = linearized.known.as_ref().and_then(|known| {
+        problem
+            .residual_known(&linearized.x, known)
+            .or_else(|| crate::accuracy::refined(&problem).residual_known(&linearized.x, known))
+    });
     Some(Prepared {
         problem,
         start: Start {
@@ -363,12 +438,58 @@ pub fn prepare_at(problem: ShootingProblem, x: DVector<f64>, accuracy: f64) -> P
 
 /// Runs Newton on a prepared problem.
 pub fn newton(run: &Run, prepared: &Prepared) -> NewtonOutcome {
-    root::solve(
-        &prepared.problem,
-        prepared.start.clone(),
-        newton_settings(run),
-        run.solver.max_iterations,
-    )
+    newton_recorded(prepared, newton_settings(run), run.solver.max_iterations).0
+}
+
+/// [`newton`] with its settings and iteration limit, and the refined problem's recording of
+/// the trial Newton evaluated last as its final one, if any ([`Solving`]).
+fn newton_recorded(
+    prepared: &Prepared,
+    settings: NewtonSettings,
+    max_iterations: u64,
+) -> (NewtonOutcome, Option<(DVector<f64>, Recorded)>) {
+    let solving = Solving {
+        problem: &prepared.problem,
+        last: std::cell::RefCell::new(None),
+    };
+    let outcome = root::solve(&solving, prepared.start.clone(), settings, max_iterations);
+    (outcome, solving.last.into_inner())
+}
+
+/// A solve's shooting system as Newton sees it: the problem's own evaluations, except that a
+/// trial Newton predicts to be its last is evaluated on the refined problem
+/// ([`crate::accuracy::refined`]) and recorded, as the error estimate would evaluate it next:
+/// when the trial converges, the estimate takes that recording (and the output is it) and the
+/// solve saves the last residual at the finest accuracy (the default solve: 1484 right-hand
+/// sides to 1205). A trial that does not converge costs its final evaluation (374 right-hand
+/// sides there) on top of the residual Newton goes on with ([`crate::root::newton`]).
+struct Solving<'a> {
+    problem: &'a ShootingProblem,
+    /// The last final evaluation: its unknowns and recording.
+    last: std::cell::RefCell<Option<(DVector<f64>, Recorded)>>,
+}
+
+impl Equations for Solving<'_> {
+    fn finest(&self) -> f64 {
+        self.problem.finest()
+    }
+    fn residual(&self, x: &DVector<f64>, accuracy: f64) -> Result<(DVector<f64>, u64), String> {
+        self.problem.residual(x, accuracy)
+    }
+    fn linearize(&self, x: &DVector<f64>, accuracy: f64) -> Result<(Linearization, u64), String> {
+        self.problem.linearize(x, accuracy)
+    }
+    fn jacobian(&self, x: &DVector<f64>, accuracy: f64) -> Result<(DMatrix<f64>, u64), String> {
+        self.problem.jacobian(x, accuracy)
+    }
+    fn final_residual(&self, x: &DVector<f64>) -> Result<(DVector<f64>, u64), String> {
+        let fine = crate::accuracy::refined(self.problem);
+        let recorded = fine.record(x).map_err(|e| e.to_string())?;
+        let residual = fine.residual_of(&recorded);
+        let work = recorded.rhs_evaluations();
+        *self.last.borrow_mut() = Some((x.clone(), recorded));
+        Ok((residual, work))
+    }
 }
 
 /// Records the shape at Newton's last iterate and writes the report; `counts` are the
@@ -378,15 +499,26 @@ pub fn finish(
     run: &Run,
     problem: &ShootingProblem,
     outcome: NewtonOutcome,
+    counts: Counts,
+    started: Instant,
+) -> SolveReport {
+    finish_recorded(run, problem, (outcome, None), counts, started)
+}
+
+/// [`finish`] with Newton's final evaluation, if it made one ([`Solving`]).
+fn finish_recorded(
+    run: &Run,
+    problem: &ShootingProblem,
+    (outcome, last): (NewtonOutcome, Option<(DVector<f64>, Recorded)>),
     mut counts: Counts,
     started: Instant,
 ) -> SolveReport {
-    let held = crate::accuracy::hold(
+    let held = crate::accuracy::hold_recorded(
         run.solver.tolerance,
         problem,
         outcome,
-        newton_settings(run),
-        run.solver.max_iterations,
+        (newton_settings(run), run.solver.max_iterations),
+        last,
     );
     counts += held.counts;
     let (problem, outcome) = (&held.problem, held.outcome);
@@ -401,11 +533,16 @@ pub fn finish(
             (recorded, work, true)
         }
     };
-    let known = recorded
-        .as_ref()
-        .ok()
-        .filter(|_| own)
-        .map(|r| problem.known(r));
+    // The chains of the output's recording, for the next point of a family: this problem's
+    // own, or the refined problem's the estimate recorded on (a residual that much more
+    // accurate, which the next point takes as its start's: `prepare_nearby`).
+    let known = recorded.as_ref().ok().map(|r| {
+        if own {
+            problem.known(r)
+        } else {
+            crate::accuracy::refined(problem).known(r)
+        }
+    });
     let shape = recorded
         .ok()
         .map(|r| shape(&r, problem.layout.symmetry, run.solver.tolerance))
@@ -478,7 +615,137 @@ pub fn solve(run: &Run) -> SolveReport {
     let started = Instant::now();
     match continuation_start(run) {
         Some((start, parameter, what)) => by_continuation(run, &start, parameter, &what, started),
-        None => solve_prepared(run, &prepare(run), started),
+        None => solve_direct(run, started),
+    }
+}
+
+/// Solves a run on the mesh it asks for, or, when spindle chooses the mesh and the start
+/// ([`coarse_first`]), first on [`COARSE_SEGMENTS`].
+///
+/// Eight segments ([`MIN_AUTO_SEGMENTS`]) are there for Newton's basin from a crude start
+/// (`auto_segments`); on a shape that needs no more, the same start often converges on two
+/// at a fraction of the cost (the default solve: 1.48M instructions against 2.47M): each
+/// linearization integrates the variational equations over two segments instead of eight
+/// (a segment takes at least one step), and factors a 13 x 13 Jacobian instead of 43 x 43.
+/// The attempt is held to a clean convergence: full Newton steps only
+/// (`min_damping = 1`: a step that fails Armijo's test ends it), at most
+/// [`COARSE_ITERATIONS`], and a converged solve whose error estimate exceeds the tolerance or
+/// whose Jacobian is ill-conditioned ([`SolveReport::ill_conditioned`], at the tolerance or
+/// `1e-10` if finer) is not kept. Newton
+/// converging at full steps from the start is in the basin of the root nearest it, the shape
+/// the eight-segment solve finds too (`tests/coarse.rs` compares the two on every shape
+/// `spindle validate` solves directly). Otherwise the run is solved on its own mesh from the
+/// start, and the attempt's evaluations are counted in.
+fn solve_direct(run: &Run, started: Instant) -> SolveReport {
+    // A guess (the previous point of a family among them) is the caller's start.
+    if !run.guess.is_default() {
+        return solve_prepared(run, &prepare(run), started);
+    }
+    let scalars = StartScalars::of(run);
+    let Some(coarse) = coarse_first(run, &scalars) else {
+        return solve_prepared(run, &prepare_from(run, scalars), started);
+    };
+    let prepared = prepare_from(&coarse, scalars.clone());
+    let settings = NewtonSettings {
+        min_damping: 1.0,
+        ..newton_settings(run)
+    };
+    let (outcome, last) = newton_recorded(
+        &prepared,
+        settings,
+        COARSE_ITERATIONS.min(run.solver.max_iterations),
+    );
+    let mut counts = prepared.counts;
+    counts += outcome.counts;
+    let attempt = (outcome.stop == StopReason::Converged)
+        .then(|| finish_recorded(run, &prepared.problem, (outcome, last), counts, started));
+    let tolerance = run.solver.tolerance;
+    // The condition is judged at the tolerance, or at the default 1e-10 if that is finer:
+    // above it the bound `condition * tolerance` flags the eight-segment mesh alike (the
+    // default shape's 489 at 1e-4 is 0.05) and cannot choose between the two.
+    let judged = tolerance.min(crate::run::SolverSettings::default().tolerance);
+    let kept = |r: &SolveReport| {
+        r.converged()
+            && !r.ill_conditioned(judged)
+            && r.error_estimate.is_some_and(|e| e <= tolerance)
+    };
+    let wasted = match attempt {
+        Some(report) if kept(&report) => return report,
+        Some(report) => Counts {
+            residuals: report.residual_evaluations,
+            linearizations: report.jacobian_evaluations,
+            work: report.rhs_evaluations,
+        },
+        None => counts,
+    };
+    let mut report = solve_prepared(run, &prepare_from(run, scalars), started);
+    report.rhs_evaluations += wasted.work;
+    report.residual_evaluations += wasted.residuals;
+    report.jacobian_evaluations += wasted.linearizations;
+    report
+}
+
+/// The segments a solve from spindle's own start tries first, when its tension asks for no
+/// more than [`MIN_AUTO_SEGMENTS`] ([`solve_direct`]).
+pub const COARSE_SEGMENTS: usize = 2;
+
+/// The iterations the attempt on [`COARSE_SEGMENTS`] may take (the default solve takes 7).
+pub const COARSE_ITERATIONS: u64 = 12;
+
+/// The run on [`COARSE_SEGMENTS`], if a solve of `run` from spindle's own start (no
+/// `[guess]`, which [`solve_direct`] checks) with the start's `scalars` tries it first:
+/// spindle chooses the segments, and the start's tension asks for the fewest.
+fn coarse_first(run: &Run, scalars: &StartScalars) -> Option<Run> {
+    if run.solver.segments.is_some() {
+        return None;
+    }
+    let (length, tension) = scalars.length_and_tension();
+    (auto_segments(length, tension) == MIN_AUTO_SEGMENTS).then(|| Run {
+        solver: crate::run::SolverSettings {
+            segments: Some(COARSE_SEGMENTS),
+            ..run.solver
+        },
+        ..run.clone()
+    })
+}
+
+/// Whether `segments` is a mesh spindle would solve `run` on when it chooses the segments
+/// itself, for a start of this length and tension: the one [`auto_segments`] gives, or
+/// [`COARSE_SEGMENTS`] where that is the fewest ([`solve_direct`]).
+fn auto_mesh(segments: usize, length: f64, tension: f64) -> bool {
+    let auto = auto_segments(length, tension);
+    segments == auto || (segments == COARSE_SEGMENTS && auto == MIN_AUTO_SEGMENTS)
+}
+
+/// The problem a continuation from a converged solve of `run` walks on, and the solve's
+/// unknowns there: the run's own mesh (the one [`prepare`] builds), the shape carried onto it
+/// ([`ShootingProblem::refined`]) when the solve converged on [`COARSE_SEGMENTS`]. The coarse
+/// mesh serves one solve near its start; a walk across shapes keeps the mesh chosen for
+/// Newton's basin (on two segments a height slope along a force branch fell 1.3 % off the
+/// branch's central differences).
+pub fn continuation_start_on(
+    run: &Run,
+    report: &SolveReport,
+) -> Result<(ShootingProblem, DVector<f64>), crate::shooting::ShootingError> {
+    let problem = problem_for(run, report.segments);
+    if run.solver.segments.is_some() {
+        return Ok((problem, report.unknowns.clone()));
+    }
+    let (length, tension) = StartScalars::of(run).length_and_tension();
+    let own = auto_segments(length, tension);
+    if report.segments == own || report.segments != COARSE_SEGMENTS {
+        return Ok((problem, report.unknowns.clone()));
+    }
+    problem.refined(&report.unknowns, own)
+}
+
+/// The problem a solve of `run` converged on, with its row scales when it reports them
+/// ([`SolveReport::linearized`]): its unknowns evaluate on it as in the solve.
+pub fn problem_of(run: &Run, report: &SolveReport) -> ShootingProblem {
+    let problem = problem_for(run, report.segments);
+    match &report.linearized {
+        Some(linearized) => problem.with_scales(linearized.scales),
+        None => problem,
     }
 }
 
@@ -622,16 +889,24 @@ fn by_continuation(
             ..first
         };
     }
-    let problem = problem_for(start, first.segments);
+    let (problem, x) = match continuation_start_on(start, &first) {
+        Ok(on) => on,
+        Err(e) => {
+            return SolveReport {
+                status: SolveStatus::RecordFailed,
+                hint: Some(format!(
+                    "{what}: its start could not be carried onto its mesh: {e}"
+                )),
+                shape: None,
+                linearized: None,
+                wall_seconds: started.elapsed().as_secs_f64(),
+                ..first
+            };
+        }
+    };
     let settings = continuation::Settings::towards(parameter, target);
     let mut watch = ContactWatch::new(start.solver.tolerance);
-    let branch = continuation::continue_branch(
-        &problem,
-        &first.unknowns,
-        &settings,
-        &start.solver,
-        &mut watch,
-    );
+    let branch = continuation::continue_branch(&problem, &x, &settings, &start.solver, &mut watch);
     let steps = first.continuation_steps
         + branch
             .points
@@ -663,6 +938,11 @@ fn by_continuation(
         };
         return SolveReport {
             status: SolveStatus::FamilyNotReached,
+            // The mesh the walk ended on, not its start's (which may have been two segments).
+            segments: branch
+                .points
+                .last()
+                .map_or(problem.layout.segments, |p| p.problem.layout.segments),
             continuation_steps: steps,
             rhs_evaluations: counts.work,
             residual_evaluations: counts.residuals,
@@ -690,10 +970,11 @@ fn by_continuation(
         point.square_unknowns(),
         newton_settings(run).coarsest,
     );
-    let outcome = newton(run, &prepared);
+    let (outcome, last) =
+        newton_recorded(&prepared, newton_settings(run), run.solver.max_iterations);
     counts += prepared.counts;
     counts += outcome.counts;
-    let mut report = finish(run, &prepared.problem, outcome, counts, started);
+    let mut report = finish_recorded(run, &prepared.problem, (outcome, last), counts, started);
     report.continuation_steps = steps;
     report
 }
@@ -726,11 +1007,12 @@ fn family_name(family: Family) -> &'static str {
 /// Solves from a prepared problem and start (a continuation predictor, a converged shape fed
 /// back, a start built by hand).
 pub fn solve_prepared(run: &Run, prepared: &Prepared, started: Instant) -> SolveReport {
-    let outcome = newton(run, prepared);
+    let (outcome, last) =
+        newton_recorded(prepared, newton_settings(run), run.solver.max_iterations);
     // The start's own integration (for the scales) counts too.
     let mut counts = prepared.counts;
     counts += outcome.counts;
-    finish(run, &prepared.problem, outcome, counts, started)
+    finish_recorded(run, &prepared.problem, (outcome, last), counts, started)
 }
 
 /// Solves from an explicit unknown vector on `problem` (whose row scales are replaced by
@@ -825,9 +1107,16 @@ mod tests {
 
     #[test]
     fn the_next_point_of_a_family_starts_from_the_previous_solve_at_no_linearization() {
-        let previous = solve(&crate::config::default_run());
-        let next = |previous: PreviousShape, change: fn(&mut Run)| {
+        // On the default's own mesh of eight segments (a default solve converges on two,
+        // `solve_direct`, where Broyden's rate from the previous point is slower).
+        let eight = || {
             let mut run = crate::config::default_run();
+            run.solver.segments = Some(8);
+            run
+        };
+        let previous = solve(&eight());
+        let next = |previous: PreviousShape, change: fn(&mut Run)| {
+            let mut run = eight();
             run.scene = run
                 .scene
                 .with(Parameter::Fixed(Quantity::ReducedVolume), 0.89)
@@ -863,11 +1152,12 @@ mod tests {
             assert!(report.converged());
             assert!(report.jacobian_evaluations >= 1);
         }
+        // Segments left to spindle take the previous point's mesh where it is spindle's own.
         assert_eq!(
             next(previous.as_previous(0.0).unwrap(), |run| run
                 .solver
                 .segments =
-                Some(8))
+                None)
             .jacobian_evaluations,
             0
         );
@@ -885,7 +1175,14 @@ mod tests {
 
     #[test]
     fn the_next_point_of_a_family_takes_its_first_residual_from_the_previous_chains() {
-        let previous = solve(&crate::config::default_run());
+        // On eight segments, where the error estimate's correction moves the unknowns and the
+        // output is recorded on the solve's own problem (its chains are the known ones).
+        let eight = || {
+            let mut run = crate::config::default_run();
+            run.solver.segments = Some(8);
+            run
+        };
+        let previous = solve(&eight());
         let shape = previous.as_previous(0.0).unwrap();
         let linearized = shape.linearized.as_ref().unwrap();
         assert!(linearized.known.is_some() && linearized.factors.is_some());
@@ -897,7 +1194,7 @@ mod tests {
             ..(**linearized).clone()
         }));
         let next = |previous: PreviousShape, nu: f64| {
-            let mut run = crate::config::default_run();
+            let mut run = eight();
             run.scene = run
                 .scene
                 .with(Parameter::Fixed(Quantity::ReducedVolume), nu)
@@ -925,6 +1222,70 @@ mod tests {
         let problem = problem_for(&bent, 8).with_scales(linearized.scales);
         let known = linearized.known.as_ref().unwrap();
         assert_eq!(problem.residual_known(&linearized.x, known), None);
+    }
+
+    #[test]
+    fn the_next_point_takes_its_first_residual_from_the_estimate_s_recording_too() {
+        // The default converges on two segments with its estimate within the tolerance: its
+        // output is the estimate's recording, on the refined problem, and the next point's
+        // start residual comes from those chains, ten times more accurate than an evaluation.
+        let previous = solve(&crate::config::default_run());
+        let shape = previous.as_previous(0.0).unwrap();
+        let linearized = shape.linearized.as_ref().unwrap();
+        let known = linearized.known.as_ref().expect("the estimate's chains");
+        let mut run = crate::config::default_run();
+        run.scene = run
+            .scene
+            .with(Parameter::Fixed(Quantity::ReducedVolume), 0.89)
+            .unwrap();
+        run.guess = Guess::from_previous(Arc::new(shape.clone()));
+        let problem = prepare_nearby(&run).unwrap().problem;
+        assert_eq!(problem.residual_known(&linearized.x, known), None);
+        let refined = crate::accuracy::refined(&problem);
+        let from_chains = refined.residual_known(&linearized.x, known).unwrap();
+        let direct = problem
+            .evaluate(&linearized.x, problem.integrator.rtol, false)
+            .unwrap()
+            .residual;
+        let gap = (&from_chains - &direct).amax();
+        assert!(
+            gap > 0.0 && gap <= 10.0 * problem.integrator.rtol,
+            "{gap:e}"
+        );
+        // Taken as the start's: no residual evaluated before the first step.
+        let report = solve(&run);
+        assert!(report.converged());
+        assert_eq!(report.residual_history[0], from_chains.amax());
+    }
+
+    #[test]
+    fn the_previous_point_s_estimate_is_its_distance_to_a_finer_solve() {
+        // From the previous point of the family Newton's final evaluations (on the refined
+        // problem) miss once or hit: either way the estimate must still measure the error
+        // against a solve of the same scene at 1e-13 on 16 segments, within a factor of 3.
+        let previous = solve(&crate::config::default_run());
+        let mut run = crate::config::default_run();
+        run.scene = run
+            .scene
+            .with(Parameter::Fixed(Quantity::ReducedVolume), 0.89)
+            .unwrap();
+        let mut reference = run.clone();
+        reference.solver.tolerance = 1e-13;
+        reference.solver.segments = Some(16);
+        let reference = solve(&reference);
+        run.guess = Guess::from_previous(Arc::new(previous.as_previous(0.0).unwrap()));
+        let report = solve(&run);
+        assert!(report.converged() && reference.converged());
+        let (error, _) = crate::bench::error(
+            &report.converged_shape().unwrap().observables,
+            &reference.converged_shape().unwrap().observables,
+        );
+        let estimate = report.error_estimate.unwrap();
+        assert!(estimate <= run.solver.tolerance);
+        assert!(
+            (error / 3.0..=3.0 * error).contains(&estimate),
+            "estimate {estimate:e}, error {error:e}"
+        );
     }
 
     #[test]
@@ -967,7 +1328,10 @@ mod tests {
         assert!(shape.observables.pole_truncation <= run.solver.offset().tolerance);
         assert!(all_finite(shape));
         // The unknown vector is the iterate the shape was recorded from.
-        assert_eq!(report.unknowns.len(), run_layout(&run).dimension());
+        assert_eq!(
+            report.unknowns.len(),
+            Layout::new(&run.scene, report.segments).dimension()
+        );
     }
 
     #[test]
@@ -1030,11 +1394,6 @@ mod tests {
         }
     }
 
-    fn run_layout(run: &Run) -> Layout {
-        let (length, tension) = start_length_and_tension(run);
-        Layout::new(&run.scene, run.solver.segments_for(length, tension))
-    }
-
     #[test]
     fn a_scene_without_a_nearby_solution_stagnates_fast() {
         // A pole force of 5 at nu = 1 - 1e-10 on the whole contour: the residual creeps from
@@ -1068,19 +1427,20 @@ mod tests {
     fn long_damped_phases_that_make_progress_are_not_stagnation() {
         // Two random scenes whose Newton creeps at lambda = 1/16 and 1/8 for 20 to 30
         // iterations before its fast phase (a window of 8 at half the promise stopped both).
-        for (text, iterations) in [
-            (
-                "[membrane]\nspontaneous_curvature = 0.08262458818283758\n[fixed]\nreduced_volume = 0.9635027081719605\nlength = 3.658245322846635\n[solver]\ntolerance = 6.154544e-08\n",
-                34,
-            ),
-            (
-                "[fixed]\nreduced_volume = 0.801785044877098\nlength = 7.562690318182501\n[solver]\ntolerance = 1.772288e-11\nsegments = 9\n",
-                36,
-            ),
+        // The counts move by a step or two with Newton's evaluation accuracies (34 and 36
+        // when this was written, 35 and 40 since), so a window is asserted: past the 20
+        // damped steps, and below where a stagnating scene would have been stopped long since.
+        for text in [
+            "[membrane]\nspontaneous_curvature = 0.08262458818283758\n[fixed]\nreduced_volume = 0.9635027081719605\nlength = 3.658245322846635\n[solver]\ntolerance = 6.154544e-08\n",
+            "[fixed]\nreduced_volume = 0.801785044877098\nlength = 7.562690318182501\n[solver]\ntolerance = 1.772288e-11\nsegments = 9\n",
         ] {
             let report = solve(&run(text));
             assert!(report.converged(), "{:?}: {:?}", report.status, report.hint);
-            assert_eq!(report.iterations, iterations);
+            assert!(
+                (25..=50).contains(&report.iterations),
+                "{} iterations",
+                report.iterations
+            );
             assert!(report.dampings[..20].iter().all(|d| *d <= 0.25));
         }
     }

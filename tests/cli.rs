@@ -47,9 +47,10 @@ fn json_has_every_required_field() {
     }
     assert_eq!(v["converged"], true);
     assert!((v["reduced_volume"].as_f64().unwrap() - 0.9).abs() < 1e-10);
-    // The config leaves the segments to spindle (null); the report says how many it used.
+    // The config leaves the segments to spindle (null); the report says how many it used:
+    // the default converges on the two a solve from spindle's own start tries first.
     assert_eq!(v["config"]["solver"]["segments"], serde_json::Value::Null);
-    assert_eq!(v["segments"], 8);
+    assert_eq!(v["segments"], 2);
     // The solve's own estimate of its error: within the tolerance it asked for (1e-10).
     let estimate = v["error_estimate"].as_f64().expect("an error estimate");
     assert!(estimate > 0.0 && estimate <= 1e-10, "{estimate:e}");

@@ -368,15 +368,27 @@ impl<'a> Section<'a> {
         self.span
     }
 
-    /// The point of the branch at pseudo-arclength `sigma` from the first.
+    /// The point of the branch at pseudo-arclength `sigma` from the first. A trial that fails
+    /// with the chord corrector (mostly one it cannot bring to the tolerance in its
+    /// iterations; also a tangent that turned or a point that cannot be linearized, which the
+    /// second try meets again) is corrected again with exact Newton steps from the same
+    /// predictor (a walk would shorten its step instead; a trial has no other way): at
+    /// tolerance `1e-12` the map's `nu0 = 0.46` branch has trials whose chord corrector stalls
+    /// at `1e-11` after its ten iterations.
     pub fn at(&self, sigma: f64) -> Result<BranchPoint, String> {
         let mut quiet = Quiet;
         let mut walker = self.walker(&mut quiet);
-        let prediction = match &self.curve {
+        let prediction = || match &self.curve {
             Some(c) => Prediction::Between(c),
             None => Prediction::Tangent,
         };
-        let anchor = walker.at_arclength(&self.from, sigma, prediction)?;
+        let anchor = match walker.at_arclength(&self.from, sigma, prediction()) {
+            Ok(anchor) => anchor,
+            Err(_) => {
+                let exact = corrector::exact_settings(self.solver.tolerance);
+                walker.at_arclength_by(&self.from, sigma, prediction(), exact)?
+            }
+        };
         Ok(walker.point(&anchor, PointKind::Step, sigma))
     }
 
@@ -502,6 +514,18 @@ impl<O: Observer> Walker<'_, O> {
         sigma: f64,
         curve: Prediction,
     ) -> Result<Anchor, String> {
+        let newton = self.newton();
+        self.at_arclength_by(from, sigma, curve, newton)
+    }
+
+    /// [`Self::at_arclength`] with Newton's settings `newton`.
+    fn at_arclength_by(
+        &mut self,
+        from: &Anchor,
+        sigma: f64,
+        curve: Prediction,
+        newton: crate::root::NewtonSettings,
+    ) -> Result<Anchor, String> {
         let condition = Condition::arclength(&from.y, &from.tangent, &from.metric, sigma);
         let predictor = match curve {
             Prediction::Between(c) => c.at(sigma),
@@ -529,7 +553,7 @@ impl<O: Observer> Walker<'_, O> {
             &condition,
             predictor,
             &from.jacobian,
-            self.newton(),
+            newton,
             self.settings.max_corrector_iterations,
         );
         match corrected {

@@ -54,6 +54,10 @@ pub struct Control {
     pub initial_step: f64,
     /// Largest number of attempted steps (accepted and rejected).
     pub max_steps: u32,
+    /// How many leading components enter the error norm and the initial-step guess
+    /// (`usize::MAX`: all, as Hairer's code). A shot with its variational equations controls
+    /// the state alone and carries the sensitivities on its steps (`integrate::shoot_variational`).
+    pub controlled: usize,
 }
 
 /// Safety factor of the step-size controller.
@@ -94,17 +98,11 @@ pub struct Outcome<const N: usize> {
     /// Rejected steps (those before the first accepted step are not counted, as in
     /// `ode_solvers`).
     pub rejected: u32,
-    /// The last (up to) three sample points: the start and the accepted steps, oldest first;
-    /// `recent[3 - recent_len..]` are valid.
-    recent: [f64; 3],
-    recent_len: usize,
-}
-
-impl<const N: usize> Outcome<N> {
-    /// The last (up to) three sample points, oldest first: the start, then accepted steps.
-    pub fn recent_points(&self) -> &[f64] {
-        &self.recent[3 - self.recent_len..]
-    }
+    /// The step the controller would take next (its size; 0 before any accepted step): the
+    /// larger of the step it proposed before the last one was cut to land on the end and of
+    /// its proposal after it. A shot that goes on from here (the next segment of a chain)
+    /// starts with it, so a step is never held back by the cut of the segment before.
+    pub next_step: f64,
 }
 
 /// Number of stages kept (the 12 of the method).
@@ -249,8 +247,9 @@ fn initial_step<const N: usize>(
     control: &Control,
 ) -> f64 {
     let f0 = f(y);
+    let m = control.controlled.clamp(1, N);
     let (mut d0, mut d1) = (0.0, 0.0);
-    for i in 0..N {
+    for i in 0..m {
         let sci = control.atol + y[i].abs() * control.rtol;
         d0 += (y[i] / sci) * (y[i] / sci);
         d1 += (f0[i] / sci) * (f0[i] / sci);
@@ -264,7 +263,7 @@ fn initial_step<const N: usize>(
     let y1 = SVector::<f64, N>::from_fn(|i, _| y[i] + f0[i] * h0);
     let f1 = f(&y1);
     let mut d2: f64 = 0.0;
-    for i in 0..N {
+    for i in 0..m {
         let sci = control.atol + y[i].abs() * control.rtol;
         d2 += ((f1[i] - f0[i]) / sci) * ((f1[i] - f0[i]) / sci);
     }
@@ -291,6 +290,7 @@ pub fn integrate<const N: usize>(
     mut observer: impl FnMut(f64, &SVector<f64, N>) -> bool,
 ) -> Outcome<N> {
     let posneg = sign(1.0, x_end - x0);
+    let controlled = control.controlled.clamp(1, N);
     let h_max = control.h_max.abs();
     let control = Control { h_max, ..*control };
     let mut out = Outcome {
@@ -300,8 +300,7 @@ pub fn integrate<const N: usize>(
         evaluations: 0,
         accepted: 0,
         rejected: 0,
-        recent: [x0; 3],
-        recent_len: 1,
+        next_step: 0.0,
     };
     let mut h = control.initial_step;
     if h == 0.0 {
@@ -326,6 +325,7 @@ pub fn integrate<const N: usize>(
             out.failure = Some(Failure::StepSizeUnderflow);
             return out;
         }
+        let wanted = h;
         if (out.x + 1.01 * h - x_end) * posneg > 0.0 {
             h = x_end - out.x;
             last = true;
@@ -372,9 +372,11 @@ pub fn integrate<const N: usize>(
                     + k9[i] * E10
                     + k10[i] * E11
                     + k11[i] * E12;
-                err5 += (e5 / sc) * (e5 / sc);
-                let e3 = slope - k0[i] * BHH1 - k8[i] * BHH2 - k11[i] * BHH3;
-                err3 += (e3 / sc) * (e3 / sc);
+                if i < controlled {
+                    err5 += (e5 / sc) * (e5 / sc);
+                    let e3 = slope - k0[i] * BHH1 - k8[i] * BHH2 - k11[i] * BHH3;
+                    err3 += (e3 / sc) * (e3 / sc);
+                }
             }
         }
         let y_new = SVector::from(y_new);
@@ -382,7 +384,7 @@ pub fn integrate<const N: usize>(
         if deno <= 0.0 {
             deno = 1.0;
         }
-        let err = h.abs() * err5 * (1.0 / (deno * N as f64)).sqrt();
+        let err = h.abs() * err5 * (1.0 / (deno * controlled as f64)).sqrt();
 
         // The step-size controller (`beta = 0`: no memory of earlier errors).
         let fac11 = err.powf(ALPHA);
@@ -402,8 +404,11 @@ pub fn integrate<const N: usize>(
             out.evaluations += 1;
             out.y = y_new;
             out.x += h;
-            out.recent = [out.recent[1], out.recent[2], out.x];
-            out.recent_len = (out.recent_len + 1).min(3);
+            out.next_step = if last {
+                wanted.abs().max(h_new.abs())
+            } else {
+                h_new.abs()
+            };
             if observer(out.x, &out.y) || last {
                 return out;
             }

@@ -27,6 +27,9 @@ pub struct IntegratorSettings {
     pub max_steps: u32,
     /// First step size to try; 0 lets Dop853 estimate it.
     pub initial_step: f64,
+    /// Whether a shot with its variational equations controls the error of its sensitivities
+    /// too, or of the state alone ([`shoot_variational`]).
+    pub control_sensitivities: bool,
 }
 
 impl IntegratorSettings {
@@ -37,6 +40,7 @@ impl IntegratorSettings {
             atol: tolerance,
             max_steps: 50_000,
             initial_step: 0.0,
+            control_sensitivities: true,
         }
     }
 
@@ -45,7 +49,7 @@ impl IntegratorSettings {
     pub fn starting_with(&self, h: f64, span: f64) -> Self {
         Self {
             initial_step: if h.is_finite() && h > 0.0 {
-                h.min(0.5 * span)
+                h.min(span)
             } else {
                 0.0
             },
@@ -91,8 +95,8 @@ pub struct Shot<V> {
     pub end: V,
     /// Right-hand-side evaluations spent.
     pub rhs_evaluations: u64,
-    /// The last full step (the final one is cut to land on the end).
-    pub last_step: f64,
+    /// The step the integrator would take next (`dop853::Outcome::next_step`).
+    pub next_step: f64,
 }
 
 /// A recorded shot: one sample per accepted step, start and end included.
@@ -104,8 +108,8 @@ pub struct Path {
     pub states: Vec<State>,
     /// Right-hand-side evaluations spent.
     pub rhs_evaluations: u64,
-    /// The last full step (the final one is cut to land on the end).
-    pub last_step: f64,
+    /// The step the integrator would take next (`dop853::Outcome::next_step`).
+    pub next_step: f64,
 }
 
 /// The stop rule of a shot: the state left the physical domain.
@@ -119,11 +123,13 @@ struct Finished<const N: usize> {
     end: SVector<f64, N>,
     /// Right-hand-side evaluations spent.
     evaluations: u64,
-    /// The last full step.
-    last_step: f64,
+    /// The step the integrator would take next.
+    next_step: f64,
 }
 
-/// Runs the stepper from `s_start` to `s_end`; `keep(s, y)` sees every accepted step.
+/// Runs the stepper from `s_start` to `s_end`; `keep(s, y)` sees every accepted step. The
+/// error of every component is controlled, or of the state's alone without
+/// [`IntegratorSettings::control_sensitivities`] (the same for a plain shot).
 fn run<const N: usize>(
     field: impl Fn(&SVector<f64, N>, &Parameters) -> SVector<f64, N>,
     params: &Parameters,
@@ -145,6 +151,11 @@ fn run<const N: usize>(
         h_max: s_end - s_start,
         initial_step: settings.initial_step,
         max_steps: settings.max_steps,
+        controlled: if settings.control_sensitivities {
+            usize::MAX
+        } else {
+            idx::LEN
+        },
     };
     let outcome = dop853::integrate(
         |y| field(y, params),
@@ -194,17 +205,8 @@ fn run<const N: usize>(
     Ok(Finished {
         end: outcome.y,
         evaluations: outcome.evaluations,
-        last_step: last_full_step(outcome.recent_points()),
+        next_step: outcome.next_step,
     })
-}
-
-/// The step before the last (which is cut to land on the end), or the only step.
-fn last_full_step(s: &[f64]) -> f64 {
-    match s.len() {
-        0 | 1 => 0.0,
-        2 => s[1] - s[0],
-        n => (s[n - 2] - s[n - 3]).max(s[n - 1] - s[n - 2]),
-    }
 }
 
 /// Integrates the shape equations from `(s_start, y0)` to `s_end`.
@@ -215,16 +217,27 @@ pub fn shoot(
     s_end: f64,
     settings: &IntegratorSettings,
 ) -> Result<Shot<State>, ShotError> {
-    let done = run(rhs, params, y0, s_start, s_end, settings, |_, _| {})?;
-    Ok(Shot {
-        end: done.end,
-        rhs_evaluations: done.evaluations,
-        last_step: done.last_step,
-    })
+    shoot_variational(rhs, params, y0, s_start, s_end, settings)
 }
 
 /// Integrates the shape equations with their variational equations: `field` is
 /// [`crate::model::variational::extended_rhs`], or its variant without the `eta` column.
+///
+/// Without [`IntegratorSettings::control_sensitivities`] the step size controls the error of
+/// the state alone (the first [`idx::LEN`] components), and the sensitivities are carried on
+/// its steps, as CVODES does with its sensitivity error control off (`errconS = false`): the
+/// shot then takes the plain shot's steps, and its state is the plain shot's. For Newton's
+/// Jacobians controlling the sensitivities too only made more steps for no better Jacobian: on
+/// the default shape's two segments (`cargo run --release --example jacobian_accuracy`,
+/// `||J^-1 (J_acc - J)||_F` against the Jacobian at `1e-13`) at `1e-4` 64 right-hand sides and
+/// `2.6e-3` against 87 and `3.0e-3`, at `1e-6` 88 and `5.6e-5` against 111 and `6.7e-5`, at
+/// `1e-10` 208 and `3.8e-9` against 243 and `1.3e-8` (the sensitivities are linear in
+/// themselves, driven by the state: where its steps are accurate, so are theirs). Every
+/// shooting problem runs so ([`crate::shooting::ShootingProblem::integrator_at`]): the Table 1
+/// walk, whose points are linearized at the finest, takes 1.69G instructions instead of 1.92G,
+/// and the map's located boundaries move by at most `1.2e-9` in `nu` (the onsets `2.8e-10`;
+/// the inflections, located to about `1e-8`, `9e-9`), while `validation/map/refinement.md`
+/// holds them against a map at `1e-12` as before.
 pub fn shoot_variational<const N: usize>(
     field: impl Fn(&SVector<f64, N>, &Parameters) -> SVector<f64, N>,
     params: &Parameters,
@@ -237,7 +250,7 @@ pub fn shoot_variational<const N: usize>(
     Ok(Shot {
         end: done.end,
         rhs_evaluations: done.evaluations,
-        last_step: done.last_step,
+        next_step: done.next_step,
     })
 }
 
@@ -258,7 +271,7 @@ pub fn record(
         s,
         states,
         rhs_evaluations: done.evaluations,
-        last_step: done.last_step,
+        next_step: done.next_step,
     })
 }
 
@@ -348,6 +361,7 @@ mod tests {
             h_max: s_end - s_start,
             initial_step: settings.initial_step,
             max_steps: settings.max_steps,
+            controlled: usize::MAX,
         };
         let (mut s, mut y) = (vec![s_start], vec![y0]);
         let lean = dop853::integrate(
@@ -366,10 +380,6 @@ mod tests {
         assert_eq!(&y, ref_y, "sample states");
         assert_eq!(lean.x, *ref_s.last().unwrap());
         assert_eq!(lean.y, *ref_y.last().unwrap());
-        assert_eq!(
-            lean.recent_points(),
-            &ref_s[ref_s.len().saturating_sub(3)..]
-        );
         match stats {
             Ok(stats) => {
                 assert_eq!(lean.failure, None);
@@ -510,7 +520,6 @@ mod tests {
         let shot = shoot(&p, y0, s0, equator, &settings).unwrap();
         assert_eq!(shot.end, *samples.get().1.last().unwrap());
         assert_eq!(shot.rhs_evaluations, evaluations);
-        assert_eq!(shot.last_step, last_full_step(samples.get().0));
         let path = record(&p, y0, s0, equator, &settings).unwrap();
         assert_eq!(&path.s, samples.get().0);
         assert_eq!(&path.states, samples.get().1);

@@ -35,6 +35,18 @@ pub trait Equations {
     fn residual(&self, x: &DVector<f64>, accuracy: f64) -> Result<(DVector<f64>, u64), String>;
     /// `F(x)` and `dF/dx`, computed to `accuracy`.
     fn linearize(&self, x: &DVector<f64>, accuracy: f64) -> Result<(Linearization, u64), String>;
+    /// `dF/dx` alone, where `F(x)` is known to `accuracy` already (Newton's trial, whose
+    /// residual was evaluated first); [`Self::linearize`]'s unless a system makes it cheaper.
+    fn jacobian(&self, x: &DVector<f64>, accuracy: f64) -> Result<(DMatrix<f64>, u64), String> {
+        self.linearize(x, accuracy)
+            .map(|(lin, work)| (lin.jacobian, work))
+    }
+    /// `F(x)` at a trial Newton predicts to be its last, at least as accurate as
+    /// `residual(x, finest)`, which it is unless a system has a finer evaluation it will need
+    /// anyway (a solve's error estimate: `solve`'s shooting system gives that one).
+    fn final_residual(&self, x: &DVector<f64>) -> Result<(DVector<f64>, u64), String> {
+        self.residual(x, self.finest())
+    }
 }
 
 impl<E: Equations + ?Sized> Equations for &E {
@@ -46,6 +58,12 @@ impl<E: Equations + ?Sized> Equations for &E {
     }
     fn linearize(&self, x: &DVector<f64>, accuracy: f64) -> Result<(Linearization, u64), String> {
         (**self).linearize(x, accuracy)
+    }
+    fn jacobian(&self, x: &DVector<f64>, accuracy: f64) -> Result<(DMatrix<f64>, u64), String> {
+        (**self).jacobian(x, accuracy)
+    }
+    fn final_residual(&self, x: &DVector<f64>) -> Result<(DVector<f64>, u64), String> {
+        (**self).final_residual(x)
     }
 }
 
@@ -126,7 +144,9 @@ pub struct NewtonOutcome {
     pub stop: StopReason,
     /// The last iterate.
     pub x: DVector<f64>,
-    /// `max |F_i|` at the last iterate (infinite if the start could not be evaluated).
+    /// `max |F_i|` at the last iterate (infinite if the start could not be evaluated); where
+    /// Newton converged on its final evaluation, that one's ([`Equations::final_residual`]:
+    /// for a solve, the refined problem's residual).
     pub residual: f64,
     /// Newton iterations: the accepted steps.
     pub iterations: u64,

@@ -68,7 +68,30 @@
 //! evaluation limits that second step, so trials are evaluated to `schedule * r^4` (never
 //! coarser than `coarsest`, never finer than [`crate::root::Equations::finest`]), which keeps
 //! the convergence quadratic, and convergence is confirmed only with an evaluation at the
-//! finest.
+//! finest. From a kept (Broyden or chord) Jacobian the convergence is linear at the rate `q`
+//! of the last step, not quadratic: the trial's residual is predicted at `q r` and the step
+//! from it at `q^2 r`, so the trial is evaluated to `schedule * q^2 * r` (with the same
+//! bounds). On the free prolate at `1e-10`, when it was measured, that put the first two
+//! Broyden trials at `4e-8` and `4e-9` instead of the integrator's `1e-11` (1869 right-hand
+//! sides a solve instead of 2131; the `r^4` rule assumed a contraction to `7e-4` where the
+//! step made `0.08`). A fresh Jacobian taken after a kept one failed goes back to the `r^4`
+//! rule.
+//! A start evaluated to a coarse accuracy whose residual is within a hundred times of it
+//! (which cannot tell it from a root) is evaluated again at the finest, its Jacobian kept.
+//!
+//! **The final evaluation.** A full step whose trial is predicted to meet the tolerance (the
+//! residual times the predicted contraction: `q^2` after a full step from a fresh Jacobian
+//! that contracted by `q`, the residual itself after another from a fresh one, the last step's
+//! rate from a kept one) has its trial evaluated by [`crate::root::Equations::final_residual`]
+//! instead of at the finest: as accurate or more, and for a solve the refined evaluation its
+//! error estimate makes next anyway (`solve`'s shooting system records it there), so a solve
+//! that converges there saves its last residual. The predicted contraction is never taken
+//! below [`NewtonSettings::contraction_floor`] (a solve's: what its coarse Jacobians allow). A
+//! final evaluation that misses the tolerance is followed by the trial's residual at the
+//! finest, and Newton goes on from that one, so that its iterates stay on their own problem
+//! (a solve's refined residual would pull the next step to the refined root, and the error
+//! estimate, made on the refined problem, would then miss the refined problem's own error).
+//! On the default solve the last trial is one (`1.8e-9` to `3.4e-12`).
 //!
 //! **Stagnation.** Armijo's test only asks each step for a decrease of `alpha lambda` in `|F|`,
 //! so a scene with no solution near the iterates (a pole force that a reduced volume this
@@ -160,6 +183,11 @@ pub struct NewtonSettings {
     /// at most this many residuals, which a fresh Jacobian could not undercut (see the module
     /// docs).
     pub jacobian_cost: f64,
+    /// The strongest contraction a step is predicted to make when Newton decides whether its
+    /// trial gets the final evaluation ([`crate::root::Equations::final_residual`]): a
+    /// Jacobian integrated coarsely contracts no better than its own error allows (0: no
+    /// floor).
+    pub contraction_floor: f64,
     /// Accepted steps over which the residual must make progress (0: never stop for it).
     pub stagnation_window: usize,
     /// The share of the linear model's promise a window must make good: steps damped by
@@ -182,6 +210,7 @@ impl NewtonSettings {
             chord_contraction: 0.0,
             broyden: false,
             jacobian_cost: 0.0,
+            contraction_floor: 0.0,
             stagnation_window: 12,
             stagnation_share: 0.25,
             stagnation_factor: 0.5,
@@ -289,11 +318,26 @@ impl DampedNewton {
         residual <= tolerance || (tolerance / residual).ln() / q.ln() <= cost
     }
 
-    /// The accuracy for evaluations from an iterate whose residual is `residual`.
-    fn accuracy_for(&self, finest: f64, residual: f64) -> f64 {
-        (self.settings.schedule * residual.powi(4))
+    /// The accuracy for evaluations from an iterate whose residual is `residual`:
+    /// `schedule` times the residual predicted after the step from the trial, `residual^4`
+    /// from an exact Jacobian (quadratic convergence) and `rate^2 residual` from a kept one,
+    /// `rate` the contraction of the last step (see the module docs).
+    fn accuracy_for(&self, finest: f64, residual: f64, rate: Option<f64>) -> f64 {
+        let after_next = match rate {
+            Some(q) => q.min(1.0).powi(2) * residual,
+            None => residual.powi(4),
+        };
+        (self.settings.schedule * after_next)
             .min(self.settings.coarsest)
             .max(finest)
+    }
+
+    /// The contraction of `max |F|` in the last accepted step, if there was one.
+    fn last_rate(&self) -> Option<f64> {
+        match self.residuals[..] {
+            [.., before, last] if before > 0.0 => Some(last / before),
+            _ => None,
+        }
     }
 
     /// One evaluation through argmin's problem (counted under `name`), its work added and
@@ -319,6 +363,33 @@ impl DampedNewton {
         }
     }
 
+    /// [`Equations::final_residual`]: a trial predicted to be the last.
+    fn final_residual_at<E: Equations>(
+        &mut self,
+        problem: &mut Problem<E>,
+        x: &DVector<f64>,
+    ) -> Option<DVector<f64>> {
+        self.counts.residuals += 1;
+        self.evaluated(problem, "final residual", |e| e.final_residual(x))
+    }
+
+    /// Whether the trial from an iterate of residual `cost` is predicted to meet the
+    /// tolerance: `q cost` with `q` the contraction predicted from a fresh Jacobian (`q^2`
+    /// after a full step from one that contracted by `q`, else `cost` itself: quadratic
+    /// convergence) or, from a kept one, the last step's; never below
+    /// [`NewtonSettings::contraction_floor`].
+    fn predicted_final(&self, cost: f64) -> bool {
+        let q = if self.fresh {
+            self.predicted.unwrap_or(cost)
+        } else {
+            match self.last_rate() {
+                Some(q) => q,
+                None => return false,
+            }
+        };
+        q.max(self.settings.contraction_floor) * cost <= self.settings.tolerance
+    }
+
     fn residual_at<E: Equations>(
         &mut self,
         problem: &mut Problem<E>,
@@ -337,6 +408,17 @@ impl DampedNewton {
     ) -> Option<Linearization> {
         self.counts.linearizations += 1;
         self.evaluated(problem, "jacobian", |e| e.linearize(x, accuracy))
+    }
+
+    /// The Jacobian alone at a point whose residual is known to `accuracy`.
+    fn jacobian_at<E: Equations>(
+        &mut self,
+        problem: &mut Problem<E>,
+        x: &DVector<f64>,
+        accuracy: f64,
+    ) -> Option<DMatrix<f64>> {
+        self.counts.linearizations += 1;
+        self.evaluated(problem, "jacobian", |e| e.jacobian(x, accuracy))
     }
 
     fn finest<E: Equations>(problem: &mut Problem<E>) -> f64 {
@@ -376,14 +458,20 @@ impl DampedNewton {
                 (self.linearize_at(problem, x, accuracy)?, accuracy)
             }
         };
-        // A start that looks close to the root is evaluated again at the finest, so that a good
-        // start (a continuation step, a converged shape) is used to the full and may be accepted.
-        let lin = if accuracy > finest && max_norm(&lin.residual) <= near {
-            self.linearize_at(problem, x, finest)?
+        // A start that looks close to the root (below `sqrt(tolerance)`, or within a hundred
+        // times the accuracy it was evaluated to, which cannot tell it from the root) has its
+        // residual evaluated again at the finest, so that a good start (a continuation step,
+        // a converged shape) is used to the full and may be accepted. Its Jacobian stays.
+        let close = max_norm(&lin.residual) <= near.max(100.0 * accuracy);
+        let lin = if accuracy > finest && close {
+            Linearization {
+                residual: self.residual_at(problem, x, finest)?,
+                jacobian: lin.jacobian,
+            }
         } else {
             lin
         };
-        self.start_is_finest = accuracy <= finest || max_norm(&lin.residual) <= near;
+        self.start_is_finest = accuracy <= finest || close;
         self.fresh = true;
         Some((lin.residual, lin.jacobian))
     }
@@ -409,19 +497,28 @@ impl DampedNewton {
         problem: &mut Problem<E>,
         trial: &DVector<f64>,
         bound: f64,
-        together: bool,
+        (together, last): (bool, bool),
         (accuracy, finest): (f64, f64),
     ) -> Option<(DVector<f64>, Option<DMatrix<f64>>)> {
         let (residual, jacobian) = if together {
             let lin = self.linearize_at(problem, trial, accuracy)?;
             (lin.residual, Some(lin.jacobian))
+        } else if last {
+            let residual = self.final_residual_at(problem, trial)?;
+            // A final evaluation that misses the tolerance may be of another problem (a
+            // solve's refined one): Newton goes on from the trial's own residual.
+            if max_norm(&residual) <= self.settings.tolerance {
+                (residual, None)
+            } else {
+                (self.residual_at(problem, trial, finest)?, None)
+            }
         } else {
             (self.residual_at(problem, trial, accuracy)?, None)
         };
         if residual.norm() > bound {
             return None;
         }
-        if max_norm(&residual) > self.settings.tolerance || accuracy <= finest {
+        if max_norm(&residual) > self.settings.tolerance || accuracy <= finest || last {
             return Some((residual, jacobian));
         }
         // Below the tolerance at a coarse accuracy: confirm at the finest.
@@ -556,7 +653,8 @@ impl<E: Equations> Solver<E, NewtonState> for DampedNewton {
         let finest = Self::finest(problem);
         let cost = max_norm(&residual);
         let norm = residual.norm();
-        let accuracy = self.accuracy_for(finest, cost);
+        let rate = if self.fresh { None } else { self.last_rate() };
+        let mut accuracy = self.accuracy_for(finest, cost, rate);
         let keep = |s: NewtonState, r: DVector<f64>, j: DMatrix<f64>| {
             s.param(x.clone()).residuals(r).jacobian(j).cost(cost)
         };
@@ -566,6 +664,8 @@ impl<E: Equations> Solver<E, NewtonState> for DampedNewton {
         let chords = self.settings.chord_contraction > 0.0;
         loop {
             let Some(step) = self.newton_step(&jacobian, &residual) else {
+                // A fresh Jacobian at x: its trials go by the quadratic rule.
+                accuracy = self.accuracy_for(finest, cost, None);
                 if !self.fresh
                     && let Some(lin) = self.linearize_at(problem, &x, accuracy)
                 {
@@ -590,7 +690,10 @@ impl<E: Equations> Solver<E, NewtonState> for DampedNewton {
                         q > self.settings.chord_contraction && !self.kept_jacobian_finishes(cost, q)
                     });
                 let together = self.fresh && damping == 1.0 && !near && (!chords || weak);
-                let accepted = self.try_step(problem, &trial, bound, together, (accuracy, finest));
+                // A full step predicted to meet the tolerance gets the final evaluation.
+                let last = !together && damping == 1.0 && self.predicted_final(cost);
+                let accepted =
+                    self.try_step(problem, &trial, bound, (together, last), (accuracy, finest));
                 if let Some((trial_residual, trial_jacobian)) = accepted {
                     let trial_cost = max_norm(&trial_residual);
                     self.dampings.push(damping);
@@ -623,10 +726,10 @@ impl<E: Equations> Solver<E, NewtonState> for DampedNewton {
                             };
                             (jacobian, false)
                         }
-                        None => match self.linearize_at(problem, &trial, accuracy) {
-                            Some(lin) => {
+                        None => match self.jacobian_at(problem, &trial, accuracy) {
+                            Some(j) => {
                                 self.factors = None;
-                                (lin.jacobian, true)
+                                (j, true)
                             }
                             None => (jacobian, false),
                         },
@@ -653,6 +756,7 @@ impl<E: Equations> Solver<E, NewtonState> for DampedNewton {
                     return Ok((self.halt(state, StopReason::LineSearchFailed), None));
                 }
             }
+            accuracy = self.accuracy_for(finest, cost, None);
             match self.linearize_at(problem, &x, accuracy) {
                 Some(lin) => {
                     (residual, jacobian) = (lin.residual, lin.jacobian);
@@ -745,6 +849,72 @@ mod tests {
         let counts = outcome.counts;
         assert_eq!(counts.work, counts.residuals + 2 * counts.linearizations);
         assert_eq!(u64::from(circle.jacobians.get()), counts.linearizations);
+    }
+
+    /// [`Circle`] whose final evaluations are recorded where each is made, and are of the
+    /// system off by `offset` (0: the same system; else another, as a solve's refined problem
+    /// is, exaggerated).
+    #[derive(Default)]
+    struct Finals {
+        circle: Circle,
+        at: std::cell::RefCell<Vec<DVector<f64>>>,
+        offset: f64,
+    }
+
+    impl Equations for Finals {
+        fn finest(&self) -> f64 {
+            0.0
+        }
+        fn residual(&self, p: &DVector<f64>, a: f64) -> Result<(DVector<f64>, u64), String> {
+            self.circle.residual(p, a)
+        }
+        fn linearize(&self, p: &DVector<f64>, a: f64) -> Result<(Linearization, u64), String> {
+            self.circle.linearize(p, a)
+        }
+        fn final_residual(&self, p: &DVector<f64>) -> Result<(DVector<f64>, u64), String> {
+            self.at.borrow_mut().push(p.clone());
+            let (r, work) = self.circle.residual(p, 0.0)?;
+            Ok((r.add_scalar(self.offset), work))
+        }
+    }
+
+    #[test]
+    fn the_trial_predicted_to_converge_gets_the_final_evaluation() {
+        // Exact Newton (quadratic: the prediction is the last contraction squared) and
+        // Broyden steps (linear: the last rate): the trial predicted to meet the tolerance is
+        // evaluated by `final_residual`, and it is the converged iterate, after at most one
+        // that missed.
+        let broyden = NewtonSettings {
+            chord_contraction: 0.05,
+            broyden: true,
+            ..NewtonSettings::with_tolerance(1e-13)
+        };
+        for settings in [NewtonSettings::with_tolerance(1e-13), broyden] {
+            let finals = Finals::default();
+            let start = Start::at(DVector::from_vec(vec![2.0, 0.3]));
+            let outcome = solve(&finals, start, settings, 50);
+            assert_eq!(outcome.stop, StopReason::Converged);
+            assert!((&outcome.x - root()).amax() < 1e-12);
+            let at = finals.at.borrow();
+            assert_eq!(at.last(), Some(&outcome.x), "{settings:?}");
+            assert!(at.len() <= 2, "{} final evaluations", at.len());
+        }
+    }
+
+    #[test]
+    fn after_a_final_evaluation_that_misses_newton_goes_on_from_its_own_residual() {
+        // Every final evaluation misses (its system is off by 1e-6, far above the tolerance):
+        // Newton still converges to its own system's root, at the finest evaluations that
+        // follow each miss, not to the other system's.
+        let shifted = Finals {
+            offset: 1e-6,
+            ..Finals::default()
+        };
+        let start = Start::at(DVector::from_vec(vec![2.0, 0.3]));
+        let outcome = solve(&shifted, start, NewtonSettings::with_tolerance(1e-13), 50);
+        assert_eq!(outcome.stop, StopReason::Converged);
+        assert!((&outcome.x - root()).amax() < 1e-12);
+        assert!(!shifted.at.borrow().is_empty());
     }
 
     #[test]

@@ -30,7 +30,7 @@ const SERIES_DIVERGES: f64 = 1e-2;
 struct Leg {
     end: State,
     sensitivity: Option<Sensitivity>,
-    last_step: f64,
+    next_step: f64,
     evaluations: u64,
 }
 
@@ -215,7 +215,7 @@ impl ChainSpec<'_> {
             Ok(Leg {
                 end: shot.end,
                 sensitivity: None,
-                last_step: shot.last_step,
+                next_step: shot.next_step,
                 evaluations: shot.rhs_evaluations,
             })
         }
@@ -252,7 +252,7 @@ impl ChainSpec<'_> {
             with_derivatives,
         )?;
         let mut evaluations = first.evaluations;
-        let mut last_step = first.last_step;
+        let mut next_step = first.next_step;
         let mut segments = Vec::with_capacity(m);
         segments.push(SegmentEnd {
             end: first.end,
@@ -281,7 +281,7 @@ impl ChainSpec<'_> {
             let segment = i + 1;
             let (from, to) = (self.breakpoints[segment], self.breakpoints[segment + 1]);
             let span = (self.length * from, self.length * to);
-            let settings = self.integrator.starting_with(last_step, span.1 - span.0);
+            let settings = self.integrator.starting_with(next_step, span.1 - span.0);
             let leg = self.leg(
                 segment,
                 &self.start_of(node),
@@ -290,7 +290,7 @@ impl ChainSpec<'_> {
                 with_derivatives,
             )?;
             evaluations += leg.evaluations;
-            last_step = leg.last_step;
+            next_step = leg.next_step;
             segments.push(SegmentEnd {
                 end: leg.end,
                 derivative: leg.sensitivity.map(|sens| {
@@ -340,7 +340,7 @@ impl ChainSpec<'_> {
             );
             let settings = self
                 .integrator
-                .starting_with(path.last_step, span.1 - span.0);
+                .starting_with(path.next_step, span.1 - span.0);
             let piece = record(self.params, self.start_of(node), span.0, span.1, &settings)
                 .map_err(|e| self.fail(segment, e))?;
             segment_ends.push(*piece.states.last().expect("a recorded shot has samples"));
@@ -354,7 +354,7 @@ impl ChainSpec<'_> {
                 y
             }));
             path.rhs_evaluations += piece.rhs_evaluations;
-            path.last_step = piece.last_step;
+            path.next_step = piece.next_step;
         }
         Ok(Recording {
             s0,
@@ -380,7 +380,7 @@ fn linearized_leg<const N: usize, const K: usize>(
     Ok(Leg {
         end,
         sensitivity: Some(sens),
-        last_step: shot.last_step,
+        next_step: shot.next_step,
         evaluations: shot.rhs_evaluations,
     })
 }

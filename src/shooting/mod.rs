@@ -185,11 +185,13 @@ impl ShootingProblem {
 
     /// The integrator settings of an evaluation at `accuracy` (never finer than
     /// [`Self::integrator`]).
+    /// (The error of the state alone controlled: `integrate::shoot_variational`.)
     pub fn integrator_at(&self, accuracy: f64) -> IntegratorSettings {
         let tol = accuracy.max(self.integrator.rtol);
         IntegratorSettings {
             rtol: tol,
             atol: tol.max(self.integrator.atol),
+            control_sensitivities: false,
             ..self.integrator
         }
     }
@@ -488,7 +490,8 @@ mod tests {
         let integrated = problem.integrate(&x, finest, false).unwrap();
         // The solve's scales are the component scales of its start ...
         let natural = residual::component_scales(&integrated.point, &integrated.chains);
-        let coarse = problem.integrate(&x, 1e-6, true).unwrap();
+        let coarsest = crate::solve::SPHEROID_START_ACCURACY;
+        let coarse = problem.integrate(&x, coarsest, true).unwrap();
         assert_eq!(
             problem.scales,
             residual::component_scales(&coarse.point, &coarse.chains)
@@ -524,18 +527,19 @@ mod tests {
             let finest = problem.integrator.rtol;
             let plain = problem.evaluate(&x, finest, false).unwrap();
             let lin = problem.evaluate(&x, finest, true).unwrap();
-            assert!(lin.rhs_evaluations > plain.rhs_evaluations);
+            // The linearised shots take the plain shots' steps: their error control sees the
+            // state alone (`integrate::shoot_variational`).
+            assert_eq!(lin.rhs_evaluations, plain.rhs_evaluations);
             assert_eq!(plain.residual.len(), n);
             assert_eq!(lin.jacobian.as_ref().unwrap().shape(), (n, n));
             // Away from the root (a spheroid or single-shooting start), so the comparison is
             // not between two zeros.
             assert!(plain.residual.amax() > 1e-4, "{toml}");
-            // The linearised shots integrate the state together with its sensitivities,
-            // whose error control takes other steps: the two residuals are the same function
-            // to the integrator tolerance (1e-11 here) times the growth over a segment and
-            // the 1 / scale of the rows (at most one): below 1e-11 is seen, 1e-10 bounds it.
+            // On the same steps the state is the same function of the same numbers: the two
+            // residuals agree to round-off (the extended field computes the state's slope as
+            // the plain one does).
             let gap = (&lin.residual - &plain.residual).amax();
-            assert!(gap < 10.0 * finest, "{toml}: gap {gap:e}");
+            assert!(gap <= 1e-14, "{toml}: gap {gap:e}");
             // Each is reproducible: the same kind of evaluation gives the same bits, whatever
             // was evaluated before (the problem has no state).
             let _ = problem.evaluate(&(&x * 1.01), 1e-6, true);
@@ -580,14 +584,17 @@ mod tests {
         let run = run(PROLATE);
         let report = crate::solve::solve(&run);
         assert!(report.converged(), "{:?}", report.status);
-        let prepared = crate::solve::prepare(&run);
-        let problem = prepared.problem;
+        let problem = crate::solve::problem_of(&run, &report);
         let x = &report.unknowns;
         let (tolerance, finest) = (run.solver.tolerance, problem.integrator.rtol);
         assert!(problem.evaluate(x, finest, false).unwrap().residual.amax() <= tolerance);
         assert!(problem.evaluate(x, finest, true).unwrap().residual.amax() <= 2.0 * tolerance);
         // The start is far from it.
-        let start = problem.evaluate(&prepared.start.x, finest, false).unwrap();
+        let prepared = crate::solve::prepare(&run);
+        let start = prepared
+            .problem
+            .evaluate(&prepared.start.x, finest, false)
+            .unwrap();
         assert!(start.residual.amax() > 1e3 * tolerance);
     }
 
