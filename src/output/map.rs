@@ -350,14 +350,83 @@ fn is_onset(b: &Row) -> bool {
         && b.number("force").is_some_and(|f| f > 0.0)
 }
 
+/// The boundary kinds that can end a stretch of spindles: the class changes only where one
+/// of its conditions (or an earlier class's) changes sign.
+const SPINDLE_ENDS: [&str; 6] = [
+    "convex",
+    "equator_concavity",
+    "force_sign",
+    "pole_curvature",
+    "tether",
+    "self_contact",
+];
+
+/// The reduced volumes of a stretch property along one arm: those of its computed `points`
+/// where `holds`, and where each stretch ends between two computed points: of the located
+/// boundaries of `kinds` between them, the one nearest the point that holds (beyond it the
+/// property changed). So a stretch's ends are where they were located, not the first and
+/// last computed points inside it (which move with the step sizes).
+fn stretch_nu(
+    points: &[&Row],
+    boundaries: &[&Row],
+    kinds: &[&str],
+    holds: impl Fn(&Row) -> bool,
+) -> Vec<f64> {
+    let nu = |r: &Row| r.number("reduced_volume");
+    let mut out: Vec<f64> = points
+        .iter()
+        .filter(|r| holds(r))
+        .filter_map(|r| nu(r))
+        .collect();
+    let mut samples: Vec<(f64, bool)> = points
+        .iter()
+        .filter_map(|r| Some((r.number("arclength")?, holds(r))))
+        .collect();
+    samples.sort_by(|a, b| a.0.total_cmp(&b.0));
+    let ends: Vec<(f64, &Row)> = boundaries
+        .iter()
+        .filter(|b| b.flag("located") && kinds.contains(&b.text("boundary")))
+        .filter_map(|b| Some((b.number("arclength")?, *b)))
+        .collect();
+    for pair in samples.windows(2) {
+        let ((s, p), (t, q)) = (pair[0], pair[1]);
+        if p == q {
+            continue;
+        }
+        let inside = if p { s } else { t };
+        let end = ends
+            .iter()
+            .filter(|(a, _)| s < *a && *a < t)
+            .min_by(|x, y| (x.0 - inside).abs().total_cmp(&(y.0 - inside).abs()));
+        if let Some(v) = end.and_then(|(_, b)| nu(b)) {
+            out.push(v);
+        }
+    }
+    out
+}
+
+/// The located boundaries of one arm.
+fn arm_boundaries<'r, 'a>(boundaries: &'r [Row<'a>], branch: usize, arm: &str) -> Vec<&'r Row<'a>> {
+    boundaries
+        .iter()
+        .filter(|b| b.text("branch").parse() == Ok(branch) && b.text("arm") == arm)
+        .collect()
+}
+
 /// The numbers the paper's Section IV states, from the rows (see `validation/map`).
 fn summary(rows: &[Row], boundaries: &[Row]) -> Value {
     let nu = |r: &Row| r.number("reduced_volume");
-    let spindles: Vec<f64> = rows
-        .iter()
-        .filter(|r| r.text("class") == "spindle")
-        .filter_map(nu)
-        .collect();
+    let spindle = |r: &Row| r.text("class") == "spindle";
+    let arms = arm_rows(rows);
+    let spindles_where = |on: &dyn Fn(&Row) -> bool| -> Vec<f64> {
+        arms.iter()
+            .flat_map(|((branch, arm), points)| {
+                let ends = arm_boundaries(boundaries, *branch, arm);
+                stretch_nu(points, &ends, &SPINDLE_ENDS, |r| spindle(r) && on(r))
+            })
+            .collect()
+    };
+    let spindles = spindles_where(&|_| true);
     let range = |v: &[f64]| -> Value {
         if v.is_empty() {
             Value::Null
@@ -368,7 +437,6 @@ fn summary(rows: &[Row], boundaries: &[Row]) -> Value {
             ])
         }
     };
-    let arms = arm_rows(rows);
     let onsets: Vec<&Row> = boundaries
         .iter()
         .filter(|b| is_onset(b) && b.text("arm") == "inflate")
@@ -376,11 +444,7 @@ fn summary(rows: &[Row], boundaries: &[Row]) -> Value {
     // The paper's markers: onsets where Sigma(nu) is convex and P(nu) concave.
     let marked: Vec<&&Row> = onsets.iter().filter(|b| is_marked(rows, b)).collect();
     let marked_branches: Vec<&str> = marked.iter().map(|b| b.text("branch")).collect();
-    let marked_spindles: Vec<f64> = rows
-        .iter()
-        .filter(|r| r.text("class") == "spindle" && marked_branches.contains(&r.text("branch")))
-        .filter_map(nu)
-        .collect();
+    let marked_spindles = spindles_where(&|r| marked_branches.contains(&r.text("branch")));
     let mean = |v: &[f64]| (!v.is_empty()).then(|| v.iter().sum::<f64>() / v.len() as f64);
     let tensions: Vec<f64> = onsets.iter().filter_map(|b| b.number("tension")).collect();
     let marked_tensions: Vec<f64> = marked.iter().filter_map(|b| b.number("tension")).collect();
@@ -425,11 +489,9 @@ fn summary(rows: &[Row], boundaries: &[Row]) -> Value {
                 })
                 .collect()
         };
-        let convex: Vec<f64> = points
-            .iter()
-            .filter(|r| r.flag("convex"))
-            .filter_map(|r| nu(r))
-            .collect();
+        let convex = stretch_nu(points, &on_branch("convex"), &["convex"], |r| {
+            r.flag("convex")
+        });
         let onset = on_branch("equator_concavity")
             .into_iter()
             .find(|b| is_onset(b));
@@ -816,4 +878,42 @@ pub fn merge(dirs: &[&Path]) -> Result<FileSet, MergeError> {
         )));
     }
     Ok(map_set(&config, None, &outputs))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_stretch_ends_at_its_located_boundaries_not_at_its_last_computed_points() {
+        let header = [
+            "arclength",
+            "reduced_volume",
+            "convex",
+            "boundary",
+            "located",
+        ];
+        let points = [
+            "0.0,0.80,false,,",
+            "1.0,0.81,true,,",
+            "2.0,0.83,true,,",
+            "3.0,0.85,false,,",
+        ];
+        let boundaries = [
+            "0.6,0.805,,convex,true",
+            "2.5,0.842,,convex,true",
+            // Not located, or of another kind, or inside the stretch: not an end.
+            "2.7,0.846,,convex,false",
+            "2.6,0.844,,tension_inflection,true",
+            "1.5,0.82,,convex,true",
+            // Two between the same points: the nearer the convex one ends the stretch.
+            "0.3,0.802,,convex,true",
+        ];
+        let points: Vec<Row> = points.iter().map(|l| Row::parse(&header, l)).collect();
+        let boundaries: Vec<Row> = boundaries.iter().map(|l| Row::parse(&header, l)).collect();
+        let (p, b): (Vec<&Row>, Vec<&Row>) = (points.iter().collect(), boundaries.iter().collect());
+        let mut nu = stretch_nu(&p, &b, &["convex"], |r| r.flag("convex"));
+        nu.sort_by(f64::total_cmp);
+        assert_eq!(nu, vec![0.805, 0.81, 0.83, 0.842]);
+    }
 }
