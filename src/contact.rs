@@ -443,7 +443,38 @@ fn crosses(nodes: &[Node], a: usize, b: usize) -> bool {
 }
 
 /// The gap of the shape with `contour` (north pole first), meridional `length` and `height`.
+///
+/// A meridian whose tilt rises monotonically from `0` to at most `pi` ([`convex`]) is known
+/// without a search: `z_s = -sin psi <= 0` makes it a graph over `z`, which cannot cross
+/// itself; `r_s = cos psi` changes sign once, so `r` has no interior minimum (no neck); and a
+/// double normal needs the tangents at its ends to turn by `pi` between them (the chord's
+/// direction lies between the two tangents' on a convex arc, and is perpendicular to both),
+/// which only the poles do. Its gap is the height, where the search starts
+/// ([`facing_gap`]); the search, a third of the observables' work on the default shape
+/// (35k instructions of 1.02M), is left to shapes that need it
+/// (`a_convex_meridian_s_gap_is_the_full_search_s`).
 pub fn gap(contour: &[ContourPoint], length: f64, height: f64) -> Gap {
+    if convex(contour) {
+        return Gap {
+            distance: height.abs(),
+            at: GapKind::Itself {
+                s1: 0.0,
+                s2: length,
+            },
+        };
+    }
+    searched_gap(contour, length, height)
+}
+
+/// Whether the sampled tilt is non-decreasing along the meridian and within `[0, pi]` (a
+/// convex meridian; a NaN is not).
+fn convex(contour: &[ContourPoint]) -> bool {
+    let within = |psi: f64| (0.0..=std::f64::consts::PI).contains(&psi);
+    contour.iter().all(|p| within(p.psi)) && contour.windows(2).all(|w| w[0].psi <= w[1].psi)
+}
+
+/// [`gap`] by the search, for any meridian.
+fn searched_gap(contour: &[ContourPoint], length: f64, height: f64) -> Gap {
     let nodes = meridian(contour, length, height);
     let (axis, facing) = (axis_gap(&nodes), facing_gap(&nodes));
     if axis.distance <= facing.distance {
@@ -513,6 +544,39 @@ mod tests {
             GapKind::Itself { s1, s2 } => assert!(s1 < 1e-6 && (s2 - PI).abs() < 1e-6),
             other => panic!("{other:?}"),
         }
+    }
+
+    #[test]
+    fn a_convex_meridian_s_gap_is_the_full_search_s() {
+        // Prolate, spherical and oblate ellipse-like tilts, coarsely and finely sampled: the
+        // shortcut gives the search's answer exactly; a dimpled one is left to the search.
+        type Tilt = fn(f64) -> f64;
+        let shapes: [(Tilt, f64); 4] = [
+            (|s| s, PI),
+            (
+                |s| PI * (s / 3.0 + 0.15 * (2.0 * PI * s / 3.0).sin() / PI),
+                3.0,
+            ),
+            (
+                |s| PI * (s / 2.5 - 0.12 * (2.0 * PI * s / 2.5).sin() / PI),
+                2.5,
+            ),
+            (|s| 0.5 * PI * (1.0 - (PI * s / 2.0).cos()), 2.0),
+        ];
+        for (psi, length) in shapes {
+            for n in [8, 40, 300] {
+                let (c, height, _) = meridian_of(psi, length, n);
+                assert!(convex(&c), "n = {n}");
+                assert_eq!(
+                    gap(&c, length, height),
+                    searched_gap(&c, length, height),
+                    "n = {n}"
+                );
+            }
+        }
+        let dimpled = |s: f64| PI * s / 3.0 - 0.9 * (2.0 * PI * s / 3.0).sin();
+        let (c, _, _) = meridian_of(dimpled, 3.0, 40);
+        assert!(!convex(&c));
     }
 
     #[test]

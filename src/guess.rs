@@ -69,8 +69,11 @@ impl Spheroid {
         2.0 * self.c
     }
 
+    /// `|d(r, z)/d theta|`, from one `sin_cos` (a square root, not `hypot`: both terms are of
+    /// order one, and the Gauss–Legendre sums of [`Self::angles`] call it sixteen times each).
     fn speed(&self, theta: f64) -> f64 {
-        (self.b * theta.cos()).hypot(self.c * theta.sin())
+        let (st, ct) = theta.sin_cos();
+        ((self.b * ct).powi(2) + (self.c * st).powi(2)).sqrt()
     }
 
     /// Arclength between the points at angles `from` and `to`, by Gauss–Legendre in panels
@@ -83,7 +86,10 @@ impl Spheroid {
     /// (increasing), each by Newton from the one before: from `theta_(i-1)`, whose arclength
     /// is known, the first step is along the tangent, `(s_i - s_(i-1)) / speed`, and every
     /// iteration integrates only the increment. (Each from `theta = 0` with the proportional
-    /// guess, the eight of a default start took 226k instructions, 7 % of the solve.)
+    /// guess, the eight of a default start took 226k instructions, 7 % of the solve.) Newton
+    /// stops after a step below `1e-8`: its convergence is quadratic, so the angle is then
+    /// within about `1e-16` (the square of the step, times the speed's relative rate), and its
+    /// arclength is the target's to that order, without another integration to confirm it.
     fn angles(&self, s: &[f64]) -> Vec<f64> {
         let (mut theta, mut at) = (0.0, 0.0);
         s.iter()
@@ -92,14 +98,14 @@ impl Spheroid {
                 let from = (theta, at);
                 theta += (target - at) / self.speed(theta);
                 for _ in 0..30 {
-                    at = from.1 + self.arclength_between(from.0, theta);
-                    let step = (at - target) / self.speed(theta);
+                    let reached = from.1 + self.arclength_between(from.0, theta);
+                    let step = (reached - target) / self.speed(theta);
                     theta -= step;
-                    if step.abs() < 1e-14 {
+                    if step.abs() < 1e-8 {
                         break;
                     }
                 }
-                at = from.1 + self.arclength_between(from.0, theta);
+                at = target;
                 theta
             })
             .collect()

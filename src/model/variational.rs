@@ -30,6 +30,13 @@ pub const EXT_LEN: usize = idx::LEN + SENS_ROWS * SENS_COLS;
 /// unknown (a fixed force): [`pack_columns`] with `K = SENS_COLS - 1`.
 pub const EXT_LEN_WITHOUT_ETA: usize = idx::LEN + SENS_ROWS * (SENS_COLS - 1);
 
+/// Length of the extended state of a shot from the pole series
+/// ([`pole_rhs`]): one column for the pole slope, then `eta`, `Sigma` and `P`, each seeded
+/// with the series' derivative of the start state (see [`pack_seeds`]).
+pub const EXT_LEN_POLE: usize = idx::LEN + SENS_ROWS * 4;
+/// [`EXT_LEN_POLE`] without the `eta` column ([`pole_rhs_without_eta`]).
+pub const EXT_LEN_POLE_WITHOUT_ETA: usize = idx::LEN + SENS_ROWS * 3;
+
 /// Column of `eta` in the sensitivity matrix.
 pub const COL_ETA: usize = idx::DYNAMIC;
 /// Column of `Sigma` in the sensitivity matrix.
@@ -133,6 +140,32 @@ pub fn extended_rhs_without_eta(ext: &ExtendedWithoutEta, p: &Parameters) -> Ext
     extended_rhs_columns::<EXT_LEN_WITHOUT_ETA, { SENS_COLS - 1 }>(ext, p)
 }
 
+/// The extended system of a shot from the pole series, in the directions the solve needs.
+///
+/// A segment from a node needs the end's derivative in each of the four dynamic start
+/// components (each an unknown), but the first segment starts from the series, whose state
+/// depends on four scalars alone, `(a, eta, Sigma, P)`: the end's derivative in them is
+/// `S_dyn dy0/d(a, eta, Sigma, P)` plus the direct `Sigma`, `P` (and `eta`) columns, which by
+/// linearity is the solution of `S' = (df/dy) S + [0 | df/dp]` for the four columns seeded
+/// with `dy0/d(a, eta, Sigma, P)` (the first unforced, the others forced by their
+/// multiplier). So this shot integrates `8 + 7 x 4` components instead of `8 + 7 x 7`
+/// ([`EXT_LEN_POLE`]; `8 + 7 x 3` instead of `8 + 7 x 6` without `eta`,
+/// [`pole_rhs_without_eta`]). On the same steps the two agree to rounding
+/// (`the_pole_directions_are_the_start_columns_times_the_series_derivative`).
+#[inline]
+pub fn pole_rhs(ext: &SVector<f64, EXT_LEN_POLE>, p: &Parameters) -> SVector<f64, EXT_LEN_POLE> {
+    extended_rhs_directions::<EXT_LEN_POLE, 1, 4>(ext, p)
+}
+
+/// [`pole_rhs`] without the `eta` column.
+#[inline]
+pub fn pole_rhs_without_eta(
+    ext: &SVector<f64, EXT_LEN_POLE_WITHOUT_ETA>,
+    p: &Parameters,
+) -> SVector<f64, EXT_LEN_POLE_WITHOUT_ETA> {
+    extended_rhs_directions::<EXT_LEN_POLE_WITHOUT_ETA, 1, 3>(ext, p)
+}
+
 /// The sensitivity column that column `k` of an extended state with `K` columns carries:
 /// every column when `K = SENS_COLS`; when `K = SENS_COLS - 1`, every column but `eta`'s.
 /// (A shot whose `eta` is fixed need not integrate it: a seventh of a linearised shot's
@@ -155,6 +188,72 @@ const fn check_extended<const N: usize, const K: usize>() {
         N == idx::LEN + SENS_ROWS * K,
         "the extended length of K columns"
     );
+}
+
+/// Checks, at compile time, an extended state of `K` columns, the first `D` unforced
+/// directions in the start state and the rest forced by `(eta, Sigma, P)` or `(Sigma, P)`.
+const fn check_directions<const N: usize, const D: usize, const K: usize>() {
+    assert!(
+        D == 1 || D == idx::DYNAMIC,
+        "the slope's direction or every start component"
+    );
+    assert!(K == D + 3 || K == D + 2, "all multipliers, or all but eta");
+    assert!(
+        N == idx::LEN + SENS_ROWS * K,
+        "the extended length of K columns"
+    );
+}
+
+/// The multiplier (`0, 1, 2` for `eta, Sigma, P`) that forces column `k` of an extended
+/// state of `K` columns whose first `D` are unforced, if any.
+const fn forcing<const D: usize, const K: usize>(k: usize) -> Option<usize> {
+    if k < D {
+        None
+    } else {
+        Some(k - D + (D + 3 - K))
+    }
+}
+
+/// Packs a state and `K` seed columns (their first [`SENS_ROWS`] rows; weighted by
+/// [`SENSITIVITY_WEIGHT`]) into an extended state, for [`pole_rhs`] and its variant.
+pub fn pack_seeds<const N: usize, const K: usize>(
+    y: &State,
+    seeds: &SMatrix<f64, { idx::LEN }, K>,
+) -> SVector<f64, N> {
+    const {
+        assert!(
+            N == idx::LEN + SENS_ROWS * K,
+            "the extended length of K columns"
+        )
+    };
+    let mut ext = SVector::<f64, N>::zeros();
+    ext.fixed_rows_mut::<{ idx::LEN }>(0).copy_from(y);
+    for k in 0..K {
+        ext.fixed_rows_mut::<SENS_ROWS>(column_base(k))
+            .copy_from(&(seeds.fixed_view::<SENS_ROWS, 1>(0, k) * SENSITIVITY_WEIGHT));
+    }
+    ext
+}
+
+/// Splits an extended state of `K` columns into the state and the (unweighted) columns, in
+/// their order (energy row zero).
+pub fn unpack_seeds<const N: usize, const K: usize>(
+    ext: &SVector<f64, N>,
+) -> (State, SMatrix<f64, { idx::LEN }, K>) {
+    const {
+        assert!(
+            N == idx::LEN + SENS_ROWS * K,
+            "the extended length of K columns"
+        )
+    };
+    let y = State::from(ext.fixed_rows::<{ idx::LEN }>(0));
+    let mut columns = SMatrix::<f64, { idx::LEN }, K>::zeros();
+    for k in 0..K {
+        columns
+            .fixed_view_mut::<SENS_ROWS, 1>(0, k)
+            .copy_from(&(ext.fixed_rows::<SENS_ROWS>(column_base(k)) / SENSITIVITY_WEIGHT));
+    }
+    (y, columns)
 }
 
 /// [`pack`] for an extended state of `K` columns (all, or all but `eta`'s); the columns it leaves out are
@@ -209,6 +308,17 @@ pub fn extended_rhs_columns<const N: usize, const K: usize>(
     p: &Parameters,
 ) -> SVector<f64, N> {
     const { check_extended::<N, K>() };
+    extended_rhs_directions::<N, { idx::DYNAMIC }, K>(ext, p)
+}
+
+/// The extended system for `K` columns, the first `D` unforced directions in the start state
+/// and the others forced by a multiplier ([`forcing`]).
+#[inline]
+fn extended_rhs_directions<const N: usize, const D: usize, const K: usize>(
+    ext: &SVector<f64, N>,
+    p: &Parameters,
+) -> SVector<f64, N> {
+    const { check_directions::<N, D, K>() };
     let y = State::from(ext.fixed_rows::<{ idx::LEN }>(0));
     let trig = y[idx::PSI].sin_cos();
     let f = super::rhs_with(&y, p, trig);
@@ -218,12 +328,11 @@ pub fn extended_rhs_columns<const N: usize, const K: usize>(
     out.fixed_rows_mut::<{ idx::LEN }>(0).copy_from(&f);
     let jy = jy.fixed_rows::<SENS_ROWS>(0);
     for k in 0..K {
-        let c = carried::<K>(k);
         let base = column_base(k);
         let dyn_part = ext.fixed_rows::<{ idx::DYNAMIC }>(base);
         let mut col = jy * dyn_part;
-        if c >= idx::DYNAMIC {
-            col += jp.fixed_view::<SENS_ROWS, 1>(0, c - idx::DYNAMIC) * SENSITIVITY_WEIGHT;
+        if let Some(m) = forcing::<D, K>(k) {
+            col += jp.fixed_view::<SENS_ROWS, 1>(0, m) * SENSITIVITY_WEIGHT;
         }
         out.fixed_rows_mut::<SENS_ROWS>(base).copy_from(&col);
     }
@@ -332,6 +441,59 @@ mod tests {
                 full.1.column(c).into_owned()
             };
             assert_eq!(without.1.column(c).into_owned(), expected, "column {c}");
+        }
+    }
+
+    #[test]
+    fn the_pole_directions_are_the_start_columns_times_the_series_derivative() {
+        // By linearity, a column seeded with `S_dyn g` (plus a multiplier's forced column)
+        // moves as the full system's columns combined alike; with and without eta.
+        let (y, p) = generic();
+        let mut sens = initial_sensitivity();
+        for (k, v) in sens.iter_mut().enumerate() {
+            *v += 0.013 * k as f64 - 0.3;
+        }
+        sens.row_mut(idx::ENERGY).fill(0.0);
+        let g = SMatrix::<f64, { idx::DYNAMIC }, 4>::from_fn(|i, j| {
+            0.7 - 0.2 * i as f64 + 0.31 * j as f64
+        });
+        let combine = |s: &Sensitivity, k: usize| {
+            let mut c = s.fixed_columns::<{ idx::DYNAMIC }>(0) * g.column(k);
+            if k > 0 {
+                c += s.column(idx::DYNAMIC + k - 1);
+            }
+            c
+        };
+        let seeds = SMatrix::<f64, { idx::LEN }, 4>::from_fn(|i, k| combine(&sens, k)[i]);
+        let (_, full) = unpack(&extended_rhs(&pack(&y, &sens), &p));
+        let (f, pole) = unpack_seeds::<EXT_LEN_POLE, 4>(&pole_rhs(
+            &pack_seeds::<EXT_LEN_POLE, 4>(&y, &seeds),
+            &p,
+        ));
+        assert_eq!(f, rhs(&y, &p));
+        for k in 0..4 {
+            let expected = combine(&full, k);
+            for i in 0..idx::LEN {
+                assert_relative_eq!(
+                    pole[(i, k)],
+                    expected[i],
+                    epsilon = 1e-13,
+                    max_relative = 1e-12
+                );
+            }
+        }
+        // Without eta: the slope, Sigma and P columns alone, the same values.
+        let three = SMatrix::<f64, { idx::LEN }, 3>::from_columns(&[
+            seeds.column(0),
+            seeds.column(2),
+            seeds.column(3),
+        ]);
+        let (_, lean) = unpack_seeds::<EXT_LEN_POLE_WITHOUT_ETA, 3>(&pole_rhs_without_eta(
+            &pack_seeds::<EXT_LEN_POLE_WITHOUT_ETA, 3>(&y, &three),
+            &p,
+        ));
+        for (c, k) in [(0, 0), (1, 2), (2, 3)] {
+            assert_eq!(lean.column(c), pole.column(k), "column {k}");
         }
     }
 }

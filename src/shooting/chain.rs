@@ -14,8 +14,10 @@
 
 use crate::integrate::{IntegratorSettings, Path, ShotError, record, shoot, shoot_variational};
 use crate::model::variational::{
-    COL_ETA, COL_PRESSURE, COL_SIGMA, EXT_LEN, EXT_LEN_WITHOUT_ETA, SENS_COLS, Sensitivity,
-    extended_rhs, extended_rhs_without_eta, initial_sensitivity, pack_columns, unpack_columns,
+    COL_ETA, COL_PRESSURE, COL_SIGMA, EXT_LEN, EXT_LEN_POLE, EXT_LEN_POLE_WITHOUT_ETA,
+    EXT_LEN_WITHOUT_ETA, SENS_COLS, Sensitivity, extended_rhs, extended_rhs_without_eta,
+    initial_sensitivity, pack_columns, pack_seeds, pole_rhs, pole_rhs_without_eta, unpack_columns,
+    unpack_seeds,
 };
 use crate::model::{Parameters, State, idx, rhs};
 use crate::series::{OffsetRule, pole_start, pole_start_value};
@@ -221,6 +223,59 @@ impl ChainSpec<'_> {
         }
     }
 
+    /// The first segment with the end's derivative in `(a, eta, Sigma, P)`, from the start
+    /// state's (`jac`, the series'): the shot integrates those directions alone
+    /// ([`crate::model::variational::pole_rhs`]; `eta`'s only where it is an unknown, its
+    /// column zero otherwise), and the start's quadratures, which pass straight through the
+    /// shot, add their derivatives.
+    fn pole_leg(
+        &self,
+        start: &State,
+        jac: &SMatrix<f64, { idx::LEN }, 4>,
+        span: (f64, f64),
+    ) -> Result<(Leg, SMatrix<f64, { idx::LEN }, 4>), ChainError> {
+        let mut seeds = *jac;
+        seeds
+            .fixed_rows_mut::<{ idx::LEN - idx::DYNAMIC }>(idx::DYNAMIC)
+            .fill(0.0);
+        let (leg, mut total) = if self.eta_free {
+            seeded_leg::<EXT_LEN_POLE, 4>(
+                pole_rhs,
+                self.params,
+                start,
+                &seeds,
+                span,
+                self.integrator,
+            )
+        } else {
+            let seeds = SMatrix::<f64, { idx::LEN }, 3>::from_columns(&[
+                seeds.column(0),
+                seeds.column(2),
+                seeds.column(3),
+            ]);
+            seeded_leg::<EXT_LEN_POLE_WITHOUT_ETA, 3>(
+                pole_rhs_without_eta,
+                self.params,
+                start,
+                &seeds,
+                span,
+                self.integrator,
+            )
+            .map(|(leg, c)| {
+                let zero = State::zeros();
+                let columns = [c.column(0), zero.column(0), c.column(1), c.column(2)];
+                (leg, SMatrix::<f64, { idx::LEN }, 4>::from_columns(&columns))
+            })
+        }
+        .map_err(|e| self.fail(0, e))?;
+        for row in idx::DYNAMIC..idx::LEN {
+            for col in 0..4 {
+                total[(row, col)] += jac[(row, col)];
+            }
+        }
+        Ok((leg, total))
+    }
+
     /// Integrates the chain through `nodes` (one per segment after the first).
     pub fn evaluate(
         &self,
@@ -244,37 +299,26 @@ impl ChainSpec<'_> {
             (s0, state, None, truncation)
         };
         self.check_series(&rule, s0, truncation)?;
-        let first = self.leg(
-            0,
-            &state,
-            (s0, self.length * self.breakpoints[1]),
-            self.integrator,
-            with_derivatives,
-        )?;
+        let span = (s0, self.length * self.breakpoints[1]);
+        let (first, derivative) = match &start_jacobian {
+            Some(jac) => {
+                let (leg, total) = self.pole_leg(&state, jac, span)?;
+                let derivative = SegmentDerivative {
+                    start: SMatrix::zeros(),
+                    slope: total.column(0).into_owned(),
+                    params: total.fixed_columns::<3>(1).into_owned(),
+                    length: rhs(&leg.end, self.params) * self.breakpoints[1],
+                };
+                (leg, Some(derivative))
+            }
+            None => (self.leg(0, &state, span, self.integrator, false)?, None),
+        };
         let mut evaluations = first.evaluations;
         let mut next_step = first.next_step;
         let mut segments = Vec::with_capacity(m);
         segments.push(SegmentEnd {
             end: first.end,
-            derivative: first.sensitivity.zip(start_jacobian).map(|(sens, jac)| {
-                // d end / d(a, eta, Sigma, P) through the start state (whose quadratures pass
-                // straight through), plus the direct dependence on (eta, Sigma, P).
-                let mut total = sens.fixed_columns::<{ idx::DYNAMIC }>(0)
-                    * jac.fixed_rows::<{ idx::DYNAMIC }>(0);
-                for row in idx::DYNAMIC..idx::LEN {
-                    for col in 0..4 {
-                        total[(row, col)] += jac[(row, col)];
-                    }
-                }
-                let mut params = total.fixed_columns::<3>(1).into_owned();
-                add_direct(&mut params, &sens);
-                SegmentDerivative {
-                    start: SMatrix::zeros(),
-                    slope: total.column(0).into_owned(),
-                    params,
-                    length: rhs(&first.end, self.params) * self.breakpoints[1],
-                }
-            }),
+            derivative,
         });
         // Segments 1.., from the nodes, each starting with the step its predecessor ended on.
         for (i, node) in nodes.iter().enumerate() {
@@ -383,6 +427,28 @@ fn linearized_leg<const N: usize, const K: usize>(
         next_step: shot.next_step,
         evaluations: shot.rhs_evaluations,
     })
+}
+
+/// A shot with `K` sensitivity columns seeded with `seeds` ([`pack_seeds`]), returning them at
+/// the end in their order.
+fn seeded_leg<const N: usize, const K: usize>(
+    field: fn(&SVector<f64, N>, &Parameters) -> SVector<f64, N>,
+    params: &Parameters,
+    start: &State,
+    seeds: &SMatrix<f64, { idx::LEN }, K>,
+    (s_start, s_end): (f64, f64),
+    settings: &IntegratorSettings,
+) -> Result<(Leg, SMatrix<f64, { idx::LEN }, K>), ShotError> {
+    let y0 = pack_seeds::<N, K>(start, seeds);
+    let shot = shoot_variational(field, params, y0, s_start, s_end, settings)?;
+    let (end, columns) = unpack_seeds::<N, K>(&shot.end);
+    let leg = Leg {
+        end,
+        sensitivity: None,
+        next_step: shot.next_step,
+        evaluations: shot.rhs_evaluations,
+    };
+    Ok((leg, columns))
 }
 
 /// Adds the direct dependence of a segment end on `(eta, Sigma, P)`.
