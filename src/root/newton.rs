@@ -75,7 +75,11 @@
 //! Broyden trials at `4e-8` and `4e-9` instead of the integrator's `1e-11` (1869 right-hand
 //! sides a solve instead of 2131; the `r^4` rule assumed a contraction to `7e-4` where the
 //! step made `0.08`). A fresh Jacobian taken after a kept one failed goes back to the `r^4`
-//! rule.
+//! rule. A kept Jacobian with no step behind it (one handed in: a family's previous point)
+//! is expected to contract by `chord_contraction`, what the chord rule asks of it before it
+//! is replaced: the previous-point solve (`nu = 0.89` from `0.90`) evaluates its first trial
+//! to `2.5e-7` instead of `1e-10` (111 right-hand sides instead of 208; its residual is
+//! `8.9e-4`, from `1e-2`).
 //! A start evaluated to a coarse accuracy whose residual is within a hundred times of it
 //! (which cannot tell it from a root) is evaluated again at the finest, its Jacobian kept.
 //!
@@ -653,7 +657,14 @@ impl<E: Equations> Solver<E, NewtonState> for DampedNewton {
         let finest = Self::finest(problem);
         let cost = max_norm(&residual);
         let norm = residual.norm();
-        let rate = if self.fresh { None } else { self.last_rate() };
+        let chords = self.settings.chord_contraction > 0.0;
+        // A kept Jacobian with no step behind it (the previous point's, handed in) is
+        // expected to contract at least as the chord rule asks of it, or it is replaced.
+        let rate = match self.last_rate() {
+            _ if self.fresh => None,
+            None if chords => Some(self.settings.chord_contraction),
+            rate => rate,
+        };
         let mut accuracy = self.accuracy_for(finest, cost, rate);
         let keep = |s: NewtonState, r: DVector<f64>, j: DMatrix<f64>| {
             s.param(x.clone()).residuals(r).jacobian(j).cost(cost)
@@ -661,7 +672,6 @@ impl<E: Equations> Solver<E, NewtonState> for DampedNewton {
         // Close to the root (|F| below sqrt(tolerance)) the next iterate is likely the last:
         // its residual is then evaluated alone, and the Jacobian only if it is still needed.
         let near = cost <= self.settings.tolerance.sqrt();
-        let chords = self.settings.chord_contraction > 0.0;
         loop {
             let Some(step) = self.newton_step(&jacobian, &residual) else {
                 // A fresh Jacobian at x: its trials go by the quadratic rule.
@@ -915,6 +925,52 @@ mod tests {
         assert_eq!(outcome.stop, StopReason::Converged);
         assert!((&outcome.x - root()).amax() < 1e-12);
         assert!(!shifted.at.borrow().is_empty());
+    }
+
+    /// [`Circle`] that records the accuracy each residual is asked for.
+    #[derive(Default)]
+    struct Asked {
+        circle: Circle,
+        accuracies: std::cell::RefCell<Vec<f64>>,
+    }
+
+    impl Equations for Asked {
+        fn finest(&self) -> f64 {
+            1e-14
+        }
+        fn residual(&self, p: &DVector<f64>, a: f64) -> Result<(DVector<f64>, u64), String> {
+            self.accuracies.borrow_mut().push(a);
+            self.circle.residual(p, a)
+        }
+        fn linearize(&self, p: &DVector<f64>, a: f64) -> Result<(Linearization, u64), String> {
+            self.circle.linearize(p, a)
+        }
+    }
+
+    #[test]
+    fn a_handed_in_jacobian_s_first_trial_is_evaluated_for_the_chord_rate() {
+        // From a nearby point with its Jacobian (a family's previous point), the first trial
+        // is expected at `chord_contraction` times the start's residual, not at its square,
+        // and evaluated to `schedule * chord_contraction^2 * r` instead of `schedule * r^4`.
+        let settings = NewtonSettings {
+            chord_contraction: 0.05,
+            broyden: true,
+            ..NewtonSettings::with_tolerance(1e-13)
+        };
+        let near = &root() + DVector::from_vec(vec![1e-3, -1e-3]);
+        let start = Start {
+            x: root() + DVector::from_vec(vec![2e-3, -1e-3]),
+            jacobian: Some(StartJacobian::nearby(j(&near))),
+        };
+        let r0 = max_norm(&f(&start.x));
+        let asked = Asked::default();
+        let outcome = solve(&asked, start, settings, 50);
+        assert_eq!(outcome.stop, StopReason::Converged);
+        assert!((&outcome.x - root()).amax() < 1e-12);
+        let first = asked.accuracies.borrow()[1];
+        let expected = (settings.schedule * 0.05f64.powi(2) * r0).min(settings.coarsest);
+        assert_eq!(first, expected, "{:?}", asked.accuracies.borrow());
+        assert!(first > 1e3 * settings.schedule * r0.powi(4));
     }
 
     #[test]
