@@ -451,7 +451,8 @@ fn crosses(nodes: &[Node], a: usize, b: usize) -> bool {
 /// direction lies between the two tangents' on a convex arc, and is perpendicular to both),
 /// which only the poles do. Its gap is the height, where the search starts
 /// ([`facing_gap`]); the search, a third of the observables' work on the default shape
-/// (35k instructions of 1.02M), is left to shapes that need it
+/// (35k instructions of the default solve's 1.02M before this path), is left to shapes that
+/// need it
 /// (`a_convex_meridian_s_gap_is_the_full_search_s`).
 pub fn gap(contour: &[ContourPoint], length: f64, height: f64) -> Gap {
     if convex(contour) {
