@@ -260,6 +260,20 @@ pub const JACOBIAN_ACCURACY: f64 = 1e-4;
 /// after: without the floor its final evaluation was predicted a step early and missed.
 pub const JACOBIAN_CONTRACTION: f64 = 3e-3;
 
+/// The share of the tolerance a solve's next-to-last trial is evaluated to
+/// ([`NewtonSettings::last_step_share`]): the trial's residual only sets the last step, and
+/// that step's landing point is evaluated again (on the refined problem, [`Solving`]) and
+/// estimated, so its evaluation error need only stay below the tolerance, not a hundredth
+/// of the residual the step will reach. An evaluation at accuracy `a` is off by about
+/// `0.3 a` on the free prolate (its error at tolerance `1e-9`, integrated to `1e-10`, is
+/// `3.4e-11`). In `spindle bench` (against `0`, the schedule alone): the default solve 1205
+/// right-hand sides to 1134 (0.834M instructions to 0.811M), its error `3.5e-12` to
+/// `4.7e-11` (estimated `4.6e-11`), within a factor of ten of its tolerance where it was 28
+/// times below; single solves from `1e-6` to `1e-12` 2 % to 11 % cheaper, none dearer; 27
+/// of the 63 errors within a factor of ten of their tolerance instead of 21, none above it.
+/// The walks' correctors keep their own settings (0).
+pub const LAST_STEP_SHARE: f64 = 1.0;
+
 /// What a linearization of the shooting system costs in residual evaluations, for Newton's
 /// choice between a fresh Jacobian and more Broyden steps
 /// ([`NewtonSettings::jacobian_cost`]). Measured with callgrind on the default shape
@@ -289,6 +303,7 @@ pub fn newton_settings(run: &Run) -> NewtonSettings {
         broyden: true,
         jacobian_cost: JACOBIAN_COST,
         contraction_floor: JACOBIAN_CONTRACTION,
+        last_step_share: LAST_STEP_SHARE,
         ..NewtonSettings::with_tolerance(run.solver.tolerance)
     }
 }

@@ -75,7 +75,13 @@
 //! Broyden trials at `4e-8` and `4e-9` instead of the integrator's `1e-11` (1869 right-hand
 //! sides a solve instead of 2131; the `r^4` rule assumed a contraction to `7e-4` where the
 //! step made `0.08`). A fresh Jacobian taken after a kept one failed goes back to the `r^4`
-//! rule. A kept Jacobian with no step behind it (one handed in: a family's previous point)
+//! rule. A trial whose own residual is predicted to miss the tolerance by ten times or more
+//! while the step from it is predicted to meet it sets only that last step, whose landing
+//! point is evaluated again (and, in a solve, estimated): it is evaluated to
+//! [`NewtonSettings::last_step_share`] of the tolerance when that is coarser than the rule
+//! above (a solve's: the tolerance itself; the default solve's fifth trial at `1e-10`
+//! instead of the integrator's `1e-11`, its last step landing at `2.1e-11` instead of
+//! `3.4e-12`). A kept Jacobian with no step behind it (one handed in: a family's previous point)
 //! is expected to contract by `chord_contraction`, what the chord rule asks of it before it
 //! is replaced: the previous-point solve (`nu = 0.89` from `0.90`) evaluates its first trial
 //! to `2.5e-7` instead of `1e-10` (111 right-hand sides instead of 208; its residual is
@@ -95,7 +101,7 @@
 //! finest, and Newton goes on from that one, so that its iterates stay on their own problem
 //! (a solve's refined residual would pull the next step to the refined root, and the error
 //! estimate, made on the refined problem, would then miss the refined problem's own error).
-//! On the default solve the last trial is one (`1.8e-9` to `3.4e-12`).
+//! On the default solve the last trial is one (`1.8e-9` to `2.1e-11`).
 //!
 //! **Stagnation.** Armijo's test only asks each step for a decrease of `alpha lambda` in `|F|`,
 //! so a scene with no solution near the iterates (a pole force that a reduced volume this
@@ -192,6 +198,11 @@ pub struct NewtonSettings {
     /// Jacobian integrated coarsely contracts no better than its own error allows (0: no
     /// floor).
     pub contraction_floor: f64,
+    /// A trial predicted to miss the tolerance, whose step is predicted to meet it, is
+    /// evaluated to at least this share of the tolerance instead of `schedule` times the
+    /// residual after that step (0: the schedule alone; see "Inexact Newton" in the module
+    /// docs).
+    pub last_step_share: f64,
     /// Accepted steps over which the residual must make progress (0: never stop for it).
     pub stagnation_window: usize,
     /// The share of the linear model's promise a window must make good: steps damped by
@@ -215,6 +226,7 @@ impl NewtonSettings {
             broyden: false,
             jacobian_cost: 0.0,
             contraction_floor: 0.0,
+            last_step_share: 0.0,
             stagnation_window: 12,
             stagnation_share: 0.25,
             stagnation_factor: 0.5,
@@ -331,7 +343,21 @@ impl DampedNewton {
             Some(q) => q.min(1.0).powi(2) * residual,
             None => residual.powi(4),
         };
+        // The trial itself is predicted to miss the tolerance (by ten times: a trial that
+        // meets it at a coarse accuracy is evaluated again at the finest), the step from it
+        // to meet it: that step need only resolve the tolerance, not `schedule` times the
+        // residual it reaches.
+        let trial = match rate {
+            Some(q) => q.min(1.0) * residual,
+            None => residual.powi(2),
+        };
+        let floor = if trial > 10.0 * self.settings.tolerance {
+            self.settings.last_step_share * self.settings.tolerance
+        } else {
+            0.0
+        };
         (self.settings.schedule * after_next)
+            .max(floor)
             .min(self.settings.coarsest)
             .max(finest)
     }
