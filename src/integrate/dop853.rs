@@ -9,10 +9,13 @@
 //! `k * a + ...` builds a vector), memcpy/memset of whole stages, a `Vec` of 12 stages per shot
 //! and the sparse output it pushes at every accepted step, whether wanted or not. A callgrind
 //! profile of a default solve measured about 33k instructions per variational step, of which
-//! `extended_rhs` was about a fifth (issue 8, item 3). Here the 12 stages live in one fixed
-//! array on the stack, each stage is one pass over the components, the new state and both error
-//! norms are one more pass, nothing is allocated and nothing is stored unless the caller's
-//! observer keeps it.
+//! `extended_rhs` was about a fifth (issue 8, item 3). Here the 12 stages are locals on the
+//! stack, each built from the ones before it (one fixed array of them was zeroed at every call:
+//! 6 kB, a memset of 1.1k instructions, for a shot with its sensitivities; as locals the default
+//! solve went from 0.811M instructions to 0.765M and a plain shot from 63.6k to 61.3k, bit for
+//! bit), each stage is one pass over the components, the new state and both error norms are
+//! one more pass, nothing is allocated and nothing is stored unless the caller's observer
+//! keeps it.
 //!
 //! **What it shares with `ode_solvers`.** The algorithm, step for step: the tableau (the
 //! coefficients are the same decimal literals as `ode_solvers::butcher_tableau::dopri853`, so
@@ -105,11 +108,8 @@ pub struct Outcome<const N: usize> {
     pub next_step: f64,
 }
 
-/// Number of stages kept (the 12 of the method).
-const STAGES: usize = 12;
-
 /// Row `i` of the Runge–Kutta matrix as `(j - 1, a_ij)` for the non-zero `a_ij`: stage `i`
-/// (1-based) reads the stages `j < i` stored at `k[j - 1]`.
+/// (1-based) reads the stages `j < i`, passed as `k[j - 1]`.
 type Row<const M: usize> = [(usize, f64); M];
 
 const A2: Row<1> = [(0, 5.26001519587677318785587544488E-2)];
@@ -219,14 +219,14 @@ fn arr<const N: usize>(v: &SVector<f64, N>) -> &[f64; N] {
 #[inline(always)]
 fn stage_point<const N: usize, const M: usize>(
     y: &SVector<f64, N>,
-    k: &[SVector<f64, N>; STAGES],
+    k: &[&SVector<f64, N>],
     h: f64,
     row: &Row<M>,
 ) -> SVector<f64, N> {
     let mut out = *y;
     for &(j, a) in row {
         let ha = h * a;
-        for (o, kj) in out.data.0[0].iter_mut().zip(arr(&k[j])) {
+        for (o, kj) in out.data.0[0].iter_mut().zip(arr(k[j])) {
             *o += kj * ha;
         }
     }
@@ -307,8 +307,9 @@ pub fn integrate<const N: usize>(
         h = initial_step(&f, &y0, posneg, &control);
         out.evaluations += 2;
     }
-    let mut k = [SVector::<f64, N>::zeros(); STAGES];
-    k[0] = f(&y0);
+    // The stages are locals, each built from the ones before it: an array of all twelve
+    // would be zeroed at every call (6 kB for a shot with its sensitivities).
+    let mut k0 = f(&y0);
     out.evaluations += 1;
 
     // The controller's state: whether the last step was rejected.
@@ -333,17 +334,26 @@ pub fn integrate<const N: usize>(
         n_step += 1;
 
         let y = &out.y;
-        k[1] = f(&stage_point(y, &k, h, &A2));
-        k[2] = f(&stage_point(y, &k, h, &A3));
-        k[3] = f(&stage_point(y, &k, h, &A4));
-        k[4] = f(&stage_point(y, &k, h, &A5));
-        k[5] = f(&stage_point(y, &k, h, &A6));
-        k[6] = f(&stage_point(y, &k, h, &A7));
-        k[7] = f(&stage_point(y, &k, h, &A8));
-        k[8] = f(&stage_point(y, &k, h, &A9));
-        k[9] = f(&stage_point(y, &k, h, &A10));
-        k[10] = f(&stage_point(y, &k, h, &A11));
-        k[11] = f(&stage_point(y, &k, h, &A12));
+        let k1 = f(&stage_point(y, &[&k0], h, &A2));
+        let k2 = f(&stage_point(y, &[&k0, &k1], h, &A3));
+        let k3 = f(&stage_point(y, &[&k0, &k1, &k2], h, &A4));
+        let k4 = f(&stage_point(y, &[&k0, &k1, &k2, &k3], h, &A5));
+        let k5 = f(&stage_point(y, &[&k0, &k1, &k2, &k3, &k4], h, &A6));
+        let k6 = f(&stage_point(y, &[&k0, &k1, &k2, &k3, &k4, &k5], h, &A7));
+        let k7 = f(&stage_point(
+            y,
+            &[&k0, &k1, &k2, &k3, &k4, &k5, &k6],
+            h,
+            &A8,
+        ));
+        let ks = [&k0, &k1, &k2, &k3, &k4, &k5, &k6, &k7];
+        let k8 = f(&stage_point(y, &ks, h, &A9));
+        let ks = [&k0, &k1, &k2, &k3, &k4, &k5, &k6, &k7, &k8];
+        let k9 = f(&stage_point(y, &ks, h, &A10));
+        let ks = [&k0, &k1, &k2, &k3, &k4, &k5, &k6, &k7, &k8, &k9];
+        let k10 = f(&stage_point(y, &ks, h, &A11));
+        let ks = [&k0, &k1, &k2, &k3, &k4, &k5, &k6, &k7, &k8, &k9, &k10];
+        let k11 = f(&stage_point(y, &ks, h, &A12));
         out.evaluations += 11;
 
         // The new state and both error norms in one pass.
@@ -351,7 +361,8 @@ pub fn integrate<const N: usize>(
         let (mut err5, mut err3) = (0.0, 0.0);
         {
             let y = arr(y);
-            let [k0, _, _, _, _, k5, k6, k7, k8, k9, k10, k11] = k.each_ref().map(arr);
+            let [k0, k5, k6, k7, k8, k9, k10, k11] =
+                [&k0, &k5, &k6, &k7, &k8, &k9, &k10, &k11].map(arr);
             for i in 0..N {
                 let slope = k0[i] * B1
                     + k5[i] * B6
@@ -400,7 +411,7 @@ pub fn integrate<const N: usize>(
             rejected_last = false;
 
             out.accepted += 1;
-            k[0] = f(&y_new);
+            k0 = f(&y_new);
             out.evaluations += 1;
             out.y = y_new;
             out.x += h;
