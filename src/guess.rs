@@ -85,7 +85,10 @@ impl Spheroid {
     /// The angles `theta` at which the arclength from the north pole is each of `s`
     /// (increasing), each by Newton from the one before: from `theta_(i-1)`, whose arclength
     /// is known, the first step is along the tangent, `(s_i - s_(i-1)) / speed`, and every
-    /// iteration integrates only the increment. (Each from `theta = 0` with the proportional
+    /// iteration that moved the angle by at most [`SHORT`] integrates only that move, on the
+    /// short rule of [`gauss_legendre`] (where each correction took a sum of 16 nodes over
+    /// the whole increment: the default solve 765k instructions to 760k). (Each from
+    /// `theta = 0` with the proportional
     /// guess, the eight of a default start took 226k instructions, 7 % of the solve.) Newton
     /// stops after a step below `1e-8`: its convergence is quadratic, so the angle is then
     /// within about `1e-16` (the square of the step, times the speed's relative rate), and its
@@ -95,10 +98,20 @@ impl Spheroid {
         s.iter()
             .map(|&target| {
                 debug_assert!(target >= at, "arclengths must increase");
+                // `(known, reached)`: the last angle whose arclength is known, and that
+                // arclength; an iteration that moved at most `SHORT` integrates only from it,
+                // a longer one (the tangent can overshoot far) from the node before, so that
+                // no sum of long integrals that cancel carries their errors into the angle.
                 let from = (theta, at);
+                let (mut known, mut reached) = from;
                 theta += (target - at) / self.speed(theta);
                 for _ in 0..30 {
-                    let reached = from.1 + self.arclength_between(from.0, theta);
+                    reached = if (theta - known).abs() <= SHORT {
+                        reached + self.arclength_between(known, theta)
+                    } else {
+                        from.1 + self.arclength_between(from.0, theta)
+                    };
+                    known = theta;
                     let step = (reached - target) / self.speed(theta);
                     theta -= step;
                     if step.abs() < 1e-8 {
@@ -320,8 +333,23 @@ pub fn previous_from_shape(shape: &crate::observables::Shape, c0: f64) -> Previo
 }
 
 /// 16-point Gauss–Legendre on `[lo, hi]`, in panels at most `pi / 4` wide (the integrands
-/// are smooth; a guess needs no more than about eight digits).
+/// are smooth; a guess needs no more than about eight digits), or 4-point on an interval at
+/// most [`SHORT`] wide. The speed `sqrt(b^2 cos^2 + c^2 sin^2)` has its branch points
+/// `atanh(b / c)`, about `1 / aspect`, off the real axis, and an `n`-point rule on a
+/// half-width `h` converges like `rho^(-2n)` with `rho = d / h + sqrt((d / h)^2 - 1)`: at
+/// `w = 0.01` and aspect 5, `rho = 80` and 4 points leave `1e-15` of the integral.
 fn gauss_legendre(lo: f64, hi: f64, f: impl Fn(f64) -> f64) -> f64 {
+    if (hi - lo).abs() <= SHORT {
+        const X4: [f64; 2] = [0.339_981_043_584_856_3, 0.861_136_311_594_052_6];
+        const W4: [f64; 2] = [0.652_145_154_862_546_1, 0.347_854_845_137_453_8];
+        let (mid, half) = (0.5 * (lo + hi), 0.5 * (hi - lo));
+        let sum: f64 = X4
+            .iter()
+            .zip(W4)
+            .map(|(x, w)| w * (f(mid - half * x) + f(mid + half * x)))
+            .sum();
+        return sum * half;
+    }
     const X: [f64; 8] = [
         0.095_012_509_837_637_44,
         0.281_603_550_779_258_9,
@@ -354,6 +382,10 @@ fn gauss_legendre(lo: f64, hi: f64, f: impl Fn(f64) -> f64) -> f64 {
     }
     total * 0.5 * width
 }
+
+/// The widest interval [`gauss_legendre`] integrates by its 4-point rule, and the longest
+/// Newton move whose arclength [`Spheroid::angles`] adds to the last one's.
+const SHORT: f64 = 0.01;
 
 /// The length and tension Newton starts from (guess, fixed values, defaults), which set the
 /// default number of segments ([`crate::run::auto_segments`]).
