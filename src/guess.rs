@@ -153,12 +153,11 @@ impl Spheroid {
     }
 
     /// The area-`4 pi` spheroid whose `measure` equals `target`, by the Illinois method
-    /// (regula falsi whose end kept twice in a row has its value halved, so that both ends
-    /// close in, superlinearly) in the log of the aspect ratio over `[lowest, highest]`, where
-    /// `measure` must increase with it; the sphere if no aspect there fits. It stops when the
-    /// bracket or the step is within a few rounding errors of the aspect: about ten
-    /// evaluations of the measure where sixty bisections took 12k instructions of the default
-    /// solve's start (`matching_hits_the_target` against the bisection).
+    /// ([`crate::root::bracket`]) in the log of the aspect ratio over `[lowest, highest]`,
+    /// where `measure` must increase with it; the sphere if no aspect there fits. It stops
+    /// when the bracket is within a few rounding errors of its ends: 9 to 25 evaluations of
+    /// the measure over the six scenes `matching_hits_the_target` checks against sixty
+    /// bisections, which took 12k instructions of the default solve's start.
     pub fn matching(
         measure: impl Fn(&Spheroid) -> f64,
         target: f64,
@@ -166,7 +165,7 @@ impl Spheroid {
         highest: f64,
     ) -> Self {
         let f = |la: f64| measure(&Spheroid::with_aspect(la.exp())) - target;
-        let root = illinois(f, lowest.ln(), highest.ln());
+        let root = increasing_root(f, lowest.ln(), highest.ln());
         Spheroid::with_aspect(root.unwrap_or(0.0).exp())
     }
 
@@ -205,53 +204,21 @@ impl Spheroid {
     }
 }
 
-/// The root of the increasing `f` on `[lo, hi]` by the Illinois method, `None` if `f` does not
-/// change sign there. A step outside the bracket, or one that did not shrink it by half in
-/// three tries, is a bisection instead; it stops at a zero, or when the bracket is within
-/// `4 eps` of its ends (at most 200 evaluations, which bisection alone needs to close a
-/// bracket from 1 to `1e308`).
-fn illinois(f: impl Fn(f64) -> f64, mut lo: f64, mut hi: f64) -> Option<f64> {
-    let (mut f_lo, mut f_hi) = (f(lo), f(hi));
+/// The root of the increasing `f` on `[lo, hi]` by [`crate::root::bracket::illinois`], to
+/// the last few rounding errors of the larger end; `None` if `f` does not change sign there.
+fn increasing_root(f: impl Fn(f64) -> f64, lo: f64, hi: f64) -> Option<f64> {
+    let (f_lo, f_hi) = (f(lo), f(hi));
     if f_lo > 0.0 || f_hi < 0.0 {
         return None;
     }
-    let (mut kept, mut width, mut tries) = (0i8, hi - lo, 0);
-    for _ in 0..200 {
-        if f_lo == 0.0 {
-            return Some(lo);
-        }
-        if f_hi == 0.0 {
-            return Some(hi);
-        }
-        if hi - lo <= 4.0 * f64::EPSILON * lo.abs().max(hi.abs()).max(f64::MIN_POSITIVE) {
-            break;
-        }
-        let secant = hi - f_hi * (hi - lo) / (f_hi - f_lo);
-        tries += 1;
-        let x = if secant > lo && secant < hi && tries <= 3 {
-            secant
-        } else {
-            0.5 * (lo + hi)
-        };
-        let fx = f(x);
-        if fx > 0.0 {
-            (hi, f_hi) = (x, fx);
-            if kept == -1 {
-                f_lo *= 0.5;
-            }
-            kept = -1;
-        } else {
-            (lo, f_lo) = (x, fx);
-            if kept == 1 {
-                f_hi *= 0.5;
-            }
-            kept = 1;
-        }
-        if hi - lo <= 0.5 * width {
-            (width, tries) = (hi - lo, 0);
-        }
-    }
-    Some(if f_hi.abs() < f_lo.abs() { hi } else { lo })
+    let stop = crate::root::bracket::Stop {
+        residual: 0.0,
+        width: 4.0 * f64::EPSILON * lo.abs().max(hi.abs()),
+        evaluations: 60,
+    };
+    let exact = |x| Ok::<f64, std::convert::Infallible>(f(x));
+    let Ok((root, _)) = crate::root::bracket::illinois(exact, (lo, f_lo), (hi, f_hi), stop);
+    Some(root)
 }
 
 /// The dynamic state of an earlier shape at scaled arclength `t` from the north pole (or, for
@@ -662,13 +629,13 @@ mod tests {
                 calls.set(calls.get() + 1);
                 measure(&Spheroid::with_aspect(la.exp())) - target
             };
-            let root = illinois(f, lo.ln(), hi.ln()).expect("a sign change");
+            let root = increasing_root(f, lo.ln(), hi.ln()).expect("a sign change");
             assert!(calls.get() <= 32, "{target}: {} evaluations", calls.get());
             let reference = bisected(&f, (lo.ln(), hi.ln()));
             assert_relative_eq!(root, reference, epsilon = 1e-14, max_relative = 1e-13);
         }
-        assert_eq!(illinois(|x| x - 5.0, 0.0, 1.0), None);
-        assert_eq!(illinois(|x| x, 0.0, 1.0), Some(0.0));
+        assert_eq!(increasing_root(|x| x - 5.0, 0.0, 1.0), None);
+        assert_eq!(increasing_root(|x| x, 0.0, 1.0), Some(0.0));
     }
 
     #[test]

@@ -11,6 +11,7 @@
 //! own tangent. It stops when `sigma` no longer moves (to `1e-10` of the step) or `dq/ds` is
 //! at round-off.
 
+use crate::root::bracket::{Stop, illinois};
 use crate::scene::{Parameter, Quantity};
 use crate::shooting::{Constraint, Integrated, Layout, ShootingProblem, Unknown};
 use nalgebra::DVector;
@@ -126,56 +127,21 @@ pub fn turning(before: &[Reading], after: &[Reading]) -> Vec<Monitored> {
 
 /// Where `slope(sigma)` vanishes in `(0, h)`, given its values `g0` at 0 and `gh` at `h` of
 /// opposite signs: the `sigma` found, and the width of the last bracket (0 when the slope
-/// itself fell to `noise`, the accuracy it is computed to). `slope` evaluates a trial point;
-/// an error ends the search.
+/// itself fell to `noise`, the accuracy it is computed to, or to `1e-13` of the larger end
+/// value), by [`illinois`] until the bracket is `1e-10` of the step. `slope` evaluates a
+/// trial point; an error ends the search.
 pub fn locate<E>(
-    mut slope: impl FnMut(f64) -> Result<f64, E>,
+    slope: impl FnMut(f64) -> Result<f64, E>,
     (g0, gh): (f64, f64),
     h: f64,
     noise: f64,
 ) -> Result<(f64, f64), E> {
-    if gh == 0.0 {
-        return Ok((h, 0.0));
-    }
-    let (mut a, mut fa) = (0.0, g0);
-    let (mut b, mut fb) = (h, gh);
-    let scale = g0.abs().max(gh.abs());
-    let mut best = if fa.abs() < fb.abs() {
-        (a, fa)
-    } else {
-        (b, fb)
+    let stop = Stop {
+        residual: noise.max(1e-13 * g0.abs().max(gh.abs())),
+        width: 1e-10 * h,
+        evaluations: 60,
     };
-    // Which end moved last: +1 for a, -1 for b.
-    let mut side = 0i8;
-    for _ in 0..60 {
-        let c = (a * fb - b * fa) / (fb - fa);
-        let c = if c > a && c < b { c } else { 0.5 * (a + b) };
-        let fc = slope(c)?;
-        if fc.abs() < best.1.abs() {
-            best = (c, fc);
-        }
-        if fc.abs() <= noise.max(1e-13 * scale) {
-            return Ok((c, 0.0));
-        }
-        if fc * fb > 0.0 {
-            (b, fb) = (c, fc);
-            if side == -1 {
-                // The same end kept twice: halve the stale value (Illinois).
-                fa *= 0.5;
-            }
-            side = -1;
-        } else {
-            (a, fa) = (c, fc);
-            if side == 1 {
-                fb *= 0.5;
-            }
-            side = 1;
-        }
-        if b - a <= 1e-10 * h {
-            break;
-        }
-    }
-    Ok((best.0, b - a))
+    illinois(slope, (0.0, g0), (h, gh), stop)
 }
 
 #[cfg(test)]

@@ -281,6 +281,12 @@ fn initial_step<const N: usize>(
 /// `observer(x, y)` sees every accepted step (not the start) and returns `true` to stop the
 /// integration there (`ode_solvers`' `solout`); the integration then ends without a failure,
 /// at that step.
+///
+/// `#[inline]`: each caller instantiates it with its own right-hand side and observer, and
+/// whether the compiler inlined it there shifted with unrelated changes elsewhere in the
+/// crate (a new module moved the default solve from 0.760M instructions to 0.766M; the hint
+/// holds it at 0.760M).
+#[inline]
 pub fn integrate<const N: usize>(
     f: impl Fn(&SVector<f64, N>) -> SVector<f64, N>,
     x0: f64,

@@ -3,8 +3,10 @@
 //! The system is anything that implements [`Equations`]: a residual and a Jacobian, each
 //! computed to an accuracy the solver chooses (inexact Newton: far from the root a coarse
 //! evaluation is enough). [`solve`] runs [`DampedNewton`] on it from a [`Start`] and returns a
-//! [`NewtonOutcome`]; nothing here knows what the unknowns mean.
+//! [`NewtonOutcome`]; nothing here knows what the unknowns mean. A scalar root in a bracket is
+//! [`bracket::illinois`]'s.
 
+pub mod bracket;
 pub mod newton;
 
 pub use newton::{DampedNewton, NewtonSettings, NewtonState, StopReason};
