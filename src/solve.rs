@@ -271,10 +271,11 @@ pub const JACOBIAN_CONTRACTION: f64 = 3e-3;
 /// `4.7e-11` (estimated `4.6e-11`), within a factor of ten of its tolerance where it was 28
 /// times below; single solves from `1e-6` to `1e-12` 2 % to 11 % cheaper, none dearer; 27
 /// of the 63 errors within a factor of ten of their tolerance instead of 21, none above it.
-/// The walks' correctors keep their own settings (0), but a walk starts from a solve: the
-/// Table 1 walk's start, converged to another residual within the tolerance, sends its step
-/// control along another path, 206 corrected points instead of 198 (1.660G instructions
-/// instead of 1.567G, the same rows and folds).
+/// The walks' correctors keep their own settings (0), but a walk starts from a solve, and
+/// its step control is sensitive to its start at the rounding level: the Table 1 walk took
+/// another path from its start converged to another residual within the tolerance (1.660G
+/// instructions instead of 1.567G, the same rows and folds), as it does from a start moved
+/// by rounding alone.
 pub const LAST_STEP_SHARE: f64 = 1.0;
 
 /// What a linearization of the shooting system costs in residual evaluations, for Newton's
