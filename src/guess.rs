@@ -542,7 +542,9 @@ pub fn starting_point_from(
                     breakpoints: &breakpoints,
                     offset: &shooting.offset,
                     integrator: &shooting.integrator,
-                    eta_free: false, // no derivatives are taken
+                    // No derivatives are taken.
+                    eta_free: false,
+                    z_derivatives: false,
                 };
                 let (mut nodes, _failure) = spec.march();
                 let fallback = spheroid_nodes();

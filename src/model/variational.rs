@@ -10,7 +10,13 @@
 //! ninth of the work of a linearised shot. Nor is the `eta` column when `eta` is not an
 //! unknown (a fixed force, the free vesicle's zero among them): [`extended_rhs_without_eta`]
 //! integrates `8 + 7 x 6` components instead of `8 + 7 x 7`, and [`unpack_columns`] leaves
-//! that column zero.
+//! that column zero. Nor, finally, is the row of `z` when no residual row measures the height
+//! and no branch watches it ([`crate::shooting::Layout::height_derivatives`]): `z` feeds back
+//! into nothing, so its row is read only by a height row or a fold monitor's gradient, and a
+//! free solve's columns carry six rows instead of seven ([`SENS_ROWS_WITHOUT_Z`], a tenth of
+//! a linearised shot's components). The state's error alone sets the steps
+//! ([`crate::integrate::shoot_variational`]), so the rows carried are bit for bit the same
+//! either way.
 
 use super::{Parameters, State, idx};
 use nalgebra::{SMatrix, SVector};
@@ -24,18 +30,28 @@ const _: () = assert!(
     idx::ENERGY == idx::LEN - 1,
     "the energy must be the last component"
 );
+/// Components with sensitivities when the height's are not needed: all but `z` and the energy.
+pub const SENS_ROWS_WITHOUT_Z: usize = SENS_ROWS - 1;
+const _: () = assert!(
+    idx::Z == SENS_ROWS - 3 && idx::AREA == idx::Z + 1 && idx::VOLUME == idx::Z + 2,
+    "z must come right before the quadratures"
+);
+/// Length of an extended state with `columns` sensitivity columns of `rows` rows each.
+pub const fn extended_len(rows: usize, columns: usize) -> usize {
+    idx::LEN + rows * columns
+}
 /// Length of the extended state `(y, vec S)`.
-pub const EXT_LEN: usize = idx::LEN + SENS_ROWS * SENS_COLS;
+pub const EXT_LEN: usize = extended_len(SENS_ROWS, SENS_COLS);
 /// Length of the extended state without the `eta` column, for shots whose `eta` is not an
 /// unknown (a fixed force): [`pack_columns`] with `K = SENS_COLS - 1`.
-pub const EXT_LEN_WITHOUT_ETA: usize = idx::LEN + SENS_ROWS * (SENS_COLS - 1);
+pub const EXT_LEN_WITHOUT_ETA: usize = extended_len(SENS_ROWS, SENS_COLS - 1);
 
 /// Length of the extended state of a shot from the pole series
 /// ([`pole_rhs`]): one column for the pole slope, then `eta`, `Sigma` and `P`, each seeded
 /// with the series' derivative of the start state (see [`pack_seeds`]).
-pub const EXT_LEN_POLE: usize = idx::LEN + SENS_ROWS * 4;
+pub const EXT_LEN_POLE: usize = extended_len(SENS_ROWS, 4);
 /// [`EXT_LEN_POLE`] without the `eta` column ([`pole_rhs_without_eta`]).
-pub const EXT_LEN_POLE_WITHOUT_ETA: usize = idx::LEN + SENS_ROWS * 3;
+pub const EXT_LEN_POLE_WITHOUT_ETA: usize = extended_len(SENS_ROWS, 3);
 
 /// Column of `eta` in the sensitivity matrix.
 pub const COL_ETA: usize = idx::DYNAMIC;
@@ -120,24 +136,24 @@ fn parameter_jacobian_with(y: &State, (sn, cs): (f64, f64)) -> SMatrix<f64, { id
 /// Packs a state and its sensitivity into an extended state (sensitivities weighted by
 /// [`SENSITIVITY_WEIGHT`]), all [`SENS_COLS`] columns.
 pub fn pack(y: &State, sens: &Sensitivity) -> Extended {
-    pack_columns::<EXT_LEN, SENS_COLS>(y, sens)
+    pack_columns::<EXT_LEN, SENS_COLS, SENS_ROWS>(y, sens)
 }
 
 /// Splits an extended state into the state and its (unweighted) sensitivity.
 pub fn unpack(ext: &Extended) -> (State, Sensitivity) {
-    unpack_columns::<EXT_LEN, SENS_COLS>(ext)
+    unpack_columns::<EXT_LEN, SENS_COLS, SENS_ROWS>(ext)
 }
 
 /// The right-hand side of the extended system (in the weighted sensitivities).
 #[inline]
 pub fn extended_rhs(ext: &Extended, p: &Parameters) -> Extended {
-    extended_rhs_columns::<EXT_LEN, SENS_COLS>(ext, p)
+    extended_rhs_columns::<EXT_LEN, SENS_COLS, SENS_ROWS>(ext, p)
 }
 
 /// [`extended_rhs`] without the `eta` column.
 #[inline]
 pub fn extended_rhs_without_eta(ext: &ExtendedWithoutEta, p: &Parameters) -> ExtendedWithoutEta {
-    extended_rhs_columns::<EXT_LEN_WITHOUT_ETA, { SENS_COLS - 1 }>(ext, p)
+    extended_rhs_columns::<EXT_LEN_WITHOUT_ETA, { SENS_COLS - 1 }, SENS_ROWS>(ext, p)
 }
 
 /// The extended system of a shot from the pole series, in the directions the solve needs.
@@ -154,7 +170,7 @@ pub fn extended_rhs_without_eta(ext: &ExtendedWithoutEta, p: &Parameters) -> Ext
 /// (`the_pole_directions_are_the_start_columns_times_the_series_derivative`).
 #[inline]
 pub fn pole_rhs(ext: &SVector<f64, EXT_LEN_POLE>, p: &Parameters) -> SVector<f64, EXT_LEN_POLE> {
-    extended_rhs_directions::<EXT_LEN_POLE, 1, 4>(ext, p)
+    pole_rhs_columns::<EXT_LEN_POLE, 4, SENS_ROWS>(ext, p)
 }
 
 /// [`pole_rhs`] without the `eta` column.
@@ -163,7 +179,17 @@ pub fn pole_rhs_without_eta(
     ext: &SVector<f64, EXT_LEN_POLE_WITHOUT_ETA>,
     p: &Parameters,
 ) -> SVector<f64, EXT_LEN_POLE_WITHOUT_ETA> {
-    extended_rhs_directions::<EXT_LEN_POLE_WITHOUT_ETA, 1, 3>(ext, p)
+    pole_rhs_columns::<EXT_LEN_POLE_WITHOUT_ETA, 3, SENS_ROWS>(ext, p)
+}
+
+/// [`pole_rhs`] for `K` columns (4, or 3 without `eta`'s) of `R` rows (the first
+/// [`SENS_ROWS`], or [`SENS_ROWS_WITHOUT_Z`] without `z`'s; [`carried_row`]).
+#[inline]
+pub fn pole_rhs_columns<const N: usize, const K: usize, const R: usize>(
+    ext: &SVector<f64, N>,
+    p: &Parameters,
+) -> SVector<f64, N> {
+    extended_rhs_directions::<N, 1, K, R>(ext, p)
 }
 
 /// The sensitivity column that column `k` of an extended state with `K` columns carries:
@@ -178,30 +204,47 @@ const fn carried<const K: usize>(k: usize) -> usize {
     }
 }
 
-/// Checks, at compile time, that `N` is the length of an extended state with `K` columns.
-const fn check_extended<const N: usize, const K: usize>() {
+/// The state component that row `i` of a sensitivity column of `R` rows carries: the first
+/// [`SENS_ROWS`] components when `R = SENS_ROWS`; when `R = SENS_ROWS_WITHOUT_Z`, the same but
+/// for `z`.
+pub const fn carried_row<const R: usize>(i: usize) -> usize {
+    if R == SENS_ROWS || i < idx::Z {
+        i
+    } else {
+        i + 1
+    }
+}
+
+/// Checks, at compile time, the rows carried.
+const fn check_rows<const R: usize>() {
+    assert!(
+        R == SENS_ROWS || R == SENS_ROWS_WITHOUT_Z,
+        "all rows but the energy's, or all but z's too"
+    );
+}
+
+/// Checks, at compile time, that `N` is the length of an extended state with `K` columns of
+/// `R` rows.
+const fn check_extended<const N: usize, const K: usize, const R: usize>() {
     assert!(
         K == SENS_COLS || K == SENS_COLS - 1,
         "all columns, or all but eta's"
     );
-    assert!(
-        N == idx::LEN + SENS_ROWS * K,
-        "the extended length of K columns"
-    );
+    check_rows::<R>();
+    assert!(N == extended_len(R, K), "the extended length of K columns");
 }
 
-/// Checks, at compile time, an extended state of `K` columns, the first `D` unforced
-/// directions in the start state and the rest forced by `(eta, Sigma, P)` or `(Sigma, P)`.
-const fn check_directions<const N: usize, const D: usize, const K: usize>() {
+/// Checks, at compile time, an extended state of `K` columns of `R` rows, the first `D`
+/// unforced directions in the start state and the rest forced by `(eta, Sigma, P)` or
+/// `(Sigma, P)`.
+const fn check_directions<const N: usize, const D: usize, const K: usize, const R: usize>() {
     assert!(
         D == 1 || D == idx::DYNAMIC,
         "the slope's direction or every start component"
     );
     assert!(K == D + 3 || K == D + 2, "all multipliers, or all but eta");
-    assert!(
-        N == idx::LEN + SENS_ROWS * K,
-        "the extended length of K columns"
-    );
+    check_rows::<R>();
+    assert!(N == extended_len(R, K), "the extended length of K columns");
 }
 
 /// The multiplier (`0, 1, 2` for `eta, Sigma, P`) that forces column `k` of an extended
@@ -214,82 +257,102 @@ const fn forcing<const D: usize, const K: usize>(k: usize) -> Option<usize> {
     }
 }
 
-/// Packs a state and `K` seed columns (their first [`SENS_ROWS`] rows; weighted by
-/// [`SENSITIVITY_WEIGHT`]) into an extended state, for [`pole_rhs`] and its variant.
-pub fn pack_seeds<const N: usize, const K: usize>(
+/// Column `column` of `m` in the extended state `ext` (its carried rows, weighted by
+/// [`SENSITIVITY_WEIGHT`]) as column `k` of `R` rows.
+fn store<const N: usize, const C: usize, const R: usize>(
+    ext: &mut SVector<f64, N>,
+    k: usize,
+    m: &SMatrix<f64, { idx::LEN }, C>,
+    column: usize,
+) {
+    let base = column_base::<R>(k);
+    for i in 0..R {
+        ext[base + i] = m[(carried_row::<R>(i), column)] * SENSITIVITY_WEIGHT;
+    }
+}
+
+/// Column `k` of `R` rows of the extended state `ext` (unweighted) into column `column` of
+/// `m`, whose other rows it leaves as they are.
+fn load<const N: usize, const C: usize, const R: usize>(
+    ext: &SVector<f64, N>,
+    k: usize,
+    m: &mut SMatrix<f64, { idx::LEN }, C>,
+    column: usize,
+) {
+    let base = column_base::<R>(k);
+    for i in 0..R {
+        m[(carried_row::<R>(i), column)] = ext[base + i] / SENSITIVITY_WEIGHT;
+    }
+}
+
+/// Packs a state and `K` seed columns (their [`carried_row`]s of `R`; weighted by
+/// [`SENSITIVITY_WEIGHT`]) into an extended state, for [`pole_rhs_columns`].
+pub fn pack_seeds<const N: usize, const K: usize, const R: usize>(
     y: &State,
     seeds: &SMatrix<f64, { idx::LEN }, K>,
 ) -> SVector<f64, N> {
     const {
-        assert!(
-            N == idx::LEN + SENS_ROWS * K,
-            "the extended length of K columns"
-        )
+        check_rows::<R>();
+        assert!(N == extended_len(R, K), "the extended length of K columns")
     };
     let mut ext = SVector::<f64, N>::zeros();
     ext.fixed_rows_mut::<{ idx::LEN }>(0).copy_from(y);
     for k in 0..K {
-        ext.fixed_rows_mut::<SENS_ROWS>(column_base(k))
-            .copy_from(&(seeds.fixed_view::<SENS_ROWS, 1>(0, k) * SENSITIVITY_WEIGHT));
+        store::<N, K, R>(&mut ext, k, seeds, k);
     }
     ext
 }
 
-/// Splits an extended state of `K` columns into the state and the (unweighted) columns, in
-/// their order (energy row zero).
-pub fn unpack_seeds<const N: usize, const K: usize>(
+/// Splits an extended state of `K` columns of `R` rows into the state and the (unweighted)
+/// columns, in their order (the rows not carried, the energy's among them, zero).
+pub fn unpack_seeds<const N: usize, const K: usize, const R: usize>(
     ext: &SVector<f64, N>,
 ) -> (State, SMatrix<f64, { idx::LEN }, K>) {
     const {
-        assert!(
-            N == idx::LEN + SENS_ROWS * K,
-            "the extended length of K columns"
-        )
+        check_rows::<R>();
+        assert!(N == extended_len(R, K), "the extended length of K columns")
     };
     let y = State::from(ext.fixed_rows::<{ idx::LEN }>(0));
     let mut columns = SMatrix::<f64, { idx::LEN }, K>::zeros();
     for k in 0..K {
-        columns
-            .fixed_view_mut::<SENS_ROWS, 1>(0, k)
-            .copy_from(&(ext.fixed_rows::<SENS_ROWS>(column_base(k)) / SENSITIVITY_WEIGHT));
+        load::<N, K, R>(ext, k, &mut columns, k);
     }
     (y, columns)
 }
 
-/// [`pack`] for an extended state of `K` columns (all, or all but `eta`'s); the columns it leaves out are
-/// not stored.
-pub fn pack_columns<const N: usize, const K: usize>(
+/// [`pack`] for an extended state of `K` columns (all, or all but `eta`'s) of `R` rows (all
+/// but the energy's, or all but `z`'s too); the columns and rows it leaves out are not stored.
+pub fn pack_columns<const N: usize, const K: usize, const R: usize>(
     y: &State,
     sens: &Sensitivity,
 ) -> SVector<f64, N> {
-    const { check_extended::<N, K>() };
+    const { check_extended::<N, K, R>() };
     let mut ext = SVector::<f64, N>::zeros();
     ext.fixed_rows_mut::<{ idx::LEN }>(0).copy_from(y);
     for k in 0..K {
-        ext.fixed_rows_mut::<SENS_ROWS>(column_base(k))
-            .copy_from(&(sens.fixed_view::<SENS_ROWS, 1>(0, carried::<K>(k)) * SENSITIVITY_WEIGHT));
+        store::<N, SENS_COLS, R>(&mut ext, k, sens, carried::<K>(k));
     }
     ext
 }
 
-/// [`unpack`] for an extended state of `K` columns: the columns it does not carry are zero.
-pub fn unpack_columns<const N: usize, const K: usize>(
+/// [`unpack`] for an extended state of `K` columns of `R` rows: the columns and rows it does
+/// not carry are zero.
+pub fn unpack_columns<const N: usize, const K: usize, const R: usize>(
     ext: &SVector<f64, N>,
 ) -> (State, Sensitivity) {
-    const { check_extended::<N, K>() };
+    const { check_extended::<N, K, R>() };
     let y = State::from(ext.fixed_rows::<{ idx::LEN }>(0));
     let mut sens = Sensitivity::zeros();
     for k in 0..K {
-        sens.fixed_view_mut::<SENS_ROWS, 1>(0, carried::<K>(k))
-            .copy_from(&(ext.fixed_rows::<SENS_ROWS>(column_base(k)) / SENSITIVITY_WEIGHT));
+        load::<N, SENS_COLS, R>(ext, k, &mut sens, carried::<K>(k));
     }
     (y, sens)
 }
 
-/// Where column `k` of the sensitivity starts in the extended state.
+/// Where column `k` of a sensitivity of `R` rows starts in the extended state.
 #[inline]
-fn column_base(k: usize) -> usize {
-    idx::LEN + SENS_ROWS * k
+const fn column_base<const R: usize>(k: usize) -> usize {
+    idx::LEN + R * k
 }
 
 /// The sensitivity at the start of a segment: identity on the dynamic start components.
@@ -301,24 +364,25 @@ pub fn initial_sensitivity() -> Sensitivity {
     sens
 }
 
-/// [`extended_rhs`] for an extended state of `K` columns (all, or all but `eta`'s).
+/// [`extended_rhs`] for an extended state of `K` columns (all, or all but `eta`'s) of `R`
+/// rows (all but the energy's, or all but `z`'s too).
 #[inline]
-pub fn extended_rhs_columns<const N: usize, const K: usize>(
+pub fn extended_rhs_columns<const N: usize, const K: usize, const R: usize>(
     ext: &SVector<f64, N>,
     p: &Parameters,
 ) -> SVector<f64, N> {
-    const { check_extended::<N, K>() };
-    extended_rhs_directions::<N, { idx::DYNAMIC }, K>(ext, p)
+    const { check_extended::<N, K, R>() };
+    extended_rhs_directions::<N, { idx::DYNAMIC }, K, R>(ext, p)
 }
 
-/// The extended system for `K` columns, the first `D` unforced directions in the start state
-/// and the others forced by a multiplier ([`forcing`]).
+/// The extended system for `K` columns of `R` rows, the first `D` unforced directions in the
+/// start state and the others forced by a multiplier ([`forcing`]).
 #[inline]
-fn extended_rhs_directions<const N: usize, const D: usize, const K: usize>(
+fn extended_rhs_directions<const N: usize, const D: usize, const K: usize, const R: usize>(
     ext: &SVector<f64, N>,
     p: &Parameters,
 ) -> SVector<f64, N> {
-    const { check_directions::<N, D, K>() };
+    const { check_directions::<N, D, K, R>() };
     let y = State::from(ext.fixed_rows::<{ idx::LEN }>(0));
     let trig = y[idx::PSI].sin_cos();
     let f = super::rhs_with(&y, p, trig);
@@ -326,15 +390,17 @@ fn extended_rhs_directions<const N: usize, const D: usize, const K: usize>(
     let jp = parameter_jacobian_with(&y, trig);
     let mut out = SVector::<f64, N>::zeros();
     out.fixed_rows_mut::<{ idx::LEN }>(0).copy_from(&f);
-    let jy = jy.fixed_rows::<SENS_ROWS>(0);
+    // The carried rows of `df/dy` and `df/dp` (a view of the first rows when all are).
+    let jy = SMatrix::<f64, R, { idx::DYNAMIC }>::from_fn(|i, j| jy[(carried_row::<R>(i), j)]);
+    let jp = SMatrix::<f64, R, 3>::from_fn(|i, j| jp[(carried_row::<R>(i), j)]);
     for k in 0..K {
-        let base = column_base(k);
+        let base = column_base::<R>(k);
         let dyn_part = ext.fixed_rows::<{ idx::DYNAMIC }>(base);
         let mut col = jy * dyn_part;
         if let Some(m) = forcing::<D, K>(k) {
-            col += jp.fixed_view::<SENS_ROWS, 1>(0, m) * SENSITIVITY_WEIGHT;
+            col += jp.column(m) * SENSITIVITY_WEIGHT;
         }
-        out.fixed_rows_mut::<SENS_ROWS>(base).copy_from(&col);
+        out.fixed_rows_mut::<R>(base).copy_from(&col);
     }
     out
 }
@@ -411,10 +477,13 @@ mod tests {
         // Without eta's column: the same but for that column, which comes back zero.
         sens[(2, COL_ETA)] = 1.5;
         let (y3, s3) =
-            unpack_columns::<EXT_LEN_WITHOUT_ETA, { SENS_COLS - 1 }>(&pack_columns::<
+            unpack_columns::<EXT_LEN_WITHOUT_ETA, { SENS_COLS - 1 }, SENS_ROWS>(&pack_columns::<
                 EXT_LEN_WITHOUT_ETA,
                 { SENS_COLS - 1 },
-            >(&y, &sens));
+                SENS_ROWS,
+            >(
+                &y, &sens
+            ));
         assert_eq!(y, y3);
         sens.set_column(COL_ETA, &State::zeros());
         assert_eq!(sens, s3);
@@ -428,11 +497,12 @@ mod tests {
             *v += 0.01 * k as f64 - 0.2;
         }
         let full = unpack(&extended_rhs(&pack(&y, &sens), &p));
-        let without =
-            unpack_columns::<EXT_LEN_WITHOUT_ETA, { SENS_COLS - 1 }>(&extended_rhs_without_eta(
-                &pack_columns::<EXT_LEN_WITHOUT_ETA, { SENS_COLS - 1 }>(&y, &sens),
+        let without = unpack_columns::<EXT_LEN_WITHOUT_ETA, { SENS_COLS - 1 }, SENS_ROWS>(
+            &extended_rhs_without_eta(
+                &pack_columns::<EXT_LEN_WITHOUT_ETA, { SENS_COLS - 1 }, SENS_ROWS>(&y, &sens),
                 &p,
-            ));
+            ),
+        );
         assert_eq!(full.0, without.0);
         for c in 0..SENS_COLS {
             let expected = if c == COL_ETA {
@@ -466,8 +536,8 @@ mod tests {
         };
         let seeds = SMatrix::<f64, { idx::LEN }, 4>::from_fn(|i, k| combine(&sens, k)[i]);
         let (_, full) = unpack(&extended_rhs(&pack(&y, &sens), &p));
-        let (f, pole) = unpack_seeds::<EXT_LEN_POLE, 4>(&pole_rhs(
-            &pack_seeds::<EXT_LEN_POLE, 4>(&y, &seeds),
+        let (f, pole) = unpack_seeds::<EXT_LEN_POLE, 4, SENS_ROWS>(&pole_rhs(
+            &pack_seeds::<EXT_LEN_POLE, 4, SENS_ROWS>(&y, &seeds),
             &p,
         ));
         assert_eq!(f, rhs(&y, &p));
@@ -488,12 +558,68 @@ mod tests {
             seeds.column(2),
             seeds.column(3),
         ]);
-        let (_, lean) = unpack_seeds::<EXT_LEN_POLE_WITHOUT_ETA, 3>(&pole_rhs_without_eta(
-            &pack_seeds::<EXT_LEN_POLE_WITHOUT_ETA, 3>(&y, &three),
-            &p,
-        ));
+        let (_, lean) =
+            unpack_seeds::<EXT_LEN_POLE_WITHOUT_ETA, 3, SENS_ROWS>(&pole_rhs_without_eta(
+                &pack_seeds::<EXT_LEN_POLE_WITHOUT_ETA, 3, SENS_ROWS>(&y, &three),
+                &p,
+            ));
         for (c, k) in [(0, 0), (1, 2), (2, 3)] {
             assert_eq!(lean.column(c), pole.column(k), "column {k}");
         }
+    }
+    #[test]
+    fn without_z_every_system_is_the_full_one_without_its_row() {
+        // The rows carried are computed as with z's, bit for bit; z's comes back zero.
+        const R: usize = SENS_ROWS_WITHOUT_Z;
+        let (y, p) = generic();
+        let mut sens = initial_sensitivity();
+        for (k, v) in sens.iter_mut().enumerate() {
+            *v += 0.011 * k as f64 - 0.25;
+        }
+        sens.row_mut(idx::ENERGY).fill(0.0);
+        let without_z = |mut m: Sensitivity| {
+            m.row_mut(idx::Z).fill(0.0);
+            m
+        };
+        // Packing drops the row and nothing else.
+        const N: usize = extended_len(R, SENS_COLS);
+        let (y2, s2) =
+            unpack_columns::<N, SENS_COLS, R>(&pack_columns::<N, SENS_COLS, R>(&y, &sens));
+        assert_eq!(y, y2);
+        assert_eq!(s2, without_z(sens));
+        // Every column of every system: all of them, without eta's, and from the pole.
+        let (f, full) = unpack(&extended_rhs(&pack(&y, &sens), &p));
+        let (f2, lean) =
+            unpack_columns::<N, SENS_COLS, R>(&extended_rhs_columns::<N, SENS_COLS, R>(
+                &pack_columns::<N, SENS_COLS, R>(&y, &sens),
+                &p,
+            ));
+        assert_eq!(f, f2);
+        assert_eq!(lean, without_z(full));
+        const M: usize = extended_len(R, SENS_COLS - 1);
+        let (_, lean) = unpack_columns::<M, { SENS_COLS - 1 }, R>(&extended_rhs_columns::<
+            M,
+            { SENS_COLS - 1 },
+            R,
+        >(
+            &pack_columns::<M, { SENS_COLS - 1 }, R>(&y, &sens),
+            &p,
+        ));
+        let mut expected = without_z(full);
+        expected.set_column(COL_ETA, &State::zeros());
+        assert_eq!(lean, expected);
+        let seeds = sens.fixed_columns::<4>(0).into_owned();
+        let (_, pole) = unpack_seeds::<EXT_LEN_POLE, 4, SENS_ROWS>(&pole_rhs(
+            &pack_seeds::<EXT_LEN_POLE, 4, SENS_ROWS>(&y, &seeds),
+            &p,
+        ));
+        const P: usize = extended_len(R, 4);
+        let (_, lean) = unpack_seeds::<P, 4, R>(&pole_rhs_columns::<P, 4, R>(
+            &pack_seeds::<P, 4, R>(&y, &seeds),
+            &p,
+        ));
+        let mut expected = pole;
+        expected.row_mut(idx::Z).fill(0.0);
+        assert_eq!(lean, expected);
     }
 }

@@ -14,14 +14,13 @@
 
 use crate::integrate::{IntegratorSettings, Path, ShotError, record, shoot, shoot_variational};
 use crate::model::variational::{
-    COL_ETA, COL_PRESSURE, COL_SIGMA, EXT_LEN, EXT_LEN_POLE, EXT_LEN_POLE_WITHOUT_ETA,
-    EXT_LEN_WITHOUT_ETA, SENS_COLS, Sensitivity, extended_rhs, extended_rhs_without_eta,
-    initial_sensitivity, pack_columns, pack_seeds, pole_rhs, pole_rhs_without_eta, unpack_columns,
-    unpack_seeds,
+    COL_ETA, COL_PRESSURE, COL_SIGMA, SENS_COLS, SENS_ROWS, SENS_ROWS_WITHOUT_Z, Sensitivity,
+    extended_len, extended_rhs_columns, initial_sensitivity, pack_columns, pack_seeds,
+    pole_rhs_columns, unpack_columns, unpack_seeds,
 };
 use crate::model::{Parameters, State, idx, rhs};
 use crate::series::{OffsetRule, pole_start, pole_start_value};
-use nalgebra::{SMatrix, SVector};
+use nalgebra::SMatrix;
 
 /// A pole series whose truncation estimate at `s0` exceeds this is not an approximation at
 /// all (every converged run holds it below a tenth of its tolerance): integrating from it
@@ -139,6 +138,10 @@ pub struct ChainSpec<'a> {
     /// Whether `eta` is an unknown: only then are derivatives with respect to it needed, and
     /// only then does the pole series of a force-free shape carry logarithms in them.
     pub eta_free: bool,
+    /// Whether derivatives of `z` are needed ([`super::Layout::height_derivatives`]): without
+    /// them the shots do not integrate its row, and the derivatives' `z` rows are zero (but
+    /// for `length`'s, which is no integration).
+    pub z_derivatives: bool,
 }
 
 impl ChainSpec<'_> {
@@ -193,24 +196,18 @@ impl ChainSpec<'_> {
     ) -> Result<Leg, ChainError> {
         let fail = |e| self.fail(segment, e);
         if with_derivatives {
-            // The eta column only where eta is an unknown.
-            let leg = if self.eta_free {
-                linearized_leg::<EXT_LEN, SENS_COLS>(
-                    extended_rhs,
-                    self.params,
-                    start,
-                    (s_start, s_end),
-                    settings,
-                )
-            } else {
-                linearized_leg::<EXT_LEN_WITHOUT_ETA, { SENS_COLS - 1 }>(
-                    extended_rhs_without_eta,
-                    self.params,
-                    start,
-                    (s_start, s_end),
-                    settings,
-                )
-            };
+            // The eta column only where eta is an unknown, the z row where z's is needed.
+            const R: usize = SENS_ROWS;
+            const R_: usize = SENS_ROWS_WITHOUT_Z;
+            const K: usize = SENS_COLS;
+            const K_: usize = SENS_COLS - 1;
+            let span = (s_start, s_end);
+            let leg = match (self.eta_free, self.z_derivatives) {
+                (true, true) => linearized_leg::<{ extended_len(R, K) }, K, R>,
+                (true, false) => linearized_leg::<{ extended_len(R_, K) }, K, R_>,
+                (false, true) => linearized_leg::<{ extended_len(R, K_) }, K_, R>,
+                (false, false) => linearized_leg::<{ extended_len(R_, K_) }, K_, R_>,
+            }(self.params, start, span, settings);
             leg.map_err(fail)
         } else {
             let shot = shoot(self.params, *start, s_start, s_end, settings).map_err(fail)?;
@@ -238,37 +235,34 @@ impl ChainSpec<'_> {
         seeds
             .fixed_rows_mut::<{ idx::LEN - idx::DYNAMIC }>(idx::DYNAMIC)
             .fill(0.0);
+        const R: usize = SENS_ROWS;
+        const R_: usize = SENS_ROWS_WITHOUT_Z;
+        let (params, integrator) = (self.params, self.integrator);
         let (leg, mut total) = if self.eta_free {
-            seeded_leg::<EXT_LEN_POLE, 4>(
-                pole_rhs,
-                self.params,
-                start,
-                &seeds,
-                span,
-                self.integrator,
-            )
+            let leg = match self.z_derivatives {
+                true => seeded_leg::<{ extended_len(R, 4) }, 4, R>,
+                false => seeded_leg::<{ extended_len(R_, 4) }, 4, R_>,
+            };
+            leg(params, start, &seeds, span, integrator)
         } else {
             let seeds = SMatrix::<f64, { idx::LEN }, 3>::from_columns(&[
                 seeds.column(0),
                 seeds.column(2),
                 seeds.column(3),
             ]);
-            seeded_leg::<EXT_LEN_POLE_WITHOUT_ETA, 3>(
-                pole_rhs_without_eta,
-                self.params,
-                start,
-                &seeds,
-                span,
-                self.integrator,
-            )
-            .map(|(leg, c)| {
+            let leg = match self.z_derivatives {
+                true => seeded_leg::<{ extended_len(R, 3) }, 3, R>,
+                false => seeded_leg::<{ extended_len(R_, 3) }, 3, R_>,
+            };
+            leg(params, start, &seeds, span, integrator).map(|(leg, c)| {
                 let zero = State::zeros();
                 let columns = [c.column(0), zero.column(0), c.column(1), c.column(2)];
                 (leg, SMatrix::<f64, { idx::LEN }, 4>::from_columns(&columns))
             })
         }
         .map_err(|e| self.fail(0, e))?;
-        for row in idx::DYNAMIC..idx::LEN {
+        // (A `z` row left out stays zero.)
+        for row in (idx::DYNAMIC..idx::LEN).filter(|&row| row != idx::Z || self.z_derivatives) {
             for col in 0..4 {
                 total[(row, col)] += jac[(row, col)];
             }
@@ -410,17 +404,17 @@ impl ChainSpec<'_> {
 }
 
 /// A shot with its sensitivity, integrating the `K` sensitivity columns of
-/// `variational::carried` (the others are zero).
-fn linearized_leg<const N: usize, const K: usize>(
-    field: fn(&SVector<f64, N>, &Parameters) -> SVector<f64, N>,
+/// `variational::carried`, each of `R` rows ([`carried_row`]; the others are zero).
+fn linearized_leg<const N: usize, const K: usize, const R: usize>(
     params: &Parameters,
     start: &State,
     (s_start, s_end): (f64, f64),
     settings: &IntegratorSettings,
 ) -> Result<Leg, ShotError> {
-    let y0 = pack_columns::<N, K>(start, &initial_sensitivity());
+    let y0 = pack_columns::<N, K, R>(start, &initial_sensitivity());
+    let field = extended_rhs_columns::<N, K, R>;
     let shot = shoot_variational(field, params, y0, s_start, s_end, settings)?;
-    let (end, sens) = unpack_columns::<N, K>(&shot.end);
+    let (end, sens) = unpack_columns::<N, K, R>(&shot.end);
     Ok(Leg {
         end,
         sensitivity: Some(sens),
@@ -429,19 +423,19 @@ fn linearized_leg<const N: usize, const K: usize>(
     })
 }
 
-/// A shot with `K` sensitivity columns seeded with `seeds` ([`pack_seeds`]), returning them at
-/// the end in their order.
-fn seeded_leg<const N: usize, const K: usize>(
-    field: fn(&SVector<f64, N>, &Parameters) -> SVector<f64, N>,
+/// A shot with `K` sensitivity columns of `R` rows seeded with `seeds` ([`pack_seeds`]),
+/// returning them at the end in their order.
+fn seeded_leg<const N: usize, const K: usize, const R: usize>(
     params: &Parameters,
     start: &State,
     seeds: &SMatrix<f64, { idx::LEN }, K>,
     (s_start, s_end): (f64, f64),
     settings: &IntegratorSettings,
 ) -> Result<(Leg, SMatrix<f64, { idx::LEN }, K>), ShotError> {
-    let y0 = pack_seeds::<N, K>(start, seeds);
+    let y0 = pack_seeds::<N, K, R>(start, seeds);
+    let field = pole_rhs_columns::<N, K, R>;
     let shot = shoot_variational(field, params, y0, s_start, s_end, settings)?;
-    let (end, columns) = unpack_seeds::<N, K>(&shot.end);
+    let (end, columns) = unpack_seeds::<N, K, R>(&shot.end);
     let leg = Leg {
         end,
         sensitivity: None,
@@ -541,6 +535,7 @@ mod tests {
         offset: OffsetRule,
         integrator: IntegratorSettings,
         eta_free: bool,
+        z_derivatives: bool,
     }
 
     impl Setup {
@@ -560,6 +555,8 @@ mod tests {
                 offset: problem.offset,
                 integrator: problem.integrator,
                 eta_free: layout.solves_for(crate::shooting::Unknown::Eta),
+                // Every row, for the derivative checks.
+                z_derivatives: true,
             }
         }
 
@@ -573,6 +570,7 @@ mod tests {
                 offset: &self.offset,
                 integrator: &self.integrator,
                 eta_free: self.eta_free,
+                z_derivatives: self.z_derivatives,
             }
         }
 
@@ -849,6 +847,39 @@ mod tests {
                 let scale = 1.0 + db.start.amax();
                 let seeded = db.params.column(0).rows(0, idx::ENERGY).amax();
                 assert!(seeded > 1e-3 * scale, "segment {segment}: {seeded:e}");
+            }
+        }
+    }
+
+    #[test]
+    fn without_z_derivatives_the_z_row_is_left_out_and_the_rest_is_bit_for_bit_the_same() {
+        // The steps follow the state's error alone (as every shooting problem's do,
+        // `ShootingProblem::integrator_at`), so leaving z's row out of the shots changes no
+        // other number; with and without eta's column.
+        for toml in [PROLATE, SPINDLE] {
+            let mut full = Setup::from_config(toml, 4);
+            full.integrator.control_sensitivities = false;
+            let lean = Setup {
+                z_derivatives: false,
+                ..full.clone()
+            };
+            let (a, b) = (full.evaluate(true), lean.evaluate(true));
+            assert_eq!(a.rhs_evaluations, b.rhs_evaluations);
+            for (segment, (sa, sb)) in a.segments.iter().zip(&b.segments).enumerate() {
+                assert_eq!(sa.end, sb.end, "segment {segment}");
+                let (mut da, db) = (sa.derivative.unwrap(), sb.derivative.unwrap());
+                let z_row = |d: &SegmentDerivative| {
+                    d.start.row(idx::Z).amax() + d.slope[idx::Z].abs() + d.params.row(idx::Z).amax()
+                };
+                assert_eq!(z_row(&db), 0.0, "segment {segment}");
+                assert!(
+                    z_row(&da) > 1e-3,
+                    "segment {segment}: z's row is not negligible"
+                );
+                da.start.row_mut(idx::Z).fill(0.0);
+                da.slope[idx::Z] = 0.0;
+                da.params.row_mut(idx::Z).fill(0.0);
+                assert_eq!(da, db, "segment {segment}");
             }
         }
     }

@@ -334,6 +334,16 @@ impl Layout {
     pub fn solves_for(&self, unknown: Unknown) -> bool {
         self.column(unknown).is_some()
     }
+
+    /// Whether anything reads the derivatives of the height `z`: a row that measures the
+    /// height ([`Constraint::Height`]), or a branch (a continuation parameter), whose fold
+    /// monitor watches the height when it neither fixes nor continues in it
+    /// (`continuation::fold::monitored`). `z` feeds back into no other component, so nothing
+    /// else does, and the shots of a solve without a height row leave its row out
+    /// ([`crate::model::variational`]).
+    pub fn height_derivatives(&self) -> bool {
+        self.parameter.is_some() || self.constraints.contains(&Constraint::Height)
+    }
 }
 
 #[cfg(test)]

@@ -215,6 +215,7 @@ impl ShootingProblem {
             offset: &self.offset,
             integrator,
             eta_free: with_eta,
+            z_derivatives: self.layout.height_derivatives(),
         }];
         if self.layout.symmetry == Symmetry::None {
             specs.push(ChainSpec {
@@ -344,7 +345,8 @@ impl ShootingProblem {
 
     /// The reduced volume or height of the shape (what a [`Constraint`] measures) from
     /// integrated chains, with its gradient with respect to the unknowns if they carry
-    /// derivatives (its difference columns from the [`Side`]s).
+    /// derivatives (its difference columns from the [`Side`]s) and, for the height, if the
+    /// layout integrates them ([`Layout::height_derivatives`]).
     pub fn measure(
         &self,
         integrated: &Integrated,
@@ -353,7 +355,8 @@ impl ShootingProblem {
         let with_gradient = integrated
             .chains
             .iter()
-            .all(|c| c.segments.iter().all(|s| s.derivative.is_some()));
+            .all(|c| c.segments.iter().all(|s| s.derivative.is_some()))
+            && (which != Constraint::Height || self.layout.height_derivatives());
         let (value, mut gradient) =
             residual::measure(&self.layout, &integrated.chains, which, with_gradient);
         if let Some(g) = gradient.as_mut() {
