@@ -25,7 +25,7 @@ use crate::model::idx;
 use crate::run::{Family, Guess, PreviousShape, Profile, Run, Sample};
 use crate::scene::{Quantity, Scene};
 use crate::shooting::{ChainSpec, Layout, Point};
-use std::f64::consts::{FRAC_PI_4, PI};
+use std::f64::consts::PI;
 
 /// A spheroid with semi-axes `b` (equatorial) and `c` (polar).
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -70,49 +70,38 @@ impl Spheroid {
     }
 
     /// `|d(r, z)/d theta|`, from one `sin_cos` (a square root, not `hypot`: both terms are of
-    /// order one, and the Gauss–Legendre sums of [`Self::angles`] call it sixteen times each).
+    /// order one).
     fn speed(&self, theta: f64) -> f64 {
         let (st, ct) = theta.sin_cos();
         ((self.b * ct).powi(2) + (self.c * st).powi(2)).sqrt()
     }
 
-    /// Arclength between the points at angles `from` and `to`, by Gauss–Legendre in panels
-    /// at most `pi / 4` wide.
-    fn arclength_between(&self, from: f64, to: f64) -> f64 {
-        gauss_legendre(from, to, |t| self.speed(t))
+    /// Arclength from the north pole to the point at angle `theta` (`0..=pi`): the point is
+    /// `(r, z) = (b sin theta, c cos theta)`, its speed `b sqrt(1 - m sin^2 theta)` with
+    /// `m = 1 - (c / b)^2`, so the arclength is `b E(theta | m)`, the incomplete integral of
+    /// the second kind ([`crate::elliptic::second_kind`]; `m < 0` on a prolate spheroid).
+    fn arclength(&self, theta: f64) -> f64 {
+        let m = 1.0 - (self.c / self.b).powi(2);
+        self.b * crate::elliptic::second_kind(theta, m)
     }
 
     /// The angles `theta` at which the arclength from the north pole is each of `s`
-    /// (increasing), each by Newton from the one before: from `theta_(i-1)`, whose arclength
-    /// is known, the first step is along the tangent, `(s_i - s_(i-1)) / speed`, and every
-    /// iteration that moved the angle by at most [`SHORT`] integrates only that move, on the
-    /// short rule of [`gauss_legendre`] (where each correction took a sum of 16 nodes over
-    /// the whole increment: the default solve 765k instructions to 760k). (Each from
-    /// `theta = 0` with the proportional
-    /// guess, the eight of a default start took 226k instructions, 7 % of the solve.) Newton
-    /// stops after a step below `1e-8`: its convergence is quadratic, so the angle is then
-    /// within about `1e-16` (the square of the step, times the speed's relative rate), and its
-    /// arclength is the target's to that order, without another integration to confirm it.
+    /// (increasing), each by Newton from the one before: the first step along the tangent,
+    /// `(s_i - s_(i-1)) / speed`, the next ones with the arclength in closed form
+    /// ([`Self::arclength`]). Newton stops after a step below `1e-8`: its convergence is
+    /// quadratic, so the angle is then within about `1e-16` (the square of the step, times the
+    /// speed's relative rate), and its arclength is the target's to that order, without
+    /// another evaluation to confirm it. (Each iteration took a Gauss–Legendre sum of the
+    /// speed, 16 `sin_cos` over a long move and 4 over a short one: the default solve's two
+    /// angles took 18k instructions, 2.4 % of it; in the closed form 4k.)
     fn angles(&self, s: &[f64]) -> Vec<f64> {
         let (mut theta, mut at) = (0.0, 0.0);
         s.iter()
             .map(|&target| {
                 debug_assert!(target >= at, "arclengths must increase");
-                // `(known, reached)`: the last angle whose arclength is known, and that
-                // arclength; an iteration that moved at most `SHORT` integrates only from it,
-                // a longer one (the tangent can overshoot far) from the node before, so that
-                // no sum of long integrals that cancel carries their errors into the angle.
-                let from = (theta, at);
-                let (mut known, mut reached) = from;
                 theta += (target - at) / self.speed(theta);
                 for _ in 0..30 {
-                    reached = if (theta - known).abs() <= SHORT {
-                        reached + self.arclength_between(known, theta)
-                    } else {
-                        from.1 + self.arclength_between(from.0, theta)
-                    };
-                    known = theta;
-                    let step = (reached - target) / self.speed(theta);
+                    let step = (self.arclength(theta) - target) / self.speed(theta);
                     theta -= step;
                     if step.abs() < 1e-8 {
                         break;
@@ -298,61 +287,6 @@ pub fn previous_from_shape(shape: &crate::observables::Shape, c0: f64) -> Previo
         linearized: None,
     }
 }
-
-/// 16-point Gauss–Legendre on `[lo, hi]`, in panels at most `pi / 4` wide (the integrands
-/// are smooth; a guess needs no more than about eight digits), or 4-point on an interval at
-/// most [`SHORT`] wide. The speed `sqrt(b^2 cos^2 + c^2 sin^2)` has its branch points
-/// `atanh(b / c)`, about `1 / aspect`, off the real axis, and an `n`-point rule on a
-/// half-width `h` converges like `rho^(-2n)` with `rho = d / h + sqrt((d / h)^2 - 1)`: at
-/// `w = 0.01` and aspect 5, `rho = 80` and 4 points leave `1e-15` of the integral.
-fn gauss_legendre(lo: f64, hi: f64, f: impl Fn(f64) -> f64) -> f64 {
-    if (hi - lo).abs() <= SHORT {
-        const X4: [f64; 2] = [0.339_981_043_584_856_3, 0.861_136_311_594_052_6];
-        const W4: [f64; 2] = [0.652_145_154_862_546_1, 0.347_854_845_137_453_8];
-        let (mid, half) = (0.5 * (lo + hi), 0.5 * (hi - lo));
-        let sum: f64 = X4
-            .iter()
-            .zip(W4)
-            .map(|(x, w)| w * (f(mid - half * x) + f(mid + half * x)))
-            .sum();
-        return sum * half;
-    }
-    const X: [f64; 8] = [
-        0.095_012_509_837_637_44,
-        0.281_603_550_779_258_9,
-        0.458_016_777_657_227_4,
-        0.617_876_244_402_643_8,
-        0.755_404_408_355_003,
-        0.865_631_202_387_831_8,
-        0.944_575_023_073_232_6,
-        0.989_400_934_991_649_9,
-    ];
-    const W: [f64; 8] = [
-        0.189_450_610_455_068_5,
-        0.182_603_415_044_923_6,
-        0.169_156_519_395_002_5,
-        0.149_595_988_816_576_7,
-        0.124_628_971_255_533_9,
-        0.095_158_511_682_492_78,
-        0.062_253_523_938_647_89,
-        0.027_152_459_411_754_09,
-    ];
-    let panels = ((hi - lo).abs() / FRAC_PI_4).ceil().max(1.0) as usize;
-    let width = (hi - lo) / panels as f64;
-    let mut total = 0.0;
-    for p in 0..panels {
-        let mid = lo + (p as f64 + 0.5) * width;
-        let half = 0.5 * width;
-        for (x, w) in X.iter().zip(W) {
-            total += w * (f(mid - half * x) + f(mid + half * x));
-        }
-    }
-    total * 0.5 * width
-}
-
-/// The widest interval [`gauss_legendre`] integrates by its 4-point rule, and the longest
-/// Newton move whose arclength [`Spheroid::angles`] adds to the last one's.
-const SHORT: f64 = 0.01;
 
 /// The length and tension Newton starts from (guess, fixed values, defaults), which set the
 /// default number of segments ([`crate::run::auto_segments`]).
@@ -640,10 +574,44 @@ mod tests {
         assert_eq!(increasing_root(|x| x, 0.0, 1.0), Some(0.0));
     }
 
+    /// `int_lo^hi f` by 16-point Gauss–Legendre on `panels` equal panels.
+    fn gauss_legendre(lo: f64, hi: f64, panels: usize, f: impl Fn(f64) -> f64) -> f64 {
+        const X: [f64; 8] = [
+            0.095_012_509_837_637_44,
+            0.281_603_550_779_258_9,
+            0.458_016_777_657_227_4,
+            0.617_876_244_402_643_8,
+            0.755_404_408_355_003,
+            0.865_631_202_387_831_8,
+            0.944_575_023_073_232_6,
+            0.989_400_934_991_649_9,
+        ];
+        const W: [f64; 8] = [
+            0.189_450_610_455_068_5,
+            0.182_603_415_044_923_6,
+            0.169_156_519_395_002_5,
+            0.149_595_988_816_576_7,
+            0.124_628_971_255_533_9,
+            0.095_158_511_682_492_78,
+            0.062_253_523_938_647_89,
+            0.027_152_459_411_754_09,
+        ];
+        let width = (hi - lo) / panels as f64;
+        let mut total = 0.0;
+        for p in 0..panels {
+            let mid = lo + (p as f64 + 0.5) * width;
+            for (x, w) in X.iter().zip(W) {
+                total += w * (f(mid - 0.5 * width * x) + f(mid + 0.5 * width * x));
+            }
+        }
+        total * 0.5 * width
+    }
+
     #[test]
     fn the_angles_walked_node_to_node_have_the_arclengths_asked_for() {
         // Prolate, oblate and far from the sphere, on meshes from one node to the cap's 63 and
-        // a graded one; each angle's arclength from the pole in 64 panels (1 / 64 of a turn).
+        // a graded one, past the equator too; each angle's arclength from the pole by
+        // Gauss–Legendre on 64 panels of the speed.
         let graded: Vec<f64> = (1..8).map(|i| 3.0 * (i as f64 / 8.0).powi(2)).collect();
         for aspect in [0.4, 1.0, 1.6, 5.0] {
             let spheroid = Spheroid::with_aspect(aspect);
@@ -655,16 +623,17 @@ mod tests {
                 let graded = graded.iter().map(|g| g * half / 3.0);
                 for s in [s, graded.collect()] {
                     for (&target, theta) in s.iter().zip(spheroid.angles(&s)) {
-                        let fine = (0..64)
-                            .map(|k| {
-                                let (lo, hi) = (k as f64 / 64.0, (k + 1) as f64 / 64.0);
-                                spheroid.arclength_between(lo * theta, hi * theta)
-                            })
-                            .sum::<f64>();
+                        let fine = gauss_legendre(0.0, theta, 64, |t| spheroid.speed(t));
                         assert_relative_eq!(fine, target, epsilon = 1e-12, max_relative = 1e-12);
                     }
                 }
             }
+            // The whole meridian is the length.
+            assert_relative_eq!(
+                spheroid.arclength(PI),
+                spheroid.length(),
+                max_relative = 1e-14
+            );
         }
     }
 

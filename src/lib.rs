@@ -60,6 +60,7 @@ pub mod continuation;
 pub mod conventions;
 pub mod crossval;
 pub mod display;
+pub mod elliptic;
 pub mod guess;
 pub mod integrate;
 pub mod map;

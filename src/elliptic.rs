@@ -1,0 +1,146 @@
+//! Elliptic integrals, for the arclength of a spheroid's meridian (the starting shape,
+//! [`crate::guess::Spheroid`]).
+//!
+//! Carlson's symmetric forms (B. C. Carlson, "Numerical computation of real or complex
+//! elliptic integrals", Numer. Algorithms 10, 1995; DLMF 19.16 and 19.36): the duplication
+//! theorem `R(x, y, z) = R((x + l)/4, (y + l)/4, (z + l)/4)` (times 2 for `R_F`; `R_D` also
+//! gathers a term), `l = sqrt(x y) + sqrt(y z) + sqrt(z x)`, moves the three arguments
+//! together by a factor of four per step; once they agree to a relative `ERRTOL`, the
+//! fifth-order Taylor series about their mean finishes the integral, with a relative error of
+//! about `ERRTOL^6 / 4`. Each step takes three square roots and no transcendental function,
+//! so an integral costs a few hundred instructions, against the sixteen `sin_cos` of one
+//! Gauss–Legendre panel of the same integrand.
+
+/// `R_F(x, y, z) = (1/2) int_0^inf dt / sqrt((t + x)(t + y)(t + z))`, for `x, y, z >= 0`, at
+/// most one of them zero.
+pub fn carlson_rf(x: f64, y: f64, z: f64) -> f64 {
+    const ERRTOL: f64 = 0.0025;
+    let (mut x, mut y, mut z) = (x, y, z);
+    loop {
+        let (sx, sy, sz) = (x.sqrt(), y.sqrt(), z.sqrt());
+        let lambda = sx * (sy + sz) + sy * sz;
+        x = 0.25 * (x + lambda);
+        y = 0.25 * (y + lambda);
+        z = 0.25 * (z + lambda);
+        let mean = (x + y + z) / 3.0;
+        let (dx, dy, dz) = ((mean - x) / mean, (mean - y) / mean, (mean - z) / mean);
+        if dx.abs().max(dy.abs()).max(dz.abs()) <= ERRTOL {
+            let e2 = dx * dy - dz * dz;
+            let e3 = dx * dy * dz;
+            return (1.0 + (e2 / 24.0 - 0.1 - 3.0 / 44.0 * e3) * e2 + e3 / 14.0) / mean.sqrt();
+        }
+    }
+}
+
+/// `R_D(x, y, z) = (3/2) int_0^inf dt / ((t + z) sqrt((t + x)(t + y)(t + z)))`, for
+/// `x, y >= 0` (at most one of them zero) and `z > 0`.
+pub fn carlson_rd(x: f64, y: f64, z: f64) -> f64 {
+    const ERRTOL: f64 = 0.0015;
+    let (mut x, mut y, mut z) = (x, y, z);
+    let (mut sum, mut factor) = (0.0, 1.0);
+    loop {
+        let (sx, sy, sz) = (x.sqrt(), y.sqrt(), z.sqrt());
+        let lambda = sx * (sy + sz) + sy * sz;
+        sum += factor / (sz * (z + lambda));
+        factor *= 0.25;
+        x = 0.25 * (x + lambda);
+        y = 0.25 * (y + lambda);
+        z = 0.25 * (z + lambda);
+        let mean = 0.2 * (x + y + 3.0 * z);
+        let (dx, dy, dz) = ((mean - x) / mean, (mean - y) / mean, (mean - z) / mean);
+        if dx.abs().max(dy.abs()).max(dz.abs()) <= ERRTOL {
+            let (c1, c2, c3, c4) = (3.0 / 14.0, 1.0 / 6.0, 9.0 / 22.0, 3.0 / 26.0);
+            let (c5, c6) = (0.25 * c3, 1.5 * c4);
+            let ea = dx * dy;
+            let eb = dz * dz;
+            let ec = ea - eb;
+            let ed = ea - 6.0 * eb;
+            let ee = ed + ec + ec;
+            let series = 1.0
+                + ed * (-c1 + c5 * ed - c6 * dz * ee)
+                + dz * (c2 * ee + dz * (-c3 * ec + dz * c4 * ea));
+            return 3.0 * sum + factor * series / (mean * mean.sqrt());
+        }
+    }
+}
+
+/// The incomplete elliptic integral of the second kind, `E(phi | m) = int_0^phi
+/// sqrt(1 - m sin^2 t) dt`, for `0 <= phi <= pi` and `m < 1` (any negative `m`):
+/// `sin phi R_F(cos^2, D, 1) - (m/3) sin^3 phi R_D(cos^2, D, 1)` with `D = 1 - m sin^2 phi`
+/// (DLMF 19.25.9) up to `pi/2`, and `2 E(pi/2 | m) - E(pi - phi | m)` beyond, by the
+/// integrand's symmetry about `pi/2`.
+pub fn second_kind(phi: f64, m: f64) -> f64 {
+    let quarter = |phi: f64| {
+        let (s, c) = phi.sin_cos();
+        let d = 1.0 - m * s * s;
+        let c2 = c * c;
+        s * carlson_rf(c2, d, 1.0) - m / 3.0 * s * s * s * carlson_rd(c2, d, 1.0)
+    };
+    if phi <= std::f64::consts::FRAC_PI_2 {
+        quarter(phi)
+    } else {
+        let complete = carlson_rf(0.0, 1.0 - m, 1.0) - m / 3.0 * carlson_rd(0.0, 1.0 - m, 1.0);
+        2.0 * complete - quarter(std::f64::consts::PI - phi)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use approx::assert_relative_eq;
+    use std::f64::consts::{FRAC_PI_2, PI};
+
+    #[test]
+    fn the_symmetric_integrals_have_their_closed_forms() {
+        // R_F(x, x, x) = x^(-1/2), R_D(x, x, x) = x^(-3/2); R_F(0, 1, 2) and R_D(0, 2, 1)
+        // from Carlson (1995), section 3; R_F(0, y, y) = pi / (2 sqrt y).
+        for x in [1e-3, 0.5, 1.0, 7.0, 1e4] {
+            assert_relative_eq!(carlson_rf(x, x, x), x.powf(-0.5), max_relative = 1e-15);
+            assert_relative_eq!(carlson_rd(x, x, x), x.powf(-1.5), max_relative = 1e-15);
+            assert_relative_eq!(
+                carlson_rf(0.0, x, x),
+                FRAC_PI_2 / x.sqrt(),
+                max_relative = 1e-15
+            );
+        }
+        assert_relative_eq!(
+            carlson_rf(0.0, 1.0, 2.0),
+            1.311_028_777_146_059_9,
+            max_relative = 1e-15
+        );
+        assert_relative_eq!(
+            carlson_rd(0.0, 2.0, 1.0),
+            1.797_210_352_103_388_3,
+            max_relative = 1e-15
+        );
+    }
+
+    /// `int_0^phi sqrt(1 - m sin^2 t) dt` by the composite Simpson rule on `n` panels.
+    fn simpson(phi: f64, m: f64, n: usize) -> f64 {
+        let f = |t: f64| (1.0 - m * t.sin().powi(2)).sqrt();
+        let h = phi / n as f64;
+        let inner: f64 = (1..n)
+            .map(|k| if k % 2 == 1 { 4.0 } else { 2.0 } * f(k as f64 * h))
+            .sum();
+        h / 3.0 * (f(0.0) + inner + f(phi))
+    }
+
+    #[test]
+    fn the_second_kind_is_its_integral() {
+        // Oblate-like (0 < m < 1), the circle (m = 0) and prolate-like (m < 0, to aspect 20),
+        // on both sides of pi / 2, against Simpson's rule on 4000 panels.
+        for m in [0.9, 0.5, 0.0, -0.4, -3.0, -24.0, -399.0] {
+            for phi in [1e-3, 0.3, 1.0, FRAC_PI_2, 2.0, 3.0, PI] {
+                let reference = simpson(phi, m, 4000);
+                assert_relative_eq!(
+                    second_kind(phi, m),
+                    reference,
+                    max_relative = 1e-12,
+                    epsilon = 1e-15
+                );
+            }
+        }
+        assert_relative_eq!(second_kind(1.2, 0.0), 1.2, max_relative = 1e-15);
+        assert_eq!(second_kind(0.0, 0.7), 0.0);
+    }
+}
