@@ -423,32 +423,61 @@ pub fn measure(
     }
 }
 
-/// The median wall time of one plain pole-to-equator shot (Dop853, the 8 states, no
-/// variational equations) of the converged free prolate at `nu = 0.90`, at tolerance `1e-10`,
-/// over `repeats` shots.
+/// The unit the speed targets are counted in: one plain pole-to-equator shot (Dop853, the 8
+/// states, no variational equations) of the converged free prolate at `nu = 0.90`, at
+/// tolerance `1e-10`, from its pole series start.
+pub struct UnitShot {
+    params: Parameters,
+    start: (f64, crate::model::State),
+    end: f64,
+    settings: IntegratorSettings,
+}
+
+impl UnitShot {
+    /// The shot, from a solve of the default run.
+    pub fn new() -> Self {
+        let run = config::default_run();
+        let report = solve(&run);
+        let o = &report
+            .converged_shape()
+            .expect("the default converges")
+            .observables;
+        let params = Parameters {
+            eta: o.eta,
+            sigma: o.tension,
+            pressure: o.pressure,
+            c0: 0.0,
+        };
+        let (s0, y0, _) = pole_start_value(o.pole_slope, &params, &run.solver.offset());
+        UnitShot {
+            params,
+            start: (s0, y0),
+            end: o.length / 2.0,
+            settings: IntegratorSettings::with_tolerance(1e-10),
+        }
+    }
+
+    /// Runs the shot once; whether it reached the equator.
+    pub fn run(&self) -> bool {
+        let (s0, y0) = self.start;
+        shoot(&self.params, y0, s0, self.end, &self.settings).is_ok()
+    }
+}
+
+impl Default for UnitShot {
+    fn default() -> Self {
+        Self::new()
+    }
+}
+
+/// The median wall time of one [`UnitShot`] over `repeats` shots.
 pub fn one_shot_seconds(repeats: usize) -> f64 {
-    let run = config::default_run();
-    let report = solve(&run);
-    let o = &report
-        .converged_shape()
-        .expect("the default converges")
-        .observables;
-    let params = Parameters {
-        eta: o.eta,
-        sigma: o.tension,
-        pressure: o.pressure,
-        c0: 0.0,
-    };
-    let rule = run.solver.offset();
-    let settings = IntegratorSettings::with_tolerance(1e-10);
-    let (s0, y0, _) = pole_start_value(o.pole_slope, &params, &rule);
+    let shot = UnitShot::new();
     let mut times: Vec<f64> = (0..repeats.max(1))
         .map(|_| {
             let started = Instant::now();
-            let shot = shoot(&params, y0, s0, o.length / 2.0, &settings);
-            let t = started.elapsed().as_secs_f64();
-            std::hint::black_box(shot.is_ok());
-            t
+            std::hint::black_box(shot.run());
+            started.elapsed().as_secs_f64()
         })
         .collect();
     median(&mut times)
