@@ -92,8 +92,9 @@ impl Spheroid {
     /// quadratic, so the angle is then within about `1e-16` (the square of the step, times the
     /// speed's relative rate), and its arclength is the target's to that order, without
     /// another evaluation to confirm it. (Each iteration took a Gauss–Legendre sum of the
-    /// speed, 16 `sin_cos` over a long move and 4 over a short one: the default solve's two
-    /// angles took 18k instructions, 2.4 % of it; in the closed form 4k.)
+    /// speed, 16 `sin_cos` over a long move and 4 over a short one, 18k instructions of the
+    /// default solve for its two angles: in the closed form the solve went from 0.739M to
+    /// 0.727M.)
     fn angles(&self, s: &[f64]) -> Vec<f64> {
         let (mut theta, mut at) = (0.0, 0.0);
         s.iter()

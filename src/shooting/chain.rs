@@ -10,7 +10,8 @@
 //! only at the series' truncation level, below the tolerance).
 //!
 //! The energy rows of the derivatives are zero (no residual row contains the energy; see
-//! [`crate::model::variational`]), except in `length`.
+//! [`crate::model::variational`]), except in `length`; so are the `z` rows where nothing reads
+//! the height's ([`ChainSpec::z_derivatives`]).
 
 use crate::integrate::{IntegratorSettings, Path, ShotError, record, shoot, shoot_variational};
 use crate::model::variational::{
@@ -223,8 +224,8 @@ impl ChainSpec<'_> {
     /// The first segment with the end's derivative in `(a, eta, Sigma, P)`, from the start
     /// state's (`jac`, the series'): the shot integrates those directions alone
     /// ([`crate::model::variational::pole_rhs`]; `eta`'s only where it is an unknown, its
-    /// column zero otherwise), and the start's quadratures, which pass straight through the
-    /// shot, add their derivatives.
+    /// column zero otherwise, and `z`'s row only with [`Self::z_derivatives`]), and the
+    /// start's quadratures, which pass straight through the shot, add their derivatives.
     fn pole_leg(
         &self,
         start: &State,
