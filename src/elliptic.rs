@@ -64,6 +64,54 @@ pub fn carlson_rd(x: f64, y: f64, z: f64) -> f64 {
     }
 }
 
+/// `R_F(x, y, z)` and `R_D(x, y, z)` together, for the arguments of both: the duplication
+/// moves the three arguments alike for either integral (the same `l` at each step), so one
+/// sequence of square roots serves both, run until `R_D`'s tighter tolerance is met (which
+/// leaves `R_F`'s series more accurate still), each finished by its own series. The
+/// spheroid's arclength needs both at the same point: half the square roots of
+/// [`carlson_rf`] and [`carlson_rd`] apart, and one division a step instead of three.
+pub fn carlson_rf_rd(x: f64, y: f64, z: f64) -> (f64, f64) {
+    const ERRTOL: f64 = 0.0015;
+    let (mut x, mut y, mut z) = (x, y, z);
+    let (mut sum, mut factor) = (0.0, 1.0);
+    loop {
+        let (sx, sy, sz) = (x.sqrt(), y.sqrt(), z.sqrt());
+        let lambda = sx * (sy + sz) + sy * sz;
+        sum += factor / (sz * (z + lambda));
+        factor *= 0.25;
+        x = 0.25 * (x + lambda);
+        y = 0.25 * (y + lambda);
+        z = 0.25 * (z + lambda);
+        // Both means' deviations, from one reciprocal each.
+        let (f, d) = ((x + y + z) / 3.0, 0.2 * (x + y + 3.0 * z));
+        let inv = 1.0 / (f * d);
+        let (fi, di) = (d * inv, f * inv);
+        let deviation = |mean: f64, inverse: f64| {
+            let (dx, dy, dz) = ((mean - x) * inverse, (mean - y) * inverse, (mean - z) * inverse);
+            (dx, dy, dz, dx.abs().max(dy.abs()).max(dz.abs()))
+        };
+        let (rx, ry, rz, rd_error) = deviation(d, di);
+        if rd_error <= ERRTOL {
+            let (ex, ey, ez, _) = deviation(f, fi);
+            let e2 = ex * ey - ez * ez;
+            let e3 = ex * ey * ez;
+            let rf = (1.0 + (e2 / 24.0 - 0.1 - 3.0 / 44.0 * e3) * e2 + e3 / 14.0) * fi.sqrt();
+            let (c1, c2, c3, c4) = (3.0 / 14.0, 1.0 / 6.0, 9.0 / 22.0, 3.0 / 26.0);
+            let (c5, c6) = (0.25 * c3, 1.5 * c4);
+            let ea = rx * ry;
+            let eb = rz * rz;
+            let ec = ea - eb;
+            let ed = ea - 6.0 * eb;
+            let ee = ed + ec + ec;
+            let series = 1.0
+                + ed * (-c1 + c5 * ed - c6 * rz * ee)
+                + rz * (c2 * ee + rz * (-c3 * ec + rz * c4 * ea));
+            let rd = 3.0 * sum + factor * series * di * di.sqrt();
+            return (rf, rd);
+        }
+    }
+}
+
 /// The incomplete elliptic integral of the second kind, `E(phi | m) = int_0^phi
 /// sqrt(1 - m sin^2 t) dt`, for `0 <= phi <= pi` and `m < 1` (any negative `m`):
 /// `sin phi R_F(cos^2, D, 1) - (m/3) sin^3 phi R_D(cos^2, D, 1)` with `D = 1 - m sin^2 phi`
@@ -72,15 +120,14 @@ pub fn carlson_rd(x: f64, y: f64, z: f64) -> f64 {
 pub fn second_kind(phi: f64, m: f64) -> f64 {
     let quarter = |phi: f64| {
         let (s, c) = phi.sin_cos();
-        let d = 1.0 - m * s * s;
-        let c2 = c * c;
-        s * carlson_rf(c2, d, 1.0) - m / 3.0 * s * s * s * carlson_rd(c2, d, 1.0)
+        let (rf, rd) = carlson_rf_rd(c * c, 1.0 - m * s * s, 1.0);
+        s * rf - m / 3.0 * s * s * s * rd
     };
     if phi <= std::f64::consts::FRAC_PI_2 {
         quarter(phi)
     } else {
-        let complete = carlson_rf(0.0, 1.0 - m, 1.0) - m / 3.0 * carlson_rd(0.0, 1.0 - m, 1.0);
-        2.0 * complete - quarter(std::f64::consts::PI - phi)
+        let (rf, rd) = carlson_rf_rd(0.0, 1.0 - m, 1.0);
+        2.0 * (rf - m / 3.0 * rd) - quarter(std::f64::consts::PI - phi)
     }
 }
 
@@ -113,6 +160,15 @@ mod tests {
             1.797_210_352_103_388_3,
             max_relative = 1e-15
         );
+    }
+
+    #[test]
+    fn the_joint_integrals_are_the_separate_ones() {
+        for (x, y, z) in [(0.0, 1.0, 2.0), (0.3, 25.0, 1.0), (1e-9, 0.5, 1.0), (2.0, 2.0, 2.0)] {
+            let (rf, rd) = carlson_rf_rd(x, y, z);
+            assert_relative_eq!(rf, carlson_rf(x, y, z), max_relative = 4e-16);
+            assert_relative_eq!(rd, carlson_rd(x, y, z), max_relative = 4e-16);
+        }
     }
 
     /// `int_0^phi sqrt(1 - m sin^2 t) dt` by the composite Simpson rule on `n` panels.
