@@ -87,7 +87,11 @@ pub fn carlson_rf_rd(x: f64, y: f64, z: f64) -> (f64, f64) {
         let inv = 1.0 / (f * d);
         let (fi, di) = (d * inv, f * inv);
         let deviation = |mean: f64, inverse: f64| {
-            let (dx, dy, dz) = ((mean - x) * inverse, (mean - y) * inverse, (mean - z) * inverse);
+            let (dx, dy, dz) = (
+                (mean - x) * inverse,
+                (mean - y) * inverse,
+                (mean - z) * inverse,
+            );
             (dx, dy, dz, dx.abs().max(dy.abs()).max(dz.abs()))
         };
         let (rx, ry, rz, rd_error) = deviation(d, di);
@@ -164,7 +168,12 @@ mod tests {
 
     #[test]
     fn the_joint_integrals_are_the_separate_ones() {
-        for (x, y, z) in [(0.0, 1.0, 2.0), (0.3, 25.0, 1.0), (1e-9, 0.5, 1.0), (2.0, 2.0, 2.0)] {
+        for (x, y, z) in [
+            (0.0, 1.0, 2.0),
+            (0.3, 25.0, 1.0),
+            (1e-9, 0.5, 1.0),
+            (2.0, 2.0, 2.0),
+        ] {
             let (rf, rd) = carlson_rf_rd(x, y, z);
             assert_relative_eq!(rf, carlson_rf(x, y, z), max_relative = 4e-16);
             assert_relative_eq!(rd, carlson_rd(x, y, z), max_relative = 4e-16);
