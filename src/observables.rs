@@ -156,26 +156,28 @@ pub fn shape(recorded: &Recorded, symmetry: Symmetry, tolerance: f64) -> Shape {
 
     // North half: z measured from the south pole is height + z_rel.
     let north = &recorded.chains[0].path;
-    let mut contour: Vec<ContourPoint> = north
-        .s
-        .iter()
-        .zip(&north.states)
-        .map(|(s, y)| ContourPoint::new(*s, height + y[idx::Z], y))
-        .collect();
     // South half: the mirror image of the north chain, or the south chain, in s = L - sigma.
     let south = match symmetry {
         Symmetry::Mirror => north,
         Symmetry::None => &recorded.chains[1].path,
     };
-    let mut back: Vec<ContourPoint> = south
-        .s
-        .iter()
-        .zip(&south.states)
-        .rev()
-        .skip(1) // the matching point is already there
-        .map(|(sigma, y)| ContourPoint::new(length - sigma, -y[idx::Z], &reflect(y)))
-        .collect();
-    contour.append(&mut back);
+    let mut contour = Vec::with_capacity(north.s.len() + south.s.len());
+    contour.extend(
+        north
+            .s
+            .iter()
+            .zip(&north.states)
+            .map(|(s, y)| ContourPoint::new(*s, height + y[idx::Z], y)),
+    );
+    contour.extend(
+        south
+            .s
+            .iter()
+            .zip(&south.states)
+            .rev()
+            .skip(1) // the matching point is already there
+            .map(|(sigma, y)| ContourPoint::new(length - sigma, -y[idx::Z], &reflect(y))),
+    );
 
     let south_chain = (symmetry == Symmetry::None).then(|| recorded.chains[1].s0);
     let truncation = recorded

@@ -254,6 +254,11 @@ pub fn shoot_variational<const N: usize>(
     })
 }
 
+/// The samples a recorded shot reserves room for: a segment of a solve takes 20 to 40
+/// steps, so both segments of the default shape's chain fit without the vectors growing (they
+/// grew a dozen times a solve).
+const RECORD_CAPACITY: usize = 64;
+
 /// Integrates the shape equations and keeps every accepted step.
 pub fn record(
     params: &Parameters,
@@ -262,7 +267,10 @@ pub fn record(
     s_end: f64,
     settings: &IntegratorSettings,
 ) -> Result<Path, ShotError> {
-    let (mut s, mut states) = (vec![s_start], vec![y0]);
+    let mut s = Vec::with_capacity(RECORD_CAPACITY);
+    let mut states = Vec::with_capacity(RECORD_CAPACITY);
+    s.push(s_start);
+    states.push(y0);
     let done = run(rhs, params, y0, s_start, s_end, settings, |si, yi| {
         s.push(si);
         states.push(*yi);

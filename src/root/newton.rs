@@ -272,9 +272,10 @@ impl DampedNewton {
             settings,
             start,
             stop: None,
-            dampings: Vec::new(),
-            residuals: Vec::new(),
-            norms: Vec::new(),
+            // Room for a solve's iterations without growing (a default solve takes 5).
+            dampings: Vec::with_capacity(16),
+            residuals: Vec::with_capacity(16),
+            norms: Vec::with_capacity(16),
             last_failure: None,
             counts: Counts::default(),
             cost: f64::INFINITY,

@@ -196,17 +196,19 @@ impl ShootingProblem {
         }
     }
 
+    /// The chains' specs: the north pole's, and the south pole's on a whole contour (an
+    /// iterator, not a vector: an evaluation's specs cost no allocation).
     fn specs<'a>(
         &'a self,
         point: &'a Point,
         south: &'a crate::model::Parameters,
         integrator: &'a IntegratorSettings,
-    ) -> Vec<ChainSpec<'a>> {
+    ) -> impl Iterator<Item = ChainSpec<'a>> + 'a {
         let with_eta = self
             .layout
             .scalar_columns()
             .any(|(_, u)| u.column() == Column::Multiplier(0));
-        let mut specs = vec![ChainSpec {
+        let north = ChainSpec {
             pole: "north",
             slope: point.slope,
             params: &point.params,
@@ -216,16 +218,14 @@ impl ShootingProblem {
             integrator,
             eta_free: with_eta,
             z_derivatives: self.layout.height_derivatives(),
-        }];
-        if self.layout.symmetry == Symmetry::None {
-            specs.push(ChainSpec {
-                pole: "south",
-                slope: point.slope_south,
-                params: south,
-                ..specs[0]
-            });
-        }
-        specs
+        };
+        let south = (self.layout.symmetry == Symmetry::None).then_some(ChainSpec {
+            pole: "south",
+            slope: point.slope_south,
+            params: south,
+            ..north
+        });
+        std::iter::once(north).chain(south)
     }
 
     fn check(&self, x: &DVector<f64>) -> Result<Point, ShootingError> {
@@ -265,7 +265,6 @@ impl ShootingProblem {
         let south = point.south_params();
         Ok(self
             .specs(point, &south, &integrator)
-            .iter()
             .zip(&point.nodes)
             .map(|(spec, nodes)| spec.evaluate(nodes, with_derivatives))
             .collect::<Result<Vec<_>, _>>()?)
@@ -396,8 +395,11 @@ impl ShootingProblem {
     ) -> Result<Vec<[f64; idx::DYNAMIC]>, ShootingError> {
         let point = self.check(x)?;
         let south = point.south_params();
-        let specs = self.specs(&point, &south, &self.integrator);
-        Ok(specs[chain].states_at(&point.nodes[chain], at)?)
+        let spec = self
+            .specs(&point, &south, &self.integrator)
+            .nth(chain)
+            .ok_or_else(|| ShootingError::InvalidPoint(format!("no chain {chain}")))?;
+        Ok(spec.states_at(&point.nodes[chain], at)?)
     }
 
     /// The same shape on a mesh of `segments` segments per chain: the problem (unit row
@@ -428,7 +430,6 @@ impl ShootingProblem {
         let integrator = self.integrator_at(self.integrator.rtol);
         let chains = self
             .specs(&point, &south, &integrator)
-            .iter()
             .zip(&point.nodes)
             .map(|(spec, nodes)| spec.record(nodes))
             .collect::<Result<Vec<_>, _>>()?;
