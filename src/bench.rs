@@ -316,6 +316,10 @@ pub struct BenchPoint {
     pub tolerance: f64,
     /// Median wall time of one solve from the case's own start, in seconds.
     pub seconds: f64,
+    /// The median over the repeats of one solve's time over the mean time of the unit shots
+    /// ([`UnitShot`]) run right after it for as long again: the cost in shots, each solve
+    /// counted against shots timed under its own load.
+    pub shots: f64,
     /// Right-hand-side evaluations of one solve.
     pub rhs_evaluations: u64,
     /// Newton iterations of one solve (after any continuation to the scene).
@@ -386,21 +390,25 @@ pub fn integrator_tolerance(factor: f64, tolerance: f64) -> f64 {
     (factor.min(1.0) * tolerance).max(MIN_INTEGRATOR_TOLERANCE)
 }
 
-/// `case` solved at `tolerance`, `repeats` times (at least once), against `reference`.
+/// `case` solved at `tolerance`, `repeats` times (at least once), against `reference`, each
+/// solve followed by the unit `shot` for as long again ([`BenchPoint::shots`]).
 pub fn measure(
     case: &Case,
     tolerance: f64,
     repeats: usize,
     reference: Option<&Observables>,
+    shot: &UnitShot,
 ) -> BenchPoint {
     let mut run = case.run.clone();
     run.solver.tolerance = tolerance;
-    let mut times = Vec::new();
+    let (mut times, mut ratios) = (Vec::new(), Vec::new());
     let mut last: Option<SolveReport> = None;
     for _ in 0..repeats.max(1) {
         let started = Instant::now();
         let report = solve(&run);
-        times.push(started.elapsed().as_secs_f64());
+        let seconds = started.elapsed().as_secs_f64();
+        times.push(seconds);
+        ratios.push(seconds / shot.seconds_for(seconds));
         last = Some(report);
     }
     let report = last.expect("solved once");
@@ -412,6 +420,7 @@ pub fn measure(
         case: case.name.to_string(),
         tolerance,
         seconds: median(&mut times),
+        shots: median(&mut ratios),
         rhs_evaluations: report.rhs_evaluations,
         iterations: report.iterations,
         continuation_steps: report.continuation_steps,
@@ -461,6 +470,18 @@ impl UnitShot {
     pub fn run(&self) -> bool {
         let (s0, y0) = self.start;
         shoot(&self.params, y0, s0, self.end, &self.settings).is_ok()
+    }
+
+    /// The mean wall time of the shot, run now for at least `at_least` seconds (once at
+    /// least).
+    pub fn seconds_for(&self, at_least: f64) -> f64 {
+        let started = Instant::now();
+        let mut count = 0u32;
+        while count == 0 || started.elapsed().as_secs_f64() < at_least {
+            std::hint::black_box(self.run());
+            count += 1;
+        }
+        started.elapsed().as_secs_f64() / f64::from(count)
     }
 }
 

@@ -31,6 +31,7 @@ pub fn run(args: &BenchArgs) -> anyhow::Result<ExitCode> {
     let cases = bench::cases(args.quick);
     let bar = progress(cases.len() * (TOLERANCES.len() + 1));
     let one_shot = bench::one_shot_seconds(if args.quick { 200 } else { 1000 });
+    let unit = bench::UnitShot::new();
     let mut points: Vec<BenchPoint> = Vec::new();
     for case in &cases {
         bar.set_message(format!("{}: reference", case.name));
@@ -47,6 +48,7 @@ pub fn run(args: &BenchArgs) -> anyhow::Result<ExitCode> {
                 tolerance,
                 repeats,
                 reference.as_ref(),
+                &unit,
             ));
             bar.inc(1);
         }

@@ -14,11 +14,7 @@ pub const FILES: [&str; 3] = ["work_precision.csv", "work_precision.svg", "bench
 pub fn rows(points: &[BenchPoint], one_shot: f64) -> Value {
     let mut rows: Vec<Value> = points
         .iter()
-        .map(|p| {
-            let mut v = serde_json::to_value(p).unwrap_or(Value::Null);
-            v["shots"] = json!(p.seconds / one_shot);
-            v
-        })
+        .map(|p| serde_json::to_value(p).unwrap_or(Value::Null))
         .collect();
     rows.push(json!({ "case": "one-shot", "tolerance": 1e-10, "seconds": one_shot }));
     Value::Array(rows)
@@ -36,7 +32,7 @@ pub fn csv(points: &[BenchPoint], one_shot: f64) -> String {
             p.case,
             p.tolerance,
             p.seconds,
-            p.seconds / one_shot,
+            p.shots,
             p.rhs_evaluations,
             p.iterations,
             p.continuation_steps,
@@ -108,7 +104,7 @@ pub fn table(points: &[BenchPoint], one_shot: f64, repeats: usize) -> String {
     let mut s = String::new();
     let _ = writeln!(
         s,
-        "spindle bench: median of {repeats} solves per point; one plain pole-to-equator shot of the free prolate (nu = 0.90, 1e-10) takes {:.2} us",
+        "spindle bench: median of {repeats} solves per point; shots: each solve over the unit shot, one plain pole-to-equator shot of the free prolate (nu = 0.90, 1e-10), timed right after it for as long again (before the sweep it took {:.2} us)",
         one_shot * 1e6
     );
     let _ = writeln!(
@@ -123,7 +119,7 @@ pub fn table(points: &[BenchPoint], one_shot: f64, repeats: usize) -> String {
             p.case,
             p.tolerance,
             p.seconds,
-            p.seconds / one_shot,
+            p.shots,
             p.rhs_evaluations,
             p.iterations,
             p.error
