@@ -7,13 +7,10 @@ use spindle::config;
 use spindle::integrate::{IntegratorSettings, shoot, shoot_variational};
 use spindle::model::Parameters;
 use spindle::model::variational::{extended_rhs, initial_sensitivity, pack};
-use spindle::run::Guess;
-use spindle::scene::{Parameter, Quantity};
 use spindle::series::{OffsetRule, pole_start, pole_start_value};
 use spindle::solve::solve;
 use std::hint::black_box;
 use std::path::Path;
-use std::sync::Arc;
 
 fn solves(c: &mut Criterion) {
     let prolate = config::default_run();
@@ -24,15 +21,7 @@ fn solves(c: &mut Criterion) {
     );
     // From a continuation predictor: the previous point of the family, 0.01 away in nu, with
     // its unknowns and last Jacobian (`SolveReport::as_previous`).
-    let previous = solve(&prolate);
-    let mut next = config::default_run();
-    next.scene = next
-        .scene
-        .with(Parameter::Fixed(Quantity::ReducedVolume), 0.89)
-        .expect("a valid reduced volume");
-    next.guess = Guess::from_previous(Arc::new(
-        previous.as_previous(0.0).expect("the default converges"),
-    ));
+    let next = spindle::bench::next_on_family(&solve(&prolate));
     assert!(solve(&next).converged());
     c.bench_function(
         "solve free prolate nu=0.89 from the converged nu=0.90 (continuation predictor)",

@@ -16,11 +16,8 @@ use criterion::measurement::{Measurement, ValueFormatter};
 use criterion::{Criterion, Throughput, criterion_group, criterion_main};
 use spindle::bench::UnitShot;
 use spindle::config;
-use spindle::run::Guess;
-use spindle::scene::{Parameter, Quantity};
 use spindle::solve::solve;
 use std::hint::black_box;
-use std::sync::Arc;
 use std::time::Instant;
 
 /// A measurement in plain shots: a batch's wall time over the mean time of the unit shots run
@@ -38,14 +35,8 @@ impl Measurement for InShots {
     }
 
     fn end(&self, started: Instant) -> f64 {
-        let batch = started.elapsed();
-        let shots = Instant::now();
-        let mut count = 0u32;
-        while count == 0 || shots.elapsed() < batch {
-            black_box(self.shot.run());
-            count += 1;
-        }
-        batch.as_secs_f64() / (shots.elapsed().as_secs_f64() / f64::from(count))
+        let batch = started.elapsed().as_secs_f64();
+        batch / self.shot.seconds_for(batch)
     }
 
     fn add(&self, a: &f64, b: &f64) -> f64 {
@@ -95,16 +86,8 @@ fn targets(c: &mut Criterion<InShots>) {
         "default solve, free prolate nu=0.90 tol=1e-10 (target 12)",
         |b| b.iter(|| black_box(solve(black_box(&prolate)))),
     );
-    // The previous point of the family, 0.01 away in nu, with its unknowns and last Jacobian
-    // (`SolveReport::as_previous`), as `benches/solve.rs` and `examples/profile_solve.rs`.
-    let mut next = config::default_run();
-    next.scene = next
-        .scene
-        .with(Parameter::Fixed(Quantity::ReducedVolume), 0.89)
-        .expect("a valid reduced volume");
-    next.guess = Guess::from_previous(Arc::new(
-        previous.as_previous(0.0).expect("the default converges"),
-    ));
+    // The previous point of the family, 0.01 away in nu, with its unknowns and last Jacobian.
+    let next = spindle::bench::next_on_family(&previous);
     assert!(solve(&next).converged());
     c.bench_function("nu=0.89 from the converged nu=0.90 (target 5)", |b| {
         b.iter(|| black_box(solve(black_box(&next))))

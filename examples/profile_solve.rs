@@ -12,7 +12,8 @@
 //! config, `count` plain pole-to-equator shots instead (`spindle::bench::one_shot_seconds`,
 //! which solves the default once first): two counts give the instructions of one shot. With
 //! `previous`, `count` solves of the free prolate at `nu = 0.89` from the converged `0.90`
-//! (the previous point of the family with its Jacobian, as `benches/solve.rs` times it).
+//! (`spindle::bench::next_on_family`: the previous point of the family with its Jacobian, as
+//! the benches time it).
 //! With `residual` or `jacobian`, `count` evaluations of the default shape's shooting residual
 //! (with its Jacobian) at its converged unknowns, to the accuracy given third (the finest, the
 //! integrator's `1e-11`, unless given): what a linearization costs against a residual
@@ -47,7 +48,8 @@ fn main() {
         return;
     }
     if config.as_deref() == Some("previous") {
-        let next = from_previous();
+        let next =
+            spindle::bench::next_on_family(&spindle::solve::solve(&spindle::config::default_run()));
         for _ in 0..count {
             std::hint::black_box(spindle::solve::solve(&next));
         }
@@ -60,19 +62,4 @@ fn main() {
     for _ in 0..count {
         std::hint::black_box(spindle::solve::solve(&run));
     }
-}
-
-/// The free prolate at `nu = 0.89` started from the converged `0.90`.
-fn from_previous() -> spindle::run::Run {
-    use spindle::scene::{Parameter, Quantity};
-    let previous = spindle::solve::solve(&spindle::config::default_run());
-    let mut next = spindle::config::default_run();
-    next.scene = next
-        .scene
-        .with(Parameter::Fixed(Quantity::ReducedVolume), 0.89)
-        .expect("a valid reduced volume");
-    next.guess = spindle::run::Guess::from_previous(std::sync::Arc::new(
-        previous.as_previous(0.0).expect("the default converges"),
-    ));
-    next
 }

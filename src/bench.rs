@@ -491,6 +491,22 @@ impl Default for UnitShot {
     }
 }
 
+/// The second of the speed targets' solves: the free prolate at `nu = 0.89` from `previous`,
+/// the converged default (`nu = 0.90`), with its unknowns and last Jacobian
+/// ([`SolveReport::as_previous`]): the previous point of the family, 0.01 away in `nu`.
+pub fn next_on_family(previous: &SolveReport) -> crate::run::Run {
+    use crate::scene::{Parameter, Quantity};
+    let mut next = config::default_run();
+    next.scene = next
+        .scene
+        .with(Parameter::Fixed(Quantity::ReducedVolume), 0.89)
+        .expect("a valid reduced volume");
+    next.guess = crate::run::Guess::from_previous(std::sync::Arc::new(
+        previous.as_previous(0.0).expect("the default converges"),
+    ));
+    next
+}
+
 /// The median wall time of one [`UnitShot`] over `repeats` shots.
 pub fn one_shot_seconds(repeats: usize) -> f64 {
     let shot = UnitShot::new();
