@@ -3,73 +3,23 @@
 //!
 //! Carlson's symmetric forms (B. C. Carlson, "Numerical computation of real or complex
 //! elliptic integrals", Numer. Algorithms 10, 1995; DLMF 19.16 and 19.36): the duplication
-//! theorem `R(x, y, z) = R((x + l)/4, (y + l)/4, (z + l)/4)` (times 2 for `R_F`; `R_D` also
-//! gathers a term), `l = sqrt(x y) + sqrt(y z) + sqrt(z x)`, moves the three arguments
-//! together by a factor of four per step; once they agree to a relative `ERRTOL`, the
+//! theorem, `R_F(x, y, z) = R_F(x', y', z')` and `R_D(x, y, z) = R_D(x', y', z') / 4 + 3 /
+//! (sqrt(z) (z + l))` with `x' = (x + l)/4` (and so on) and `l = sqrt(x y) + sqrt(y z) +
+//! sqrt(z x)`, moves the three arguments together by a factor of four per step; once they
+//! agree to a relative `ERRTOL`, the
 //! fifth-order Taylor series about their mean finishes the integral, with a relative error of
 //! about `ERRTOL^6 / 4`. Each step takes three square roots and no transcendental function,
 //! so an integral costs a few hundred instructions, against the sixteen `sin_cos` of one
 //! Gauss–Legendre panel of the same integrand.
 
-/// `R_F(x, y, z) = (1/2) int_0^inf dt / sqrt((t + x)(t + y)(t + z))`, for `x, y, z >= 0`, at
-/// most one of them zero.
-pub fn carlson_rf(x: f64, y: f64, z: f64) -> f64 {
-    const ERRTOL: f64 = 0.0025;
-    let (mut x, mut y, mut z) = (x, y, z);
-    loop {
-        let (sx, sy, sz) = (x.sqrt(), y.sqrt(), z.sqrt());
-        let lambda = sx * (sy + sz) + sy * sz;
-        x = 0.25 * (x + lambda);
-        y = 0.25 * (y + lambda);
-        z = 0.25 * (z + lambda);
-        let mean = (x + y + z) / 3.0;
-        let (dx, dy, dz) = ((mean - x) / mean, (mean - y) / mean, (mean - z) / mean);
-        if dx.abs().max(dy.abs()).max(dz.abs()) <= ERRTOL {
-            let e2 = dx * dy - dz * dz;
-            let e3 = dx * dy * dz;
-            return (1.0 + (e2 / 24.0 - 0.1 - 3.0 / 44.0 * e3) * e2 + e3 / 14.0) / mean.sqrt();
-        }
-    }
-}
-
-/// `R_D(x, y, z) = (3/2) int_0^inf dt / ((t + z) sqrt((t + x)(t + y)(t + z)))`, for
-/// `x, y >= 0` (at most one of them zero) and `z > 0`.
-pub fn carlson_rd(x: f64, y: f64, z: f64) -> f64 {
-    const ERRTOL: f64 = 0.0015;
-    let (mut x, mut y, mut z) = (x, y, z);
-    let (mut sum, mut factor) = (0.0, 1.0);
-    loop {
-        let (sx, sy, sz) = (x.sqrt(), y.sqrt(), z.sqrt());
-        let lambda = sx * (sy + sz) + sy * sz;
-        sum += factor / (sz * (z + lambda));
-        factor *= 0.25;
-        x = 0.25 * (x + lambda);
-        y = 0.25 * (y + lambda);
-        z = 0.25 * (z + lambda);
-        let mean = 0.2 * (x + y + 3.0 * z);
-        let (dx, dy, dz) = ((mean - x) / mean, (mean - y) / mean, (mean - z) / mean);
-        if dx.abs().max(dy.abs()).max(dz.abs()) <= ERRTOL {
-            let (c1, c2, c3, c4) = (3.0 / 14.0, 1.0 / 6.0, 9.0 / 22.0, 3.0 / 26.0);
-            let (c5, c6) = (0.25 * c3, 1.5 * c4);
-            let ea = dx * dy;
-            let eb = dz * dz;
-            let ec = ea - eb;
-            let ed = ea - 6.0 * eb;
-            let ee = ed + ec + ec;
-            let series = 1.0
-                + ed * (-c1 + c5 * ed - c6 * dz * ee)
-                + dz * (c2 * ee + dz * (-c3 * ec + dz * c4 * ea));
-            return 3.0 * sum + factor * series / (mean * mean.sqrt());
-        }
-    }
-}
-
-/// `R_F(x, y, z)` and `R_D(x, y, z)` together, for the arguments of both: the duplication
-/// moves the three arguments alike for either integral (the same `l` at each step), so one
-/// sequence of square roots serves both, run until `R_D`'s tighter tolerance is met (which
-/// leaves `R_F`'s series more accurate still), each finished by its own series. The
-/// spheroid's arclength needs both at the same point: half the square roots of
-/// [`carlson_rf`] and [`carlson_rd`] apart, and one division a step instead of three.
+/// `R_F(x, y, z) = (1/2) int_0^inf dt / sqrt((t + x)(t + y)(t + z))` and
+/// `R_D(x, y, z) = (3/2) int_0^inf dt / ((t + z) sqrt((t + x)(t + y)(t + z)))` together, for
+/// `x, y >= 0` (at most one of them zero) and `z > 0`. The duplication moves the three
+/// arguments alike for either integral (the same `l` at each step), so one sequence of
+/// square roots serves both, run until `R_D`'s tolerance (`ERRTOL = 0.0015`; `R_F`'s alone
+/// would be `0.0025`) is met, which leaves `R_F`'s series more accurate still; each is then
+/// finished by its own series. The spheroid's arclength needs both at the same point: half
+/// the square roots of computing them apart, and one division a step instead of three.
 pub fn carlson_rf_rd(x: f64, y: f64, z: f64) -> (f64, f64) {
     const ERRTOL: f64 = 0.0015;
     let (mut x, mut y, mut z) = (x, y, z);
@@ -143,41 +93,19 @@ mod tests {
 
     #[test]
     fn the_symmetric_integrals_have_their_closed_forms() {
-        // R_F(x, x, x) = x^(-1/2), R_D(x, x, x) = x^(-3/2); R_F(0, 1, 2) and R_D(0, 2, 1)
-        // from Carlson (1995), section 3; R_F(0, y, y) = pi / (2 sqrt y).
+        // R_F(x, x, x) = x^(-1/2), R_D(x, x, x) = x^(-3/2); R_F(0, y, y) = pi / (2 sqrt y);
+        // R_F(0, 1, 2) and R_D(0, 2, 1) from Carlson (1995), section 3.
         for x in [1e-3, 0.5, 1.0, 7.0, 1e4] {
-            assert_relative_eq!(carlson_rf(x, x, x), x.powf(-0.5), max_relative = 1e-15);
-            assert_relative_eq!(carlson_rd(x, x, x), x.powf(-1.5), max_relative = 1e-15);
-            assert_relative_eq!(
-                carlson_rf(0.0, x, x),
-                FRAC_PI_2 / x.sqrt(),
-                max_relative = 1e-15
-            );
+            let (rf, rd) = carlson_rf_rd(x, x, x);
+            assert_relative_eq!(rf, x.powf(-0.5), max_relative = 1e-15);
+            assert_relative_eq!(rd, x.powf(-1.5), max_relative = 1e-15);
+            let (rf, _) = carlson_rf_rd(0.0, x, x);
+            assert_relative_eq!(rf, FRAC_PI_2 / x.sqrt(), max_relative = 1e-15);
         }
-        assert_relative_eq!(
-            carlson_rf(0.0, 1.0, 2.0),
-            1.311_028_777_146_059_9,
-            max_relative = 1e-15
-        );
-        assert_relative_eq!(
-            carlson_rd(0.0, 2.0, 1.0),
-            1.797_210_352_103_388_3,
-            max_relative = 1e-15
-        );
-    }
-
-    #[test]
-    fn the_joint_integrals_are_the_separate_ones() {
-        for (x, y, z) in [
-            (0.0, 1.0, 2.0),
-            (0.3, 25.0, 1.0),
-            (1e-9, 0.5, 1.0),
-            (2.0, 2.0, 2.0),
-        ] {
-            let (rf, rd) = carlson_rf_rd(x, y, z);
-            assert_relative_eq!(rf, carlson_rf(x, y, z), max_relative = 4e-16);
-            assert_relative_eq!(rd, carlson_rd(x, y, z), max_relative = 4e-16);
-        }
+        let (rf, _) = carlson_rf_rd(0.0, 1.0, 2.0);
+        assert_relative_eq!(rf, 1.311_028_777_146_059_9, max_relative = 1e-15);
+        let (_, rd) = carlson_rf_rd(0.0, 2.0, 1.0);
+        assert_relative_eq!(rd, 1.797_210_352_103_388_3, max_relative = 1e-15);
     }
 
     /// `int_0^phi sqrt(1 - m sin^2 t) dt` by the composite Simpson rule on `n` panels.
