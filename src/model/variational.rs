@@ -215,12 +215,14 @@ pub const fn carried_row<const R: usize>(i: usize) -> usize {
     }
 }
 
-/// Checks, at compile time, the rows carried.
-const fn check_rows<const R: usize>() {
+/// Checks, at compile time, the rows carried and that `N` is the length of an extended state
+/// of `K` columns of `R` rows.
+const fn check_length<const N: usize, const K: usize, const R: usize>() {
     assert!(
         R == SENS_ROWS || R == SENS_ROWS_WITHOUT_Z,
         "all rows but the energy's, or all but z's too"
     );
+    assert!(N == extended_len(R, K), "the extended length of K columns");
 }
 
 /// Checks, at compile time, that `N` is the length of an extended state with `K` columns of
@@ -230,8 +232,7 @@ const fn check_extended<const N: usize, const K: usize, const R: usize>() {
         K == SENS_COLS || K == SENS_COLS - 1,
         "all columns, or all but eta's"
     );
-    check_rows::<R>();
-    assert!(N == extended_len(R, K), "the extended length of K columns");
+    check_length::<N, K, R>();
 }
 
 /// Checks, at compile time, an extended state of `K` columns of `R` rows, the first `D`
@@ -243,8 +244,7 @@ const fn check_directions<const N: usize, const D: usize, const K: usize, const 
         "the slope's direction or every start component"
     );
     assert!(K == D + 3 || K == D + 2, "all multipliers, or all but eta");
-    check_rows::<R>();
-    assert!(N == extended_len(R, K), "the extended length of K columns");
+    check_length::<N, K, R>();
 }
 
 /// The multiplier (`0, 1, 2` for `eta, Sigma, P`) that forces column `k` of an extended
@@ -291,10 +291,7 @@ pub fn pack_seeds<const N: usize, const K: usize, const R: usize>(
     y: &State,
     seeds: &SMatrix<f64, { idx::LEN }, K>,
 ) -> SVector<f64, N> {
-    const {
-        check_rows::<R>();
-        assert!(N == extended_len(R, K), "the extended length of K columns")
-    };
+    const { check_length::<N, K, R>() };
     let mut ext = SVector::<f64, N>::zeros();
     ext.fixed_rows_mut::<{ idx::LEN }>(0).copy_from(y);
     for k in 0..K {
@@ -308,10 +305,7 @@ pub fn pack_seeds<const N: usize, const K: usize, const R: usize>(
 pub fn unpack_seeds<const N: usize, const K: usize, const R: usize>(
     ext: &SVector<f64, N>,
 ) -> (State, SMatrix<f64, { idx::LEN }, K>) {
-    const {
-        check_rows::<R>();
-        assert!(N == extended_len(R, K), "the extended length of K columns")
-    };
+    const { check_length::<N, K, R>() };
     let y = State::from(ext.fixed_rows::<{ idx::LEN }>(0));
     let mut columns = SMatrix::<f64, { idx::LEN }, K>::zeros();
     for k in 0..K {
