@@ -30,11 +30,11 @@
 //! plain shots, on the default shape).
 //!
 //! # The tolerance holds
-//! [`hold`] makes the estimate a guarantee: a converged solve whose estimate exceeds the
-//! tolerance is refined. Below [`LINEAR`] the estimate's correction is that refinement:
+//! [`hold`] makes the estimate a guarantee: a converged solve whose estimate exceeds
+//! [`HELD_SHARE`] of the tolerance (the estimate's own error allowed for) is refined. Below [`LINEAR`] the estimate's correction is that refinement:
 //! `x - dx` is the refined problem's Newton step from `x`, so it is taken, at no further
 //! evaluation, and its estimate is a tenth of `x`'s (plus its square); if that still exceeds
-//! the tolerance, the corrected point is estimated again on the refined problem. Above it, the solve is
+//! the share, the corrected point is estimated again on the refined problem. Above it, the solve is
 //! repeated on the refined problem from where it stands (Newton with its last Jacobian) and
 //! estimated again, up to [`MAX_REFINEMENTS`] times or until the refinement reaches
 //! round-off. The free prolate at the default `1e-10` is an estimated `2.8e-10` from the
@@ -56,6 +56,14 @@ pub const FINEST_INTEGRATOR: f64 = crate::run::MIN_INTEGRATOR_TOLERANCE;
 
 /// The finest pole-series truncation target the refined evaluation uses.
 pub const FINEST_SERIES: f64 = 1e-15;
+
+/// The share of the tolerance an estimate may reach before [`hold`] refines the solve:
+/// `1 - 1 / REFINEMENT`. The estimate is the distance from `x` to the refined problem's root,
+/// whose own error is about `1 / REFINEMENT` of `x`'s, so the error of `x` is at most the
+/// estimate over `1 - 1 / REFINEMENT`; an estimate within this share keeps it within the
+/// tolerance. (Held at the tolerance itself, Table 1 row j at `1e-6` was kept at an estimate
+/// of `9.96e-7` and measured `1.03e-6` against `spindle bench`'s reference.)
+pub const HELD_SHARE: f64 = 1.0 - 1.0 / REFINEMENT;
 
 /// How many times [`hold`] refines a solve whose estimate exceeds the tolerance.
 pub const MAX_REFINEMENTS: usize = 2;
@@ -143,7 +151,7 @@ pub fn hold_recorded(
             held.counts.residuals += 1;
         }
         let fine = refined(&held.problem);
-        if e.error <= tolerance
+        if e.error <= HELD_SHARE * tolerance
             || held.refinements == MAX_REFINEMENTS
             || fine.integrator == held.problem.integrator
         {
@@ -163,7 +171,7 @@ pub fn hold_recorded(
             held.outcome.x -= &e.correction;
             let corrected = e.error / REFINEMENT + e.error * e.error;
             held.estimate = Some(corrected);
-            if corrected <= tolerance || held.refinements == MAX_REFINEMENTS {
+            if corrected <= HELD_SHARE * tolerance || held.refinements == MAX_REFINEMENTS {
                 break;
             }
             // Still above the tolerance (an estimate just over ten times it): the corrected
