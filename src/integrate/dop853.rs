@@ -24,16 +24,17 @@
 //! `atol + rtol max(|y_i|, |y_new_i|)`, Hairer's initial-step guess (`hinit`), the step-size
 //! controller (exponent 1/8, safety factor 0.9, `fac1 = 0.333`, `fac2 = 6.0`, `beta = 0`, no
 //! growth right after a rejection, `h <= h_max`), the stretch of the last step when it would
-//! fall within 1 % of the end, the step-count limit (counted over attempted steps), the
+//! fall within 1 % of the end (with [`HAIRER_STRETCH`]; spindle's shots stretch further,
+//! [`Control::stretch`]), the step-count limit (counted over attempted steps), the
 //! step-size underflow test `0.1 |h| <= eps |x|`, and the count of right-hand-side
 //! evaluations (2 for the initial-step guess, 1 at the start, 11 per attempted step, 1 per
 //! accepted step). Even the order of every floating-point sum is `ode_solvers`': its
 //! `y + k_1 (h a_1) + k_2 (h a_2) + ...` is summed left to right here too, and only terms whose
 //! coefficient is exactly zero are left out, which changes nothing while the stages are finite
 //! (`x + 0 k = x`; where a stage is infinite `ode_solvers` gets `0 * inf = NaN`, here the term
-//! is absent — either way that step's error is not finite and it is rejected). So the accepted
-//! steps and the end state agree with `ode_solvers` to the last bit; the tests in
-//! `integrate::tests` check that.
+//! is absent — either way that step's error is not finite and it is rejected). So with
+//! Hairer's stretch the accepted steps and the end state agree with `ode_solvers` to the last
+//! bit; the tests in `integrate::tests` check that.
 //!
 //! The equations must be autonomous (the independent variable does not appear), as spindle's
 //! are; the stage abscissae `c_i` are therefore not needed.
@@ -61,7 +62,15 @@ pub struct Control {
     /// (`usize::MAX`: all, as Hairer's code). A shot with its variational equations controls
     /// the state alone and carries the sensitivities on its steps (`integrate::shoot_variational`).
     pub controlled: usize,
+    /// A step that would end within `stretch` times itself of the end is stretched to land on
+    /// it (Hairer's code: [`HAIRER_STRETCH`]; spindle's shots:
+    /// `integrate::LAST_STEP_STRETCH`).
+    pub stretch: f64,
 }
+
+/// Hairer's stretch of the last step ([`Control::stretch`]): a step that would fall within
+/// 1 % of the end is stretched to it, as DOP853 and `ode_solvers` do.
+pub const HAIRER_STRETCH: f64 = 1.01;
 
 /// Safety factor of the step-size controller.
 const SAFETY: f64 = 0.9;
@@ -333,7 +342,7 @@ pub fn integrate<const N: usize>(
             return out;
         }
         let wanted = h;
-        if (out.x + 1.01 * h - x_end) * posneg > 0.0 {
+        if (out.x + control.stretch * h - x_end) * posneg > 0.0 {
             h = x_end - out.x;
             last = true;
         }

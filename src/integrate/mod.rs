@@ -30,7 +30,29 @@ pub struct IntegratorSettings {
     /// Whether a shot with its variational equations controls the error of its sensitivities
     /// too, or of the state alone ([`shoot_variational`]).
     pub control_sensitivities: bool,
+    /// How far the last step of a shot is stretched to land on its end
+    /// ([`dop853::Control::stretch`]): [`LAST_STEP_STRETCH`], or Hairer's
+    /// [`dop853::HAIRER_STRETCH`] to step as `ode_solvers` does.
+    pub last_step_stretch: f64,
 }
+
+/// The stretch of a shot's last step ([`IntegratorSettings::last_step_stretch`]): a step that
+/// would end within `1.08` times itself of the end is stretched to land on it, where Hairer's
+/// DOP853 stretches by 1 % only and otherwise takes the step and then the sliver left.
+///
+/// The controller proposes `h_new = 0.9 h err^(-1/8)` after a step of error `err` (in units
+/// of the tolerance; `err <= 1` is accepted), which by the method's order-8 error law predicts
+/// `0.9^8 = 0.43` for the proposed step; the same step stretched by `S` is predicted at
+/// `0.43 S^8`, and `S = 0.8^(1/8) / 0.9 = 1.08` keeps that at `0.8`, a fifth below
+/// acceptance. The step is checked like any other (a rejected one is retried smaller, and the
+/// sliver is then taken as before), so the accuracy is the tolerance's either way, and a sliver
+/// step costs as much as any other: the Jacobians of the default solve (at `1e-4`, five steps
+/// over their two segments) each took a sixth step of `0.06` after one of `0.84` stopped `7 %`
+/// short of the equator. With the stretch the default solve costs 0.681M instructions
+/// instead of 0.715M (`examples/profile_solve.rs`), the plain shot the speed targets count in
+/// the same 62.0k (its last step falls on the equator either way), and `spindle bench` shows
+/// the same errors against the tolerance.
+pub const LAST_STEP_STRETCH: f64 = 1.08;
 
 impl IntegratorSettings {
     /// Settings with `rtol = atol = tolerance`.
@@ -41,6 +63,7 @@ impl IntegratorSettings {
             max_steps: 50_000,
             initial_step: 0.0,
             control_sensitivities: true,
+            last_step_stretch: LAST_STEP_STRETCH,
         }
     }
 
@@ -156,6 +179,7 @@ fn run<const N: usize>(
         } else {
             idx::LEN
         },
+        stretch: settings.last_step_stretch,
     };
     let outcome = dop853::integrate(
         |y| field(y, params),
@@ -370,6 +394,7 @@ mod tests {
             initial_step: settings.initial_step,
             max_steps: settings.max_steps,
             controlled: usize::MAX,
+            stretch: dop853::HAIRER_STRETCH,
         };
         let (mut s, mut y) = (vec![s_start], vec![y0]);
         let lean = dop853::integrate(
@@ -522,7 +547,10 @@ mod tests {
     #[test]
     fn the_public_shots_agree_with_ode_solvers() {
         let (p, s0, y0, equator) = prolate();
-        let settings = IntegratorSettings::with_tolerance(1e-10);
+        let settings = IntegratorSettings {
+            last_step_stretch: dop853::HAIRER_STRETCH,
+            ..IntegratorSettings::with_tolerance(1e-10)
+        };
         let (samples, stats) = reference::run(rhs, &p, y0, s0, equator, &settings);
         let evaluations = u64::from(stats.unwrap().num_eval);
         let shot = shoot(&p, y0, s0, equator, &settings).unwrap();
@@ -532,6 +560,31 @@ mod tests {
         assert_eq!(&path.s, samples.get().0);
         assert_eq!(&path.states, samples.get().1);
         assert_eq!(path.rhs_evaluations, evaluations);
+    }
+
+    #[test]
+    fn a_last_step_a_little_short_of_the_end_is_stretched_to_it() {
+        // A first step of 0.02 from the pole start (Hairer's guess there is 0.025) towards an
+        // end 1.05 steps away: DOP853 takes it and then a sliver of 0.001; stretched by up to
+        // `LAST_STEP_STRETCH`, the one step lands on the end, to the same state.
+        let (p, s0, y0, _) = prolate();
+        let h = 0.02;
+        let end = s0 + 1.05 * h;
+        let stretched = IntegratorSettings::with_tolerance(1e-10).starting_with(h, end - s0);
+        let hairer = IntegratorSettings {
+            last_step_stretch: dop853::HAIRER_STRETCH,
+            ..stretched
+        };
+        let one = record(&p, y0, s0, end, &stretched).unwrap();
+        let two = record(&p, y0, s0, end, &hairer).unwrap();
+        assert_eq!(one.s, [s0, end]);
+        assert_eq!(two.s.len(), 3);
+        assert_eq!(two.s[1], s0 + h);
+        assert_eq!(one.rhs_evaluations + 12, two.rhs_evaluations);
+        let (a, b) = (one.states.last().unwrap(), two.states.last().unwrap());
+        for i in 0..idx::LEN {
+            assert_relative_eq!(a[i], b[i], epsilon = 1e-10, max_relative = 1e-10);
+        }
     }
 
     #[test]
