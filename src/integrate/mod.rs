@@ -49,9 +49,11 @@ pub struct IntegratorSettings {
 /// step costs as much as any other: the Jacobians of the default solve (at `1e-4`, five steps
 /// over their two segments) each took a sixth step of `0.06` after one of `0.84` stopped `7 %`
 /// short of the equator. With the stretch the default solve costs 0.681M instructions
-/// instead of 0.715M (`examples/profile_solve.rs`), the plain shot the speed targets count in
-/// the same 62.0k (its last step falls on the equator either way), and `spindle bench` shows
-/// the same errors against the tolerance.
+/// instead of 0.715M (`examples/profile_solve.rs`), and the plain shot the speed targets count
+/// in the same 62.0k (its last step falls on the equator either way). In `spindle bench` the
+/// errors moved at the rounding level (26 of the 63 within ten times their tolerance instead of
+/// 29); one, Table 1 row j at `1e-6`, went to `1.03` times its tolerance under an estimate
+/// just within it, which `crate::accuracy::HELD_SHARE` now refines (none exceeds it).
 pub const LAST_STEP_STRETCH: f64 = 1.08;
 
 impl IntegratorSettings {
