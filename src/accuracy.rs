@@ -23,15 +23,15 @@
 //!
 //! It costs one residual evaluation at the refined accuracy and one LU solve. That residual
 //! comes from a recorded shot ([`ShootingProblem::record`], the same shots step for step), and
-//! when the unknowns stay where the estimate was made (it is within the tolerance, or [`hold`]
-//! can refine no further) that recording is the solve's shape: the output
+//! when the unknowns stay where the estimate was made (it is within [`HELD_SHARE`] of the
+//! tolerance, or [`hold`] can refine no further) that recording is the solve's shape: the output
 //! is integrated [`REFINEMENT`] times more accurately than the solve, at no integration
 //! beyond the estimate's (a recording at the solve's own accuracy cost 170k instructions, 2.7
 //! plain shots, on the default shape).
 //!
 //! # The tolerance holds
-//! [`hold`] makes the estimate a guarantee: a converged solve whose estimate exceeds
-//! [`HELD_SHARE`] of the tolerance (the estimate's own error allowed for) is refined. Below [`LINEAR`] the estimate's correction is that refinement:
+//! [`hold`] holds the estimate to the tolerance: a converged solve whose estimate exceeds
+//! [`HELD_SHARE`] of the tolerance (a margin for the estimate's own error) is refined. Below [`LINEAR`] the estimate's correction is that refinement:
 //! `x - dx` is the refined problem's Newton step from `x`, so it is taken, at no further
 //! evaluation, and its estimate is a tenth of `x`'s (plus its square); if that still exceeds
 //! the share, the corrected point is estimated again on the refined problem. Above it, the solve is
@@ -58,14 +58,20 @@ pub const FINEST_INTEGRATOR: f64 = crate::run::MIN_INTEGRATOR_TOLERANCE;
 pub const FINEST_SERIES: f64 = 1e-15;
 
 /// The share of the tolerance an estimate may reach before [`hold`] refines the solve:
-/// `1 - 1 / REFINEMENT`. The estimate is the distance from `x` to the refined problem's root,
-/// whose own error is about `1 / REFINEMENT` of `x`'s, so the error of `x` is at most the
-/// estimate over `1 - 1 / REFINEMENT`; an estimate within this share keeps it within the
-/// tolerance. (Held at the tolerance itself, Table 1 row j at `1e-6` was kept at an estimate
-/// of `9.96e-7` and measured `1.03e-6` against `spindle bench`'s reference.)
+/// `1 - 1 / REFINEMENT`, a margin for the estimate's own error. The estimate is the distance
+/// from `x` to the refined problem's root; if that root's error is `1 / REFINEMENT` of `x`'s
+/// (the error proportional to the integrator's tolerance), the error of `x` is at most the
+/// estimate over `1 - 1 / REFINEMENT`, and an estimate within this share keeps it within the
+/// tolerance. That is the model, not a bound: measured against `spindle bench`'s reference the
+/// error reaches up to 2.6 times the estimate, on points far below their tolerance (Table 1
+/// row a at `1e-4`: `1.0e-8` against `3.9e-9`), and up to 1.25 times on points within ten times
+/// of it; no point of the bench exceeds its tolerance. (Held at the tolerance itself, once
+/// the last step was stretched, `crate::integrate::LAST_STEP_STRETCH`, Table 1 row j at `1e-6`
+/// was kept at an estimate of `9.96e-7` and measured `1.03e-6`.)
 pub const HELD_SHARE: f64 = 1.0 - 1.0 / REFINEMENT;
 
-/// How many times [`hold`] refines a solve whose estimate exceeds the tolerance.
+/// How many times [`hold`] refines a solve whose estimate exceeds [`HELD_SHARE`] of the
+/// tolerance.
 pub const MAX_REFINEMENTS: usize = 2;
 
 /// The largest estimated error [`hold`] corrects with the estimate's own Newton step; a
@@ -96,10 +102,10 @@ pub struct Held {
     pub recorded: Option<Recorded>,
 }
 
-/// Estimates the error of a solve and, while it exceeds `tolerance`, refines it (module
-/// docs). `newton` and `max_iterations` are the solve's own. A refinement that does not
-/// converge is dropped: the solve before it is returned, with its estimate above the
-/// tolerance.
+/// Estimates the error of a solve and, while it exceeds [`HELD_SHARE`] of `tolerance`, refines
+/// it (module docs). `newton` and `max_iterations` are the solve's own. A refinement that does
+/// not converge is dropped: the solve before it is returned, with its estimate above the
+/// share.
 pub fn hold(
     tolerance: f64,
     problem: &ShootingProblem,
@@ -174,8 +180,9 @@ pub fn hold_recorded(
             if corrected <= HELD_SHARE * tolerance || held.refinements == MAX_REFINEMENTS {
                 break;
             }
-            // Still above the tolerance (an estimate just over ten times it): the corrected
-            // point is estimated again, on the refined problem whose Newton step it took.
+            // Still above the share (an estimate over about nine times the tolerance): the
+            // corrected point is estimated again, on the refined problem whose Newton step it
+            // took.
             held.problem = fine;
             continue;
         }
@@ -344,16 +351,14 @@ mod tests {
         }
     }
 
-    #[test]
-    fn a_solve_whose_estimate_exceeds_the_tolerance_is_refined_until_it_holds() {
-        // Table 1 row j at 1e-7: the point a continuation walked at 1e-6 lands on meets the
-        // residual test at 1e-7, but is about 4e-7 from the exact shape (spindle bench).
+    /// Table 1 row j from its config at `tolerance`: the solve's estimate, and its largest
+    /// relative error over force, energy, pressure, tension and length against the same row at
+    /// `1e-12`.
+    fn row_j_at(tolerance: f64) -> (f64, f64) {
         let mut run = parse(include_str!("../configs/table1-j.toml"), "j").unwrap();
-        run.solver.tolerance = 1e-7;
+        run.solver.tolerance = tolerance;
         let report = solve(&run);
         assert!(report.converged(), "{:?}", report.hint);
-        let estimate = report.error_estimate.expect("an estimate");
-        assert!(estimate <= 1e-7, "{estimate:e}");
         run.solver.tolerance = 1e-12;
         let reference = solve(&run);
         let (o, r) = (
@@ -370,7 +375,25 @@ mod tests {
         .iter()
         .map(|(x, y)| (x - y).abs() / y.abs().max(1.0))
         .fold(0.0, f64::max);
+        (report.error_estimate.expect("an estimate"), error)
+    }
+
+    #[test]
+    fn a_solve_whose_estimate_exceeds_the_tolerance_is_refined_until_it_holds() {
+        // Table 1 row j at 1e-7: the point a continuation walked at 1e-6 lands on meets the
+        // residual test at 1e-7, but is about 4e-7 from the exact shape (spindle bench).
+        let (estimate, error) = row_j_at(1e-7);
+        assert!(estimate <= HELD_SHARE * 1e-7, "{estimate:e}");
         assert!(error <= 1e-7, "{error:e}");
+    }
+
+    #[test]
+    fn an_estimate_just_within_the_tolerance_is_refined_to_the_share() {
+        // Row j at 1e-6 lands at an estimate of 9.96e-7, within the tolerance, but measured
+        // 1.03e-6 from the exact shape: held to `HELD_SHARE` of the tolerance, it is refined.
+        let (estimate, error) = row_j_at(1e-6);
+        assert!(estimate <= HELD_SHARE * 1e-6, "{estimate:e}");
+        assert!(error <= 1e-6, "{error:e}");
     }
 
     #[test]

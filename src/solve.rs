@@ -648,7 +648,8 @@ pub fn solve(run: &Run) -> SolveReport {
 /// (a segment takes at least one step), and factors a 13 x 13 Jacobian instead of 43 x 43.
 /// The attempt is held to a clean convergence: full Newton steps only
 /// (`min_damping = 1`: a step that fails Armijo's test ends it), at most
-/// [`COARSE_ITERATIONS`], and a converged solve whose error estimate exceeds the tolerance or
+/// [`COARSE_ITERATIONS`], and a converged solve whose error estimate exceeds
+/// [`crate::accuracy::HELD_SHARE`] of the tolerance (what the estimate is held to) or
 /// whose Jacobian is ill-conditioned ([`SolveReport::ill_conditioned`], at the tolerance or
 /// `1e-10` if finer) is not kept. Newton
 /// converging at full steps from the start is in the basin of the root nearest it, the shape
@@ -686,7 +687,8 @@ fn solve_direct(run: &Run, started: Instant) -> SolveReport {
     let kept = |r: &SolveReport| {
         r.converged()
             && !r.ill_conditioned(judged)
-            && r.error_estimate.is_some_and(|e| e <= tolerance)
+            && r.error_estimate
+                .is_some_and(|e| e <= crate::accuracy::HELD_SHARE * tolerance)
     };
     let wasted = match attempt {
         Some(report) if kept(&report) => return report,

@@ -74,9 +74,11 @@ pub fn run(args: &SolveArgs) -> anyhow::Result<ExitCode> {
             shape.observables.min_gap, run.solver.tolerance
         ));
     }
+    // Warned at the tolerance itself, what the user asked for; the solve refines from
+    // `accuracy::HELD_SHARE` of it, a margin for the estimate's own error.
     if let Some(estimate) = report.error_estimate.filter(|e| *e > run.solver.tolerance) {
         super::warn(&format!(
-            "the estimated error of the shape, {estimate:.1e} (error_estimate), exceeds the tolerance {} even after refining the integration to round-off: lower solver.tolerance, or raise solver.segments (now {})",
+            "the estimated error of the shape, {estimate:.1e} (error_estimate), exceeds the tolerance {} after the solve was refined as far as it could be (twice at most, and not past round-off): lower solver.tolerance, or raise solver.segments (now {})",
             spindle::display::show(run.solver.tolerance),
             report.segments
         ));

@@ -63,8 +63,11 @@ pub struct Control {
     /// the state alone and carries the sensitivities on its steps (`integrate::shoot_variational`).
     pub controlled: usize,
     /// A step that would end within `stretch` times itself of the end is stretched to land on
-    /// it (Hairer's code: [`HAIRER_STRETCH`]; spindle's shots:
-    /// `integrate::LAST_STEP_STRETCH`).
+    /// it (Hairer's code: [`HAIRER_STRETCH`]; spindle's shots: `integrate::LAST_STEP_STRETCH`),
+    /// so the last step may exceed `h_max` by up to this factor, as Hairer's by 1 % (spindle's
+    /// shots set `h_max` to their span, which no step exceeds). Taken as 1 if below 1 or NaN:
+    /// a step is always cut to the end it would pass. (A test of `h_max` here cost the plain
+    /// shot 1.2k of its 62k instructions, though it never fires in spindle.)
     pub stretch: f64,
 }
 
@@ -111,8 +114,8 @@ pub struct Outcome<const N: usize> {
     /// `ode_solvers`).
     pub rejected: u32,
     /// The step the controller would take next (its size; 0 before any accepted step): the
-    /// larger of the step it proposed before the last one was cut to land on the end and of
-    /// its proposal after it. A shot that goes on from here (the next segment of a chain)
+    /// larger of the step it proposed before the last one was cut or stretched to land on the
+    /// end and of its proposal after it. A shot that goes on from here (the next segment of a chain)
     /// starts with it, so a step is never held back by the cut of the segment before.
     pub next_step: f64,
 }
@@ -307,6 +310,8 @@ pub fn integrate<const N: usize>(
     let posneg = sign(1.0, x_end - x0);
     let controlled = control.controlled.clamp(1, N);
     let h_max = control.h_max.abs();
+    // At least 1 (`f64::max` takes 1 over a NaN).
+    let stretch = control.stretch.max(1.0);
     let control = Control { h_max, ..*control };
     let mut out = Outcome {
         x: x0,
@@ -342,7 +347,7 @@ pub fn integrate<const N: usize>(
             return out;
         }
         let wanted = h;
-        if (out.x + control.stretch * h - x_end) * posneg > 0.0 {
+        if (out.x + stretch * h - x_end) * posneg > 0.0 {
             h = x_end - out.x;
             last = true;
         }

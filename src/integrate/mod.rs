@@ -41,19 +41,21 @@ pub struct IntegratorSettings {
 /// DOP853 stretches by 1 % only and otherwise takes the step and then the sliver left.
 ///
 /// The controller proposes `h_new = 0.9 h err^(-1/8)` after a step of error `err` (in units
-/// of the tolerance; `err <= 1` is accepted), which by the method's order-8 error law predicts
-/// `0.9^8 = 0.43` for the proposed step; the same step stretched by `S` is predicted at
-/// `0.43 S^8`, and `S = 0.8^(1/8) / 0.9 = 1.08` keeps that at `0.8`, a fifth below
-/// acceptance. The step is checked like any other (a rejected one is retried smaller, and the
+/// of the tolerance; `err <= 1` is accepted), which by the `h^8` law of the error estimate it
+/// controls (the exponent `1/8`) predicts `0.9^8 = 0.43` for the proposed step; the same step
+/// stretched by `S` is predicted at `0.43 S^8`, and `S = 0.8^(1/8) / 0.9 = 1.08` keeps that at
+/// `0.8`, a fifth below acceptance (a margin chosen, not derived; the clamps on the proposal,
+/// its growth limit and `h_max`, only make the prediction smaller). The step is checked like any other (a rejected one is retried smaller, and the
 /// sliver is then taken as before), so the accuracy is the tolerance's either way, and a sliver
 /// step costs as much as any other: the Jacobians of the default solve (at `1e-4`, five steps
 /// over their two segments) each took a sixth step of `0.06` after one of `0.84` stopped `7 %`
 /// short of the equator. With the stretch the default solve costs 0.681M instructions
 /// instead of 0.715M (`examples/profile_solve.rs`), and the plain shot the speed targets count
 /// in the same 62.0k (its last step falls on the equator either way). In `spindle bench` the
-/// errors moved at the rounding level (26 of the 63 within ten times their tolerance instead of
-/// 29); one, Table 1 row j at `1e-6`, went to `1.03` times its tolerance under an estimate
-/// just within it, which `crate::accuracy::HELD_SHARE` now refines (none exceeds it).
+/// errors moved with the steps, by up to 40 % either way (Table 1 row j at `1e-4` to `0.89` of
+/// its tolerance; 26 of the 63 within ten times their tolerance instead of 29); one, row j at
+/// `1e-6`, went to `1.03` times its tolerance under an estimate just within it, which
+/// `crate::accuracy::HELD_SHARE` now refines (none exceeds it).
 pub const LAST_STEP_STRETCH: f64 = 1.08;
 
 impl IntegratorSettings {
@@ -69,7 +71,7 @@ impl IntegratorSettings {
         }
     }
 
-    /// The same settings starting with a step of `h` (at most half the shot); a chain passes
+    /// The same settings starting with a step of `h` (at most the shot's span); a chain passes
     /// each segment the step its predecessor ended with, instead of re-estimating it.
     pub fn starting_with(&self, h: f64, span: f64) -> Self {
         Self {
@@ -589,11 +591,64 @@ mod tests {
         }
     }
 
+    /// `y' = y` from `0` with a first step of `0.1` towards `end` (backwards for a negative
+    /// end), stretched by up to `stretch`: the accepted points and the step it would take next.
+    fn exponential(end: f64, stretch: f64, h_max: f64) -> (Vec<f64>, f64) {
+        let control = dop853::Control {
+            rtol: 1e-6,
+            atol: 1e-6,
+            h_max,
+            initial_step: 0.1 * end.signum(),
+            max_steps: 100,
+            controlled: usize::MAX,
+            stretch,
+        };
+        let mut xs = vec![0.0];
+        let out = dop853::integrate(
+            |y: &SVector<f64, 1>| *y,
+            0.0,
+            end,
+            SVector::<f64, 1>::new(1.0),
+            &control,
+            |x, _| {
+                xs.push(x);
+                false
+            },
+        );
+        assert_eq!(out.failure, None);
+        (xs, out.next_step)
+    }
+
+    #[test]
+    fn the_stretch_lands_on_the_end_within_its_factor_only() {
+        // The first step, 0.1, is accepted at error far below 1 (its proposal grows by the
+        // controller's limit), so the end is the only thing that cuts or stretches it.
+        let (one, next) = exponential(0.105, 1.08, 1.0);
+        assert_eq!(one, [0.0, 0.105]);
+        // The step the next segment would start with is the controller's, not the stretched.
+        assert!(next > 0.105, "{next}");
+        // Backwards alike.
+        assert_eq!(exponential(-0.105, 1.08, 1.0).0, [0.0, -0.105]);
+        // Beyond the factor: the step, then the rest.
+        let (two, _) = exponential(0.109, 1.08, 1.0);
+        assert_eq!(two.len(), 3);
+        assert_eq!(two[1], 0.1);
+        assert_eq!(*two.last().unwrap(), 0.109);
+        // Past `h_max` by at most the factor (documented), and never below a factor of 1 (a
+        // NaN is 1).
+        assert_eq!(exponential(0.105, 1.08, 0.1).0, [0.0, 0.105]);
+        for stretch in [0.9, f64::NAN] {
+            let (points, _) = exponential(0.095, stretch, 1.0);
+            assert_eq!(points, [0.0, 0.095]);
+        }
+    }
+
     #[test]
     fn too_many_steps_are_reported() {
         let (p, s0, y0, equator) = prolate();
         let settings = IntegratorSettings {
             max_steps: 5,
+            last_step_stretch: dop853::HAIRER_STRETCH,
             ..IntegratorSettings::with_tolerance(1e-10)
         };
         let (samples, stats) = reference::run(rhs, &p, y0, s0, equator, &settings);
