@@ -444,13 +444,13 @@ fn crosses(nodes: &[Node], a: usize, b: usize) -> bool {
 
 /// The gap of the shape with `contour` (north pole first), meridional `length` and `height`.
 ///
-/// A meridian whose tilt rises monotonically from `0` to at most `pi` ([`convex`]) is known
+/// A meridian whose tilt rises monotonically from `0` to at most `pi` (`convex`) is known
 /// without a search: `z_s = -sin psi <= 0` makes it a graph over `z`, which cannot cross
 /// itself; `r_s = cos psi` changes sign once, so `r` has no interior minimum (no neck); and a
 /// double normal needs the tangents at its ends to turn by `pi` between them (the chord's
 /// direction lies between the two tangents' on a convex arc, and is perpendicular to both),
 /// which only the poles do. Its gap is the height, where the search starts
-/// ([`facing_gap`]); the search, a third of the observables' work on the default shape
+/// (`facing_gap`); the search, a third of the observables' work on the default shape
 /// (35k instructions of the default solve's 1.02M before this path), is left to shapes that
 /// need it
 /// (`a_convex_meridian_s_gap_is_the_full_search_s`).

@@ -262,7 +262,7 @@ pub const JACOBIAN_CONTRACTION: f64 = 3e-3;
 
 /// The share of the tolerance a solve's next-to-last trial is evaluated to
 /// ([`NewtonSettings::last_step_share`]): the trial's residual only sets the last step, and
-/// that step's landing point is evaluated again (on the refined problem, [`Solving`]) and
+/// that step's landing point is evaluated again (on the refined problem, `Solving`) and
 /// estimated, so its evaluation error need only stay below the tolerance, not a hundredth
 /// of the residual the step will reach. An evaluation at accuracy `a` is off by about
 /// `0.3 a` on the free prolate (its error at tolerance `1e-9`, integrated to `1e-10`, is
@@ -294,7 +294,7 @@ pub const LAST_STEP_SHARE: f64 = 1.0;
 /// segments (1.35) and 303k against 107k on eight (2.83). Two, between them: the default solve
 /// takes a third Jacobian at `5.7e-5` and two steps to `1.6e-13` instead of four Broyden steps
 /// to `1.2e-11` (1.127M instructions instead of 1.173M; the last of those steps is now the
-/// final evaluation, [`Solving`]).
+/// final evaluation, `Solving`).
 pub const JACOBIAN_COST: f64 = 2.0;
 
 /// Newton's settings for a run: damped Newton to the run's tolerance, with Broyden steps
@@ -707,7 +707,7 @@ fn solve_direct(run: &Run, started: Instant) -> SolveReport {
 }
 
 /// The segments a solve from spindle's own start tries first, when its tension asks for no
-/// more than [`MIN_AUTO_SEGMENTS`] ([`solve_direct`]).
+/// more than [`MIN_AUTO_SEGMENTS`] (`solve_direct`).
 pub const COARSE_SEGMENTS: usize = 2;
 
 /// The iterations the attempt on [`COARSE_SEGMENTS`] may take (the default solve takes 7).
@@ -732,7 +732,7 @@ fn coarse_first(run: &Run, scalars: &StartScalars) -> Option<Run> {
 
 /// Whether `segments` is a mesh spindle would solve `run` on when it chooses the segments
 /// itself, for a start of this length and tension: the one [`auto_segments`] gives, or
-/// [`COARSE_SEGMENTS`] where that is the fewest ([`solve_direct`]).
+/// [`COARSE_SEGMENTS`] where that is the fewest (`solve_direct`).
 fn auto_mesh(segments: usize, length: f64, tension: f64) -> bool {
     let auto = auto_segments(length, tension);
     segments == auto || (segments == COARSE_SEGMENTS && auto == MIN_AUTO_SEGMENTS)
