@@ -351,9 +351,8 @@ mod tests {
         }
     }
 
-    /// Table 1 row j from its config at `tolerance`: the solve's estimate, and its largest
-    /// relative error over force, energy, pressure, tension and length against the same row at
-    /// `1e-12`.
+    /// Table 1 row j from its config at `tolerance`: the solve's estimate, and its error against
+    /// the same row at `1e-12` as `spindle bench` measures it ([`crate::bench::error`]).
     fn row_j_at(tolerance: f64) -> (f64, f64) {
         let mut run = parse(include_str!("../configs/table1-j.toml"), "j").unwrap();
         run.solver.tolerance = tolerance;
@@ -365,16 +364,7 @@ mod tests {
             &report.converged_shape().unwrap().observables,
             &reference.converged_shape().unwrap().observables,
         );
-        let error = [
-            (o.force, r.force),
-            (o.energy, r.energy),
-            (o.pressure, r.pressure),
-            (o.tension, r.tension),
-            (o.length, r.length),
-        ]
-        .iter()
-        .map(|(x, y)| (x - y).abs() / y.abs().max(1.0))
-        .fold(0.0, f64::max);
+        let error = crate::bench::error(o, r).0;
         (report.error_estimate.expect("an estimate"), error)
     }
 
