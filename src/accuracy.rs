@@ -31,8 +31,9 @@
 //!
 //! # The tolerance holds
 //! [`hold`] holds the estimate to the tolerance: a converged solve whose estimate exceeds
-//! [`HELD_SHARE`] of the tolerance (a margin for the estimate's own error) is refined. Below [`LINEAR`] the estimate's correction is that refinement:
-//! `x - dx` is the refined problem's Newton step from `x`, so it is taken, at no further
+//! [`HELD_SHARE`] of the tolerance (a margin for the estimate's own error) is refined. Below
+//! [`LINEAR`] the estimate's correction is that refinement: `x - dx` is the refined problem's
+//! Newton step from `x`, so it is taken, at no further
 //! evaluation, and its estimate is a tenth of `x`'s (plus its square); if that still exceeds
 //! the share, the corrected point is estimated again on the refined problem. Above it, the solve is
 //! repeated on the refined problem from where it stands (Newton with its last Jacobian) and
@@ -69,6 +70,11 @@ pub const FINEST_SERIES: f64 = 1e-15;
 /// the last step was stretched, `crate::integrate::LAST_STEP_STRETCH`, Table 1 row j at `1e-6`
 /// was kept at an estimate of `9.96e-7` and measured `1.03e-6`.)
 pub const HELD_SHARE: f64 = 1.0 - 1.0 / REFINEMENT;
+
+/// Whether an error estimate is held to `tolerance`: within [`HELD_SHARE`] of it.
+pub fn held_to(estimate: f64, tolerance: f64) -> bool {
+    estimate <= HELD_SHARE * tolerance
+}
 
 /// How many times [`hold`] refines a solve whose estimate exceeds [`HELD_SHARE`] of the
 /// tolerance.
@@ -157,7 +163,7 @@ pub fn hold_recorded(
             held.counts.residuals += 1;
         }
         let fine = refined(&held.problem);
-        if e.error <= HELD_SHARE * tolerance
+        if held_to(e.error, tolerance)
             || held.refinements == MAX_REFINEMENTS
             || fine.integrator == held.problem.integrator
         {
@@ -177,7 +183,7 @@ pub fn hold_recorded(
             held.outcome.x -= &e.correction;
             let corrected = e.error / REFINEMENT + e.error * e.error;
             held.estimate = Some(corrected);
-            if corrected <= HELD_SHARE * tolerance || held.refinements == MAX_REFINEMENTS {
+            if held_to(corrected, tolerance) || held.refinements == MAX_REFINEMENTS {
                 break;
             }
             // Still above the share (an estimate over about nine times the tolerance): the

@@ -688,7 +688,7 @@ fn solve_direct(run: &Run, started: Instant) -> SolveReport {
         r.converged()
             && !r.ill_conditioned(judged)
             && r.error_estimate
-                .is_some_and(|e| e <= crate::accuracy::HELD_SHARE * tolerance)
+                .is_some_and(|e| crate::accuracy::held_to(e, tolerance))
     };
     let wasted = match attempt {
         Some(report) if kept(&report) => return report,

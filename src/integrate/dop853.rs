@@ -115,8 +115,8 @@ pub struct Outcome<const N: usize> {
     pub rejected: u32,
     /// The step the controller would take next (its size; 0 before any accepted step): the
     /// larger of the step it proposed before the last one was cut or stretched to land on the
-    /// end and of its proposal after it. A shot that goes on from here (the next segment of a chain)
-    /// starts with it, so a step is never held back by the cut of the segment before.
+    /// end and of its proposal after it. A shot that goes on from here (the next segment of a
+    /// chain) starts with it, so a step is never held back by the cut of the segment before.
     pub next_step: f64,
 }
 

@@ -45,13 +45,14 @@ pub struct IntegratorSettings {
 /// controls (the exponent `1/8`) predicts `0.9^8 = 0.43` for the proposed step; the same step
 /// stretched by `S` is predicted at `0.43 S^8`, and `S = 0.8^(1/8) / 0.9 = 1.08` keeps that at
 /// `0.8`, a fifth below acceptance (a margin chosen, not derived; the clamps on the proposal,
-/// its growth limit and `h_max`, only make the prediction smaller). The step is checked like any other (a rejected one is retried smaller, and the
-/// sliver is then taken as before), so the accuracy is the tolerance's either way, and a sliver
-/// step costs as much as any other: the Jacobians of the default solve (at `1e-4`, five steps
-/// over their two segments) each took a sixth step of `0.06` after one of `0.84` stopped `7 %`
-/// short of the equator. With the stretch the default solve costs 0.681M instructions
-/// instead of 0.715M (`examples/profile_solve.rs`), and the plain shot the speed targets count
-/// in the same 62.0k (its last step falls on the equator either way). In `spindle bench` the
+/// its growth limit and `h_max`, only make the prediction smaller). The step is checked like
+/// any other (a rejected one is retried smaller, and the sliver is then taken as before), so
+/// the accuracy is the tolerance's either way, and a sliver step costs as much as any other:
+/// the Jacobians of the default solve (at `1e-4`, five steps over their two segments) each
+/// took a sixth step of `0.06` after one of `0.84` stopped `7 %` short of the equator. With
+/// the stretch the default solve costs 0.681M instructions instead of 0.715M
+/// (`examples/profile_solve.rs`), and the plain shot the speed targets count in the same 62.0k
+/// (its last step falls on the equator either way). In `spindle bench` the
 /// errors moved with the steps, by up to 40 % either way (Table 1 row j at `1e-4` to `0.89` of
 /// its tolerance; 26 of the 63 within ten times their tolerance instead of 29); one, row j at
 /// `1e-6`, went to `1.03` times its tolerance under an estimate just within it, which
