@@ -80,9 +80,10 @@ pub fn cases(quick: bool) -> Vec<Case> {
 
 /// The hard cases of shooting (issue 8), each solved from its config alone: spindle's own
 /// start, or a continuation from a documented neighbour that spindle walks itself
-/// (`guess.continue_from`, or the automatic one in `C0` beyond
-/// [`crate::solve::CURVATURE_ANCHOR`]).
-const HARD: [(&str, &str, &str); 17] = [
+/// (`guess.continue_from`, the automatic one in `C0` beyond
+/// [`crate::solve::CURVATURE_ANCHOR`], or the one from zero force where a fixed force's direct
+/// solve fails).
+const HARD: [(&str, &str, &str); 18] = [
     (
         "tether-2614",
         "Table 1 row a: a tether (neck radius 0.0185)",
@@ -167,6 +168,11 @@ const HARD: [(&str, &str, &str); 17] = [
         "force-50",
         "nu = 0.9 pulled by force 50 (from force 10)",
         "[fixed]\nreduced_volume = 0.9\nforce = 50\n[guess]\ncontinue_from = { force = 10 }\n",
+    ),
+    (
+        "force-20",
+        "nu = 0.9 pulled by force 20 (from force 0, by itself)",
+        "[fixed]\nreduced_volume = 0.9\nforce = 20\n",
     ),
 ];
 

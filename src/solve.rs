@@ -16,6 +16,12 @@
 //! continuation in the reduced volume along the family ([`crate::continuation`]), stopping
 //! where the family ends by self-contact (the oblate discocyte's poles meet at `nu = 0.5027`;
 //! the prolate thins into a tube and has no such end).
+//!
+//! # Fixed forces beyond the start's reach
+//! A fixed pole force is solved directly from the spheroid start, which converges only for
+//! some forces (at `nu = 0.9`: `-1` to `10`, `15` and `16`, not `12` nor `20`); where that
+//! fails and the start is spindle's own, [`solve`] walks the force from zero, the same scene
+//! at `force = 0` solved as any run is (`by_force`).
 
 use crate::continuation::{self, BranchPoint, BranchStop, Observer};
 use crate::guess::{StartScalars, start_length_and_tension, starting_point_from};
@@ -634,8 +640,76 @@ pub fn solve(run: &Run) -> SolveReport {
     let started = Instant::now();
     match continuation_start(run) {
         Some((start, parameter, what)) => by_continuation(run, &start, parameter, &what, started),
-        None => solve_direct(run, started),
+        None => {
+            let direct = solve_direct(run, started);
+            match force_start(run, &direct) {
+                Some(start) => by_force(run, &start, direct, started),
+                None => direct,
+            }
+        }
     }
+}
+
+/// For a pole force that spindle starts itself (no `[guess]`) and whose direct solve Newton
+/// could not finish: the same scene at zero force, to walk the force from
+/// ([`by_force`]). Not within `1e-3` of the sphere's reduced volume, which leaves a pole
+/// force almost no room (the direct solve's hint says so): there the walk is futile and
+/// slow (at `nu = 1 - 1e-10` on 64 segments, 251 steps and 43 s to fail at `force = -0.23`).
+fn force_start(run: &Run, direct: &SolveReport) -> Option<Run> {
+    let newton_failed = matches!(
+        direct.status,
+        SolveStatus::MaxIterations
+            | SolveStatus::LineSearchFailed
+            | SolveStatus::SingularJacobian
+            | SolveStatus::Stagnated
+            | SolveStatus::StartFailed
+    );
+    let force = run.scene.get(Quantity::Force)?;
+    if !newton_failed || force == 0.0 || !run.guess.is_default() || near_sphere(run).is_some() {
+        return None;
+    }
+    let scene = run
+        .scene
+        .with(Parameter::Fixed(Quantity::Force), 0.0)
+        .ok()?;
+    Some(Run {
+        scene,
+        ..run.clone()
+    })
+}
+
+/// A fixed pole force reached from zero force, after the direct solve `direct` from spindle's
+/// own start failed: the start (at zero force, with the run's other fixed quantities: for a
+/// free vesicle's reduced volume, the family's shape) is solved as any run is, and the force
+/// followed to the run's ([`by_continuation`]). The direct attempt's work is counted in, and
+/// a failure names both.
+///
+/// # The start's reach in the force
+/// The spheroid start is built for the force (its tension and length from it,
+/// [`crate::guess`]), but Newton from it converges only for small forces, and not for a range
+/// that depends on the reduced volume: at `nu = 0.9` for `-1 <= f <= 10` and at `16`, not at
+/// `12`, `14`, `18`, `20` nor at `-2`; at `0.8` not at `10`. From zero force the walk reaches
+/// them (`f = 20` at `nu = 0.9` in 89 steps); where both converge they agree to the tolerance
+/// (`f = 2, 5, 10, 16` at `nu = 0.9`, `tests/hard_cases.rs`), so the direct solve, ten times
+/// cheaper, is tried first. A pull grows a tether whose radius falls as `1 / f`: beyond
+/// about `f = 70` at `nu = 0.9` its shots need more than [`MAX_SEGMENTS`] segments, and the
+/// walk stops there with the reason. A push (`f < 0`) on the prolate folds many times and
+/// ends by self-contact (at `f = -4.13` for `nu = 0.9`); the first shape the walk lands on is
+/// reported.
+fn by_force(run: &Run, start: &Run, direct: SolveReport, started: Instant) -> SolveReport {
+    let what = "the continuation in the force from force = 0 (the direct solve did not converge)";
+    let mut report = by_continuation(run, start, Parameter::Fixed(Quantity::Force), what, started);
+    report.rhs_evaluations += direct.rhs_evaluations;
+    report.residual_evaluations += direct.residual_evaluations;
+    report.jacobian_evaluations += direct.jacobian_evaluations;
+    if !report.converged() {
+        report.hint = Some(format!(
+            "{}; the direct solve from spindle's own start: {}",
+            report.hint.as_deref().unwrap_or("no details"),
+            direct.hint.as_deref().unwrap_or(direct.status.describe())
+        ));
+    }
+    report
 }
 
 /// Solves a run on the mesh it asks for, or, when spindle chooses the mesh and the start

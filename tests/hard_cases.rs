@@ -40,6 +40,8 @@ fn every_hard_case_converges_to_the_shape_it_should() {
             // Near self-contact: the poles (rows f, g) almost touch.
             "contact-f" => assert!(height < 0.17),
             "contact-g" => assert!(r.min_gap.unwrap() < 0.02),
+            // Its direct solve fails; the walk from zero force reaches it.
+            "force-20" => assert!(r.continuation_steps > 0, "{r:?}"),
             _ => {}
         }
     }
@@ -105,4 +107,28 @@ fn the_thinnest_tether_pulls_with_the_force_of_its_tube() {
         o.min_gap
     );
     assert!(report.error_estimate.is_some_and(|e| e <= 1e-10));
+}
+
+#[test]
+fn a_push_the_force_branch_does_not_reach_says_why_and_what_was_tried() {
+    // The peanut at nu = 0.5 pushed with force 2: the direct solve fails, and the walk from
+    // zero force ends by self-contact before -2. The message names both.
+    let run =
+        spindle::config::parse("[fixed]\nreduced_volume = 0.5\nforce = -2\n", "push").unwrap();
+    let report = spindle::solve::solve(&run);
+    assert_eq!(
+        report.status,
+        spindle::solve::SolveStatus::FamilyNotReached,
+        "{report:?}"
+    );
+    let hint = report.hint.unwrap();
+    assert!(
+        hint.contains("the continuation in the force from force = 0"),
+        "{hint}"
+    );
+    assert!(
+        hint.contains("the direct solve from spindle's own start"),
+        "{hint}"
+    );
+    assert!(report.shape.is_none());
 }

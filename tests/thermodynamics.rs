@@ -80,15 +80,54 @@ fn a_strongly_pulled_vesicle_obeys_the_tether_relation() {
     );
 }
 
-/// The range of fixed forces that the default start reaches at `nu = 0.90` (README, "Config
-/// reference"): pushing a little, and pulling up to a long tether.
+/// Fixed forces that the default start reaches at `nu = 0.90` (README, "Config reference"):
+/// pushing a little, and pulling up to a long tether, each solved directly (no walk).
 #[test]
 fn fixed_forces_from_the_default_start() {
     for force in [-1.0, 2.0, 5.0, 10.0, 15.0] {
-        let (_, o) = common::solved(&common::parse(&format!(
+        let (report, o) = common::solved(&common::parse(&format!(
             "[fixed]\nreduced_volume = 0.9\nforce = {force}\n"
         )));
+        assert_eq!(report.continuation_steps, 0, "force {force}");
         assert_eq!(o.force, force);
         assert!((o.reduced_volume - 0.9).abs() < 1e-9);
+    }
+}
+
+/// A fixed force whose direct solve fails from the default start (`force = 12` at
+/// `nu = 0.90` stagnates) is walked from zero force by spindle itself (`solve::by_force`),
+/// and lands on the shape the fixed-height ensemble finds at its height from its own
+/// default start: the same force and energy, by another path entirely.
+#[test]
+fn a_force_the_start_cannot_reach_is_walked_from_zero_force() {
+    let text = "[fixed]\nreduced_volume = 0.9\nforce = 12\n[solver]\ntolerance = 1e-12\n";
+    let (report, pulled) = common::solved(&common::parse(text));
+    assert!(report.continuation_steps > 0, "{report:?}");
+    assert_eq!(pulled.force, 12.0);
+    let held = at_height(pulled.height);
+    assert!((held.force - 12.0).abs() < 1e-8, "{}", held.force);
+    assert!((held.energy - pulled.energy).abs() < 1e-10);
+}
+
+/// Where the direct solve converges, the walk from zero force lands on the same shape
+/// (`f = 16` at `nu = 0.90`, which converges directly between forces that do not): the
+/// direct solve, tried first, is the family's shape.
+#[test]
+fn the_direct_solve_of_a_force_is_the_shape_the_walk_from_zero_force_lands_on() {
+    let at = |guess: &str| {
+        common::solved(&common::parse(&format!(
+            "[fixed]\nreduced_volume = 0.9\nforce = 16\n{guess}[solver]\ntolerance = 1e-12\n"
+        )))
+    };
+    let (direct, d) = at("");
+    let (walked, w) = at("[guess]\ncontinue_from = { force = 0 }\n");
+    assert_eq!(direct.continuation_steps, 0);
+    assert!(walked.continuation_steps > 0);
+    for (a, b) in [
+        (d.energy, w.energy),
+        (d.height, w.height),
+        (d.tension, w.tension),
+    ] {
+        assert!((a - b).abs() < 1e-9 * b.abs(), "{a} against {b}");
     }
 }
