@@ -23,6 +23,7 @@
 //! fails and the start is spindle's own, [`solve`] walks the force from zero, the same scene
 //! at `force = 0` solved as any run is (`by_force`).
 
+use crate::continuation::fold::Monitored;
 use crate::continuation::{self, BranchPoint, BranchStop, Observer};
 use crate::guess::{StartScalars, start_length_and_tension, starting_point_from};
 use crate::observables::{Shape, all_finite, shape};
@@ -1031,6 +1032,7 @@ fn by_continuation(
                     .unwrap_or_default()
             ),
         };
+        let why = format!("{why}{}", turned_back(&branch.points, parameter, target));
         return SolveReport {
             status: SolveStatus::FamilyNotReached,
             // The mesh the walk ended on, not its start's (which may have been two segments).
@@ -1072,6 +1074,32 @@ fn by_continuation(
     let mut report = finish_recorded(run, &prepared.problem, (outcome, last), counts, started);
     report.continuation_steps = steps;
     report
+}
+
+/// For a walk that did not reach `target`: where it came nearest, if it turned back at folds
+/// in the parameter on the way (so that a walk ending far off, beyond the start even, says
+/// that the branch never got closer); empty otherwise.
+fn turned_back(points: &[BranchPoint], parameter: Parameter, target: f64) -> String {
+    let folds = points
+        .iter()
+        .filter(|p| {
+            matches!(
+                p.kind,
+                continuation::PointKind::Fold(Monitored::Parameter(_))
+            )
+        })
+        .count();
+    let nearest = points
+        .iter()
+        .map(|p| p.parameter)
+        .min_by(|a, b| (a - target).abs().total_cmp(&(b - target).abs()));
+    match nearest {
+        Some(nearest) if folds > 0 => format!(
+            " (it turned back at {folds} fold{} in {parameter}, and came nearest to {target} at {parameter} = {nearest:.6})",
+            if folds == 1 { "" } else { "s" }
+        ),
+        _ => String::new(),
+    }
 }
 
 /// The tolerance a continuation that only leads to a run's scene walks at, when the run asks
