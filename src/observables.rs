@@ -4,7 +4,7 @@
 
 use crate::conventions::{force_from_eta, reduced_volume};
 use crate::model::{State, hamiltonian, idx, principal_curvatures, reflect};
-use crate::scene::Symmetry;
+use crate::scene::{Quantity, Symmetry};
 use crate::shooting::Recorded;
 use serde::Serialize;
 
@@ -59,6 +59,18 @@ pub struct Observables {
 }
 
 impl Observables {
+    /// The value of a quantity a run may fix.
+    pub fn value(&self, q: Quantity) -> f64 {
+        match q {
+            Quantity::ReducedVolume => self.reduced_volume,
+            Quantity::Force => self.force,
+            Quantity::Length => self.length,
+            Quantity::Height => self.height,
+            Quantity::Pressure => self.pressure,
+            Quantity::Tension => self.tension,
+        }
+    }
+
     /// The scalar named `name` (its JSON key), for the studies that compare shapes
     /// quantity by quantity (`spindle bench`, `spindle crossval`); `None` for another name.
     pub fn named(&self, name: &str) -> Option<f64> {

@@ -17,11 +17,12 @@
 //! where the family ends by self-contact (the oblate discocyte's poles meet at `nu = 0.5027`;
 //! the prolate thins into a tube and has no such end).
 //!
-//! # Fixed forces beyond the start's reach
-//! A fixed pole force is solved directly from the spheroid start, which converges only for
-//! some forces (at `nu = 0.9`: `-1` to `10`, `15` and `16`, not `12` nor `20`); where that
-//! fails and the start is spindle's own, [`solve`] walks the force from zero, the same scene
-//! at `force = 0` solved as any run is (`by_force`).
+//! # Fixed quantities beyond the start's reach
+//! A scene fixing the reduced volume and a force, height, length, pressure or tension is
+//! solved directly from the spheroid start, which converges only near the free shape (at
+//! `nu = 0.9`: forces `-1` to `10`, `15` and `16`, not `12` nor `20`; heights up to `3.2`,
+//! not `5`); where that fails and the start is spindle's own, [`solve`] walks that quantity
+//! from its value on the free vesicle of the same reduced volume (`by_walk`).
 
 use crate::continuation::fold::Monitored;
 use crate::continuation::{self, BranchPoint, BranchStop, Observer};
@@ -69,9 +70,9 @@ pub enum SolveStatus {
     /// Newton converged, but the shape could not be integrated again for output (or gave a
     /// non-finite number).
     RecordFailed,
-    /// The continuation that was to reach the scene (along the family from its anchor, or
-    /// from `guess.continue_from`) did not get there: the branch ended by self-contact, or a
-    /// step failed.
+    /// The continuation that was to reach the scene (along the family from its anchor, from
+    /// `guess.continue_from`, or from the free vesicle's value where the direct solve failed)
+    /// did not get there: the branch ended by self-contact, or a step failed.
     FamilyNotReached,
 }
 
@@ -643,20 +644,40 @@ pub fn solve(run: &Run) -> SolveReport {
         Some((start, parameter, what)) => by_continuation(run, &start, parameter, &what, started),
         None => {
             let direct = solve_direct(run, started);
-            match force_start(run, &direct) {
-                Some(start) => by_force(run, &start, direct, started),
+            match walk_start(run, &direct) {
+                Some(walk) => by_walk(run, walk, direct, started),
                 None => direct,
             }
         }
     }
 }
 
-/// For a pole force that spindle starts itself (no `[guess]`) and whose direct solve Newton
-/// could not finish: the same scene at zero force, to walk the force from
-/// ([`by_force`]). Not within `1e-3` of the sphere's reduced volume, which leaves a pole
-/// force almost no room (the direct solve's hint says so): there the walk is futile and
-/// slow (at `nu = 1 - 1e-10` on 64 segments, 251 steps and 43 s to fail at `force = -0.23`).
-fn force_start(run: &Run, direct: &SolveReport) -> Option<Run> {
+/// Where a walk to a scene whose direct solve failed starts (`walk_start`).
+struct WalkStart {
+    /// The run to solve first: the scene with `parameter` at its free value.
+    start: Run,
+    /// The fixed quantity walked.
+    parameter: Parameter,
+    /// How messages name the walk.
+    what: String,
+    /// What finding the free value took (a solve of the free vesicle), if anything.
+    counts: Counts,
+}
+
+/// For a scene that spindle starts itself (no `[guess]`), fixing the reduced volume and one
+/// other quantity, whose direct solve Newton could not finish: the walk to it in that
+/// quantity from its value on the free vesicle of the same reduced volume (`by_walk`).
+///
+/// For a pole force that value is zero, and the start is the free scene itself (solved as any
+/// run is: for a free vesicle below its family's anchor, along the family). For a height,
+/// length, pressure or tension, the free vesicle is solved first and the scene with its
+/// value starts from its shape (`guess::Guess::from_previous`), which solves it at once.
+///
+/// Not within `1e-3` of the sphere's reduced volume, which leaves a pole force or a
+/// stretched height almost no room (the direct solve's hint says so): there the walk is
+/// futile and slow (a force of 5 at `nu = 1 - 1e-10` on 64 segments: 251 steps and 43 s
+/// to fail at `force = -0.23`).
+fn walk_start(run: &Run, direct: &SolveReport) -> Option<WalkStart> {
     let newton_failed = matches!(
         direct.status,
         SolveStatus::MaxIterations
@@ -665,44 +686,93 @@ fn force_start(run: &Run, direct: &SolveReport) -> Option<Run> {
             | SolveStatus::Stagnated
             | SolveStatus::StartFailed
     );
-    let force = run.scene.get(Quantity::Force)?;
-    if !newton_failed || force == 0.0 || !run.guess.is_default() || near_sphere(run).is_some() {
+    if !newton_failed || !run.guess.is_default() || near_sphere(run).is_some() {
         return None;
     }
-    let scene = run
+    let nu = run.scene.get(Quantity::ReducedVolume)?;
+    let (q, value) = run
         .scene
-        .with(Parameter::Fixed(Quantity::Force), 0.0)
-        .ok()?;
-    Some(Run {
-        scene,
+        .fixed()
+        .iter()
+        .copied()
+        .find(|&(q, _)| q != Quantity::ReducedVolume)?;
+    let parameter = Parameter::Fixed(q);
+    if q == Quantity::Force {
+        let start = Run {
+            scene: run
+                .scene
+                .with(parameter, 0.0)
+                .ok()
+                .filter(|_| value != 0.0)?,
+            ..run.clone()
+        };
+        let what =
+            "the continuation in the force from force = 0 (the direct solve did not converge)";
+        return Some(WalkStart {
+            start,
+            parameter,
+            what: what.to_string(),
+            counts: Counts::default(),
+        });
+    }
+    let free_scene = crate::scene::Scene::new(
+        &[(Quantity::ReducedVolume, nu), (Quantity::Force, 0.0)],
+        run.scene.c0,
+        run.scene.symmetry,
+    )
+    .ok()?;
+    let free = solve(&Run {
+        scene: free_scene,
         ..run.clone()
+    });
+    let counts = Counts {
+        residuals: free.residual_evaluations,
+        linearizations: free.jacobian_evaluations,
+        work: free.rhs_evaluations,
+    };
+    let from = free.converged_shape()?.observables.value(q);
+    let previous = free.as_previous(run.scene.c0)?;
+    let start = Run {
+        scene: run.scene.with(parameter, from).ok()?,
+        guess: Guess::from_previous(Arc::new(previous)),
+        ..run.clone()
+    };
+    let what = format!(
+        "the continuation in the {parameter} from the free vesicle's {parameter} = {from:.6} (the direct solve did not converge)"
+    );
+    Some(WalkStart {
+        start,
+        parameter,
+        what,
+        counts,
     })
 }
 
-/// A fixed pole force reached from zero force, after the direct solve `direct` from spindle's
-/// own start failed: the start (at zero force, with the run's other fixed quantities: for a
-/// free vesicle's reduced volume, the family's shape) is solved as any run is, and the force
-/// followed to the run's ([`by_continuation`]). The direct attempt's work is counted in, and
-/// a failure names both.
+/// A scene reached from its free value ([`walk_start`]) after the direct solve `direct` from
+/// spindle's own start failed: the start is solved, and its quantity followed to the run's
+/// ([`by_continuation`]). The direct attempt's work and the free solve's are counted in, and
+/// a failure names the walk's reason and the direct solve's.
 ///
-/// # The start's reach in the force
-/// The spheroid start is built for the force (its tension and length from it,
-/// [`crate::guess`]), but Newton from it converges only for small forces, and not for a range
-/// that depends on the reduced volume: at `nu = 0.9` for `-1 <= f <= 10` and at `16`, not at
-/// `12`, `14`, `18`, `20` nor at `-2`; at `0.8` not at `10`. From zero force the walk reaches
-/// them (`f = 20` at `nu = 0.9` in 89 steps); where both converge they agree to the tolerance
-/// (`f = 2, 5, 10, 16` at `nu = 0.9`, `tests/hard_cases.rs`), so the direct solve, ten times
-/// cheaper, is tried first. A pull grows a tether whose radius falls as `1 / f`: beyond
-/// about `f = 70` at `nu = 0.9` its shots need more than [`MAX_SEGMENTS`] segments, and the
-/// walk stops there with the reason. A push (`f < 0`) on the prolate folds many times and
-/// ends by self-contact (at `f = -4.13` for `nu = 0.9`); the first shape the walk lands on is
-/// reported.
-fn by_force(run: &Run, start: &Run, direct: SolveReport, started: Instant) -> SolveReport {
-    let what = "the continuation in the force from force = 0 (the direct solve did not converge)";
-    let mut report = by_continuation(run, start, Parameter::Fixed(Quantity::Force), what, started);
-    report.rhs_evaluations += direct.rhs_evaluations;
-    report.residual_evaluations += direct.residual_evaluations;
-    report.jacobian_evaluations += direct.jacobian_evaluations;
+/// # The start's reach
+/// The spheroid start is built for the scene (for a force, its tension and length from it,
+/// [`crate::guess`]), but Newton from it converges only near the free shape, and not over a
+/// range that depends on the reduced volume: at `nu = 0.9` for forces `-1` to `10` and at
+/// `15` and `16`, not at `12`, `14`, `18`, `20` nor `-2` (at `0.8` not at `10`); for heights
+/// `1.5` to `3.2`, not at `5` nor `6`. The walks reach them (`force = 20` in 89 steps,
+/// height `6` in 128). Where both converge they agree to the tolerance (`force = 16`), and
+/// the walk lands on the shape the other ensemble finds from its own start (`force = 12`
+/// and the fixed height of its shape, `tests/thermodynamics.rs`), so the direct solve, ten
+/// times cheaper, is tried first. A pull grows a tether whose radius falls as `1 / force`:
+/// beyond about `force = 70` at `nu = 0.9` its shots need more than [`MAX_SEGMENTS`]
+/// segments, and the walk stops there with the reason. A push on the prolate folds back in
+/// the force many times and ends by self-contact (at `nu = 0.5`, four folds and nearest at
+/// `force = -1.74` for `-2`), as a squeeze in height does (at `nu = 0.9` below `1.3`); the
+/// message says so.
+fn by_walk(run: &Run, walk: WalkStart, direct: SolveReport, started: Instant) -> SolveReport {
+    let mut report = by_continuation(run, &walk.start, walk.parameter, &walk.what, started);
+    report.rhs_evaluations += direct.rhs_evaluations + walk.counts.work;
+    report.residual_evaluations += direct.residual_evaluations + walk.counts.residuals;
+    report.jacobian_evaluations += direct.jacobian_evaluations + walk.counts.linearizations;
     if !report.converged() {
         report.hint = Some(format!(
             "{}; the direct solve from spindle's own start: {}",

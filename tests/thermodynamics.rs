@@ -95,7 +95,7 @@ fn fixed_forces_from_the_default_start() {
 }
 
 /// A fixed force whose direct solve fails from the default start (`force = 12` at
-/// `nu = 0.90` stagnates) is walked from zero force by spindle itself (`solve::by_force`),
+/// `nu = 0.90` stagnates) is walked from zero force by spindle itself (`solve::by_walk`),
 /// and lands on the shape the fixed-height ensemble finds at its height from its own
 /// default start: the same force and energy, by another path entirely.
 #[test]
@@ -130,4 +130,23 @@ fn the_direct_solve_of_a_force_is_the_shape_the_walk_from_zero_force_lands_on() 
     ] {
         assert!((a - b).abs() < 1e-9 * b.abs(), "{a} against {b}");
     }
+}
+
+/// A height the default start cannot reach (`6` at `nu = 0.90`, a tether) is walked in the
+/// height from the free vesicle's (`2.86`), and a fixed force of the shape's own, itself
+/// beyond the start's reach and walked from zero force, lands on the same shape: two walks in
+/// two ensembles.
+#[test]
+fn a_height_the_start_cannot_reach_is_walked_from_the_free_height() {
+    let solve = |fixed: &str| {
+        common::solved(&common::parse(&format!(
+            "[fixed]\nreduced_volume = 0.9\n{fixed}\n[solver]\ntolerance = 1e-12\n"
+        )))
+    };
+    let (report, held) = solve("height = 6");
+    assert!(report.continuation_steps > 0, "{report:?}");
+    let (report, pulled) = solve(&format!("force = {:?}", held.force));
+    assert!(report.continuation_steps > 0, "{report:?}");
+    assert!((pulled.height - 6.0).abs() < 1e-8, "{}", pulled.height);
+    assert!((pulled.energy - held.energy).abs() < 1e-9 * held.energy);
 }
