@@ -20,9 +20,10 @@
 //! # Fixed quantities beyond the start's reach
 //! A scene fixing the reduced volume and a force, height, length, pressure or tension is
 //! solved directly from the spheroid start, which converges only near the free shape (at
-//! `nu = 0.9`: forces `-1` to `10`, `15` and `16`, not `12` nor `20`; heights up to `3.2`,
-//! not `5`); where that fails and the start is spindle's own, [`solve`] walks that quantity
-//! from its value on the free vesicle of the same reduced volume (`by_walk`).
+//! `nu = 0.9`: forces `-1` to `10`, `15` and `16`, not `12` nor `20`; heights `1.3` to
+//! `4.3`, not `4.4`); where that fails and the start is spindle's own, [`solve`] walks that
+//! quantity from its value on the free vesicle of the same reduced volume, up to its first
+//! fold in that quantity (`by_walk`).
 
 use crate::continuation::fold::Monitored;
 use crate::continuation::{self, BranchPoint, BranchStop, Observer};
@@ -159,6 +160,22 @@ impl SolveReport {
     pub fn ill_conditioned(&self, tolerance: f64) -> bool {
         self.jacobian_condition
             .is_some_and(|c| c * tolerance > UNTRUSTED_ERROR)
+    }
+
+    /// The evaluations the solve made.
+    pub fn counts(&self) -> Counts {
+        Counts {
+            residuals: self.residual_evaluations,
+            linearizations: self.jacobian_evaluations,
+            work: self.rhs_evaluations,
+        }
+    }
+
+    /// Counts `counts` in (the work of an attempt made on the way to this report).
+    pub fn add_counts(&mut self, counts: Counts) {
+        self.residual_evaluations += counts.residuals;
+        self.jacobian_evaluations += counts.linearizations;
+        self.rhs_evaluations += counts.work;
     }
 
     /// Whether the solve converged (and recorded its shape).
@@ -641,18 +658,46 @@ fn finish_recorded(
 pub fn solve(run: &Run) -> SolveReport {
     let started = Instant::now();
     match continuation_start(run) {
-        Some((start, parameter, what)) => by_continuation(run, &start, parameter, &what, started),
+        Some((start, parameter, what)) => {
+            by_continuation(run, &start, (parameter, &what), Folds::Pass, started)
+        }
         None => {
             let direct = solve_direct(run, started);
             match walk_start(run, &direct) {
-                Some(walk) => by_walk(run, walk, direct, started),
                 None => direct,
+                Some(Walk::Ready(walk)) => by_walk(run, walk, direct, started),
+                Some(Walk::FreeFailed(free)) => {
+                    let why = format!(
+                        "the walk from the free vesicle could not start: its solve did not converge: {}",
+                        free.hint.as_deref().unwrap_or(free.status.describe())
+                    );
+                    walk_failed(direct, &free, why, started)
+                }
             }
         }
     }
 }
 
-/// Where a walk to a scene whose direct solve failed starts (`walk_start`).
+/// How a walk to a run's scene treats folds in its parameter.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+enum Folds {
+    /// Through them, landing wherever the branch first meets the target (a path the config
+    /// chose, or a family's).
+    Pass,
+    /// It ends at the first: beyond it the target's shape is on another sheet of the
+    /// branch, and the scene has more than one shape there (`by_walk`).
+    Stop,
+}
+
+/// A walk to a scene whose direct solve failed (`walk_start`).
+enum Walk {
+    /// Its start.
+    Ready(WalkStart),
+    /// The free vesicle whose value it was to start from did not converge.
+    FreeFailed(SolveReport),
+}
+
+/// Where a walk to a scene whose direct solve failed starts.
 struct WalkStart {
     /// The run to solve first: the scene with `parameter` at its free value.
     start: Run,
@@ -670,14 +715,17 @@ struct WalkStart {
 ///
 /// For a pole force that value is zero, and the start is the free scene itself (solved as any
 /// run is: for a free vesicle below its family's anchor, along the family). For a height,
-/// length, pressure or tension, the free vesicle is solved first and the scene with its
-/// value starts from its shape (`guess::Guess::from_previous`), which solves it at once.
+/// length, pressure or tension, the free vesicle is solved first (to the path's tolerance,
+/// `on_the_way`) and the scene with its value starts from its shape
+/// (`guess::Guess::from_previous`), which solves it at once.
 ///
-/// Not within `1e-3` of the sphere's reduced volume, which leaves a pole force or a
-/// stretched height almost no room (the direct solve's hint says so): there the walk is
-/// futile and slow (a force of 5 at `nu = 1 - 1e-10` on 64 segments: 251 steps and 43 s
-/// to fail at `force = -0.23`).
-fn walk_start(run: &Run, direct: &SolveReport) -> Option<WalkStart> {
+/// Every Newton failure of the direct solve sets it off, the iteration limit among them (the
+/// direct solve of height `4.4` at `nu = 0.9` reaches the default 60 iterations; a limit the
+/// config lowers counts alike). Not within `1e-3` of the sphere's reduced volume, which
+/// leaves a pole force or a stretched height almost no room (the direct solve's hint says
+/// so): there the walk is futile and slow (a force of 5 at `nu = 1 - 1e-10` on 64 segments:
+/// 251 steps and 43 s to fail at `force = -0.23`).
+fn walk_start(run: &Run, direct: &SolveReport) -> Option<Walk> {
     let newton_failed = matches!(
         direct.status,
         SolveStatus::MaxIterations
@@ -698,22 +746,23 @@ fn walk_start(run: &Run, direct: &SolveReport) -> Option<WalkStart> {
         .find(|&(q, _)| q != Quantity::ReducedVolume)?;
     let parameter = Parameter::Fixed(q);
     if q == Quantity::Force {
+        // The free scene itself: nothing to walk (and no walk from its own failure, which
+        // would start where it failed).
+        if value == 0.0 {
+            return None;
+        }
         let start = Run {
-            scene: run
-                .scene
-                .with(parameter, 0.0)
-                .ok()
-                .filter(|_| value != 0.0)?,
+            scene: run.scene.with(parameter, 0.0).ok()?,
             ..run.clone()
         };
         let what =
             "the continuation in the force from force = 0 (the direct solve did not converge)";
-        return Some(WalkStart {
+        return Some(Walk::Ready(WalkStart {
             start,
             parameter,
             what: what.to_string(),
             counts: Counts::default(),
-        });
+        }));
     }
     let free_scene = crate::scene::Scene::new(
         &[(Quantity::ReducedVolume, nu), (Quantity::Force, 0.0)],
@@ -721,65 +770,96 @@ fn walk_start(run: &Run, direct: &SolveReport) -> Option<WalkStart> {
         run.scene.symmetry,
     )
     .ok()?;
-    let free = solve(&Run {
+    let free = solve(&on_the_way(&Run {
         scene: free_scene,
         ..run.clone()
-    });
-    let counts = Counts {
-        residuals: free.residual_evaluations,
-        linearizations: free.jacobian_evaluations,
-        work: free.rhs_evaluations,
+    }));
+    let (Some(shape), Some(previous)) = (free.converged_shape(), free.as_previous(run.scene.c0))
+    else {
+        return Some(Walk::FreeFailed(free));
     };
-    let from = free.converged_shape()?.observables.value(q);
-    let previous = free.as_previous(run.scene.c0)?;
+    let from = shape.observables.value(q);
     let start = Run {
         scene: run.scene.with(parameter, from).ok()?,
+        // A guess: the start's solve neither walks again nor takes spindle's own start.
         guess: Guess::from_previous(Arc::new(previous)),
         ..run.clone()
     };
     let what = format!(
         "the continuation in the {parameter} from the free vesicle's {parameter} = {from:.6} (the direct solve did not converge)"
     );
-    Some(WalkStart {
+    Some(Walk::Ready(WalkStart {
         start,
         parameter,
         what,
-        counts,
-    })
+        counts: free.counts(),
+    }))
 }
 
-/// A scene reached from its free value ([`walk_start`]) after the direct solve `direct` from
+/// A scene reached from its free value (`walk_start`) after the direct solve `direct` from
 /// spindle's own start failed: the start is solved, and its quantity followed to the run's
-/// ([`by_continuation`]). The direct attempt's work and the free solve's are counted in, and
-/// a failure names the walk's reason and the direct solve's.
+/// up to the first fold in it ([`by_continuation`] with [`Folds::Stop`]). The direct
+/// attempt's work and the free solve's are counted in, and a failure is reported on the
+/// direct solve's last iterate, naming the walk's reason and the direct solve's.
 ///
 /// # The start's reach
 /// The spheroid start is built for the scene (for a force, its tension and length from it,
 /// [`crate::guess`]), but Newton from it converges only near the free shape, and not over a
 /// range that depends on the reduced volume: at `nu = 0.9` for forces `-1` to `10` and at
 /// `15` and `16`, not at `12`, `14`, `18`, `20` nor `-2` (at `0.8` not at `10`); for heights
-/// `1.5` to `3.2`, not at `5` nor `6`. The walks reach them (`force = 20` in 89 steps,
-/// height `6` in 128). Where both converge they agree to the tolerance (`force = 16`), and
-/// the walk lands on the shape the other ensemble finds from its own start (`force = 12`
-/// and the fixed height of its shape, `tests/thermodynamics.rs`), so the direct solve, ten
-/// times cheaper, is tried first. A pull grows a tether whose radius falls as `1 / force`:
-/// beyond about `force = 70` at `nu = 0.9` its shots need more than [`MAX_SEGMENTS`]
-/// segments, and the walk stops there with the reason. A push on the prolate folds back in
-/// the force many times and ends by self-contact (at `nu = 0.5`, four folds and nearest at
-/// `force = -1.74` for `-2`), as a squeeze in height does (at `nu = 0.9` below `1.3`); the
-/// message says so.
+/// `1.3` to `4.3`, not from `4.4` on. The walks reach them (`force = 20` in 89 steps, height
+/// `6` in 124). Where both converge they agree to the tolerance (`force = 16`), and the walk
+/// lands on the shape the other ensemble finds (`force = 12` on the fixed height's from its
+/// own start at the same height, `tests/thermodynamics.rs`), so the direct solve, ten times
+/// cheaper, is tried first.
+///
+/// A walk ends at its first fold in the parameter: past it the branch comes back to values
+/// it has had, on another sheet, and the target's shape there is one of several, not the free
+/// vesicle's continuation. A push on the prolate (`nu = 0.9`, `force = -2`) folds at
+/// `-1.836`; `guess.continue_from = { force = 0 }` follows the branch past the fold, where it
+/// meets `-2` after a second fold (the message says so). A pull grows a tether whose radius
+/// falls as `1 / force`: beyond about `force = 70` at `nu = 0.9` its shots need more than
+/// [`MAX_SEGMENTS`] segments, and the walk stops there with the reason.
 fn by_walk(run: &Run, walk: WalkStart, direct: SolveReport, started: Instant) -> SolveReport {
-    let mut report = by_continuation(run, &walk.start, walk.parameter, &walk.what, started);
-    report.rhs_evaluations += direct.rhs_evaluations + walk.counts.work;
-    report.residual_evaluations += direct.residual_evaluations + walk.counts.residuals;
-    report.jacobian_evaluations += direct.jacobian_evaluations + walk.counts.linearizations;
-    if !report.converged() {
-        report.hint = Some(format!(
-            "{}; the direct solve from spindle's own start: {}",
-            report.hint.as_deref().unwrap_or("no details"),
-            direct.hint.as_deref().unwrap_or(direct.status.describe())
-        ));
+    let mut report = by_continuation(
+        run,
+        &walk.start,
+        (walk.parameter, &walk.what),
+        Folds::Stop,
+        started,
+    );
+    report.add_counts(walk.counts);
+    if report.converged() {
+        report.add_counts(direct.counts());
+        return report;
     }
+    let why = report.hint.clone().unwrap_or_else(|| "no details".into());
+    let mut failed = walk_failed(direct, &report, why, started);
+    failed.add_counts(walk.counts);
+    failed.continuation_steps = report.continuation_steps;
+    failed
+}
+
+/// The report of a scene whose direct solve (`direct`) failed and whose walk (`walked`, with
+/// `why`) did not reach it: the direct solve's last iterate, as the run's own scene's, with
+/// both attempts' work counted and both reasons.
+fn walk_failed(
+    direct: SolveReport,
+    walked: &SolveReport,
+    why: String,
+    started: Instant,
+) -> SolveReport {
+    let hint = format!(
+        "{why}; the direct solve from spindle's own start: {}",
+        direct.hint.as_deref().unwrap_or(direct.status.describe())
+    );
+    let mut report = SolveReport {
+        status: SolveStatus::FamilyNotReached,
+        hint: Some(hint),
+        wall_seconds: started.elapsed().as_secs_f64(),
+        ..direct
+    };
+    report.add_counts(walked.counts());
     report
 }
 
@@ -837,17 +917,11 @@ fn solve_direct(run: &Run, started: Instant) -> SolveReport {
     };
     let wasted = match attempt {
         Some(report) if kept(&report) => return report,
-        Some(report) => Counts {
-            residuals: report.residual_evaluations,
-            linearizations: report.jacobian_evaluations,
-            work: report.rhs_evaluations,
-        },
+        Some(report) => report.counts(),
         None => counts,
     };
     let mut report = solve_prepared(run, &prepare_from(run, scalars), started);
-    report.rhs_evaluations += wasted.work;
-    report.residual_evaluations += wasted.residuals;
-    report.jacobian_evaluations += wasted.linearizations;
+    report.add_counts(wasted);
     report
 }
 
@@ -989,6 +1063,33 @@ fn started_free(run: &Run) -> bool {
         && run.guess.is_default()
 }
 
+/// A walk's observer: contact as [`ContactWatch`] sees it, and, when `stop`, an end at the
+/// first fold in the parameter, whose value it keeps.
+struct FoldWatch {
+    contact: ContactWatch,
+    stop: bool,
+    fold: Option<f64>,
+}
+
+impl Observer for FoldWatch {
+    fn in_contact(&mut self, point: &BranchPoint) -> bool {
+        self.contact.in_contact(point)
+    }
+
+    fn accepted(&mut self, point: &BranchPoint) -> std::ops::ControlFlow<()> {
+        if self.stop
+            && matches!(
+                point.kind,
+                continuation::PointKind::Fold(Monitored::Parameter(_))
+            )
+        {
+            self.fold = Some(point.parameter);
+            return std::ops::ControlFlow::Break(());
+        }
+        std::ops::ControlFlow::Continue(())
+    }
+}
+
 /// Whether a branch point's shape touches itself, to the run's tolerance. The last shape is
 /// kept (a point is asked about contact, then accepted, and may be recorded).
 pub struct ContactWatch {
@@ -1030,13 +1131,14 @@ impl Observer for ContactWatch {
 }
 
 /// Solves `start` (the run's scene with `parameter` elsewhere), follows the branch in
-/// `parameter` to the run's own value, and solves the run from the point landed there;
-/// `what` names the path in messages.
+/// `parameter` to the run's own value (through its folds in `parameter` or up to the first,
+/// as `folds` says), and solves the run from the point landed there; `what` names the path
+/// in messages.
 fn by_continuation(
     run: &Run,
     start: &Run,
-    parameter: Parameter,
-    what: &str,
+    (parameter, what): (Parameter, &str),
+    folds: Folds,
     started: Instant,
 ) -> SolveReport {
     let target = parameter.value_in(&run.scene).expect("the scene fixes it");
@@ -1071,7 +1173,11 @@ fn by_continuation(
         }
     };
     let settings = continuation::Settings::towards(parameter, target);
-    let mut watch = ContactWatch::new(start.solver.tolerance);
+    let mut watch = FoldWatch {
+        contact: ContactWatch::new(start.solver.tolerance),
+        stop: folds == Folds::Stop,
+        fold: None,
+    };
     let branch = continuation::continue_branch(&problem, &x, &settings, &start.solver, &mut watch);
     let steps = first.continuation_steps
         + branch
@@ -1080,29 +1186,53 @@ fn by_continuation(
             .filter(|p| p.kind == continuation::PointKind::Step)
             .count();
     let mut counts = branch.counts;
-    counts.work += first.rhs_evaluations;
-    counts.residuals += first.residual_evaluations;
-    counts.linearizations += first.jacobian_evaluations;
+    counts += first.counts();
     let landed = branch
         .points
         .last()
         .filter(|_| branch.stop == BranchStop::Target);
     let Some(point) = landed else {
         let end = branch.points.last().map_or(f64::NAN, |p| p.parameter);
-        let why = match branch.stop {
-            BranchStop::SelfContact => format!(
+        let why = match (branch.stop, watch.fold) {
+            (BranchStop::Interrupted, Some(fold)) => {
+                let from = parameter.value_in(&start.scene).unwrap_or(f64::NAN);
+                format!(
+                    "{what} folds at {parameter} = {fold:.6} before reaching {target}: past the fold the branch comes back on another sheet, where a shape at {parameter} = {target} would be one of several; to follow it there, set guess.continue_from = {{ {} = {} }}",
+                    parameter.key(),
+                    crate::display::show((from * 1e6).round() / 1e6)
+                )
+            }
+            (BranchStop::SelfContact, _) => format!(
                 "{what} ends by self-contact at {parameter} = {end:.6}: it has no shape at {parameter} = {target}"
             ),
-            other => format!(
-                "{what} stopped at {parameter} = {end:.6}: {}{}",
-                other.describe(),
-                branch
-                    .message
-                    .map(|m| format!(" ({m})"))
-                    .unwrap_or_default()
-            ),
+            (other, _) => {
+                let capped = branch
+                    .points
+                    .last()
+                    .is_some_and(|p| p.problem.layout.segments == MAX_SEGMENTS);
+                format!(
+                    "{what} stopped at {parameter} = {end:.6}: {}{}{}",
+                    other.describe(),
+                    branch
+                        .message
+                        .as_deref()
+                        .map(|m| format!(" ({m})"))
+                        .unwrap_or_default(),
+                    if capped {
+                        format!(
+                            ", on {MAX_SEGMENTS} segments, the most spindle takes (shorter shots would be needed there)"
+                        )
+                    } else {
+                        String::new()
+                    }
+                )
+            }
         };
-        let why = format!("{why}{}", turned_back(&branch.points, parameter, target));
+        // (A walk that ended at its fold has said so.)
+        let why = match watch.fold {
+            Some(_) => why,
+            None => format!("{why}{}", folds_note(&branch.points, parameter, target)),
+        };
         return SolveReport {
             status: SolveStatus::FamilyNotReached,
             // The mesh the walk ended on, not its start's (which may have been two segments).
@@ -1149,7 +1279,7 @@ fn by_continuation(
 /// For a walk that did not reach `target`: where it came nearest, if it turned back at folds
 /// in the parameter on the way (so that a walk ending far off, beyond the start even, says
 /// that the branch never got closer); empty otherwise.
-fn turned_back(points: &[BranchPoint], parameter: Parameter, target: f64) -> String {
+fn folds_note(points: &[BranchPoint], parameter: Parameter, target: f64) -> String {
     let folds = points
         .iter()
         .filter(|p| {

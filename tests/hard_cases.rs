@@ -110,26 +110,51 @@ fn the_thinnest_tether_pulls_with_the_force_of_its_tube() {
 }
 
 #[test]
-fn a_push_the_force_branch_does_not_reach_says_why_and_what_was_tried() {
-    // The peanut at nu = 0.5 pushed with force 2: the direct solve fails, and the walk from
-    // zero force ends by self-contact before -2. The message names both.
-    // (Measured: four folds in the force, nearest at -1.739.)
-    let run =
-        spindle::config::parse("[fixed]\nreduced_volume = 0.5\nforce = -2\n", "push").unwrap();
-    let report = spindle::solve::solve(&run);
+fn a_walk_from_the_free_vesicle_ends_at_its_first_fold_and_says_how_to_go_past() {
+    // The prolate at nu = 0.9 pushed with force -2: the direct solve fails, and the walk from
+    // zero force folds at -1.836 (the most a push holds on the free vesicle's sheet). Past the
+    // fold, -2 would be met on another sheet; the message says how to get there, and that way
+    // works.
+    let solve = |text: &str| spindle::solve::solve(&spindle::config::parse(text, "push").unwrap());
+    let report = solve("[fixed]\nreduced_volume = 0.9\nforce = -2\n");
     assert_eq!(
         report.status,
         spindle::solve::SolveStatus::FamilyNotReached,
         "{report:?}"
     );
+    assert!(report.converged_shape().is_none() && report.continuation_steps > 0);
     let hint = report.hint.unwrap();
-    assert!(
-        hint.contains("the continuation in the force from force = 0"),
-        "{hint}"
+    for said in [
+        "the continuation in the force from force = 0",
+        "folds at force = -1.83",
+        "guess.continue_from = { force = 0 }",
+        "the direct solve from spindle's own start",
+    ] {
+        assert!(hint.contains(said), "{said}: {hint}");
+    }
+    let past = solve(
+        "[fixed]\nreduced_volume = 0.9\nforce = -2\n[guess]\ncontinue_from = { force = 0 }\n",
     );
-    assert!(
-        hint.contains("the direct solve from spindle's own start"),
-        "{hint}"
-    );
-    assert!(report.shape.is_none());
+    let shape = &past.converged_shape().expect("past the fold").observables;
+    assert_eq!(shape.force, -2.0);
+}
+
+#[test]
+fn a_walk_from_the_free_vesicle_is_not_taken_from_a_guess_nor_near_the_sphere() {
+    // Both direct solves fail (force 12 at nu = 0.9 from a guessed tension; force 20 at
+    // nu = 0.9995), and neither walks: a guess is the config's own start, and so close to the
+    // sphere a pole force has almost no room.
+    for text in [
+        "[fixed]\nreduced_volume = 0.9\nforce = 12\n[guess]\ntension = 50\n",
+        "[fixed]\nreduced_volume = 0.9995\nforce = 20\n",
+    ] {
+        let report = spindle::solve::solve(&spindle::config::parse(text, "no walk").unwrap());
+        assert!(!report.converged(), "{text}");
+        assert_ne!(
+            report.status,
+            spindle::solve::SolveStatus::FamilyNotReached,
+            "{text}"
+        );
+        assert_eq!(report.continuation_steps, 0, "{text}");
+    }
 }

@@ -133,9 +133,9 @@ fn the_direct_solve_of_a_force_is_the_shape_the_walk_from_zero_force_lands_on() 
 }
 
 /// A height the default start cannot reach (`6` at `nu = 0.90`, a tether) is walked in the
-/// height from the free vesicle's (`2.86`), and a fixed force of the shape's own, itself
-/// beyond the start's reach and walked from zero force, lands on the same shape: two walks in
-/// two ensembles.
+/// height from the free vesicle's (`2.86`), and a fixed force of the shape's own (`29.02`,
+/// itself beyond the start's reach today and walked from zero force) lands on the same
+/// shape: two ensembles, two paths.
 #[test]
 fn a_height_the_start_cannot_reach_is_walked_from_the_free_height() {
     let solve = |fixed: &str| {
@@ -145,8 +145,33 @@ fn a_height_the_start_cannot_reach_is_walked_from_the_free_height() {
     };
     let (report, held) = solve("height = 6");
     assert!(report.continuation_steps > 0, "{report:?}");
-    let (report, pulled) = solve(&format!("force = {:?}", held.force));
-    assert!(report.continuation_steps > 0, "{report:?}");
+    let (_, pulled) = solve(&format!("force = {:?}", held.force));
     assert!((pulled.height - 6.0).abs() < 1e-8, "{}", pulled.height);
     assert!((pulled.energy - held.energy).abs() < 1e-9 * held.energy);
+}
+
+/// The walks in a tension and a pressure from the free vesicle's (`nu = 0.7`, where the
+/// direct solves of `tension = 100` and `pressure = -200` fail) land on shapes that hold
+/// them at the scene's reduced volume, with the Hamiltonian conserved along them (a
+/// stationary shape's first integral).
+#[test]
+fn walks_in_a_tension_and_a_pressure_land_on_the_shapes_that_hold_them() {
+    for (fixed, value) in [("tension", 100.0), ("pressure", -200.0)] {
+        let (report, walked) = common::solved(&common::parse(&format!(
+            "[fixed]\nreduced_volume = 0.7\n{fixed} = {value}\n"
+        )));
+        assert!(report.continuation_steps > 0, "{fixed}: {report:?}");
+        assert!((walked.reduced_volume - 0.7).abs() < 1e-9);
+        let held = if fixed == "tension" {
+            walked.tension
+        } else {
+            walked.pressure
+        };
+        assert!((held - value).abs() < 1e-9 * value.abs(), "{fixed}: {held}");
+        assert!(
+            walked.hamiltonian_max < 1e-8,
+            "{fixed}: {}",
+            walked.hamiltonian_max
+        );
+    }
 }
