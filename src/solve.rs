@@ -22,8 +22,8 @@
 //! solved directly from the spheroid start, which converges only near the free shape (at
 //! `nu = 0.9`: forces `-1` to `10`, `15` and `16`, not `12` nor `20`; heights `1.3` to
 //! `4.3`, not `4.4`); where that fails and the start is spindle's own, [`solve`] walks that
-//! quantity from its value on the free vesicle of the same reduced volume, up to its first
-//! fold in that quantity (`by_walk`).
+//! quantity from its value on the free vesicle of the same reduced volume, through any folds
+//! in it, which the report lists (`by_walk`).
 
 use crate::continuation::fold::Monitored;
 use crate::continuation::{self, BranchPoint, BranchStop, Observer};
@@ -119,6 +119,12 @@ pub struct SolveReport {
     pub segments: usize,
     /// Continuation steps along the family before the last solve (0 for a direct solve).
     pub continuation_steps: usize,
+    /// The parameter the continuation to the scene walked in (`None` for a direct solve).
+    pub continuation_parameter: Option<Parameter>,
+    /// Its values at the folds in it that the walk passed, in order (empty for a direct
+    /// solve and a walk without one). Between the first and the last, the branch meets a
+    /// value more than once; the scene's is the first landing on it.
+    pub continuation_folds: Vec<f64>,
     /// Newton iterations.
     pub iterations: u64,
     /// `max |F_i|` at the last iterate (infinite if the start could not be integrated).
@@ -640,6 +646,8 @@ fn finish_recorded(
         status,
         segments: problem.layout.segments,
         continuation_steps: 0,
+        continuation_parameter: None,
+        continuation_folds: Vec::new(),
         iterations: outcome.iterations,
         residual: outcome.residual,
         rhs_evaluations: counts.work + record_work,
@@ -658,9 +666,7 @@ fn finish_recorded(
 pub fn solve(run: &Run) -> SolveReport {
     let started = Instant::now();
     match continuation_start(run) {
-        Some((start, parameter, what)) => {
-            by_continuation(run, &start, (parameter, &what), Folds::Pass, started)
-        }
+        Some((start, parameter, what)) => by_continuation(run, &start, (parameter, &what), started),
         None => {
             let direct = solve_direct(run, started);
             match walk_start(run, &direct) {
@@ -676,17 +682,6 @@ pub fn solve(run: &Run) -> SolveReport {
             }
         }
     }
-}
-
-/// How a walk to a run's scene treats folds in its parameter.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-enum Folds {
-    /// Through them, landing wherever the branch first meets the target (a path the config
-    /// chose, or a family's).
-    Pass,
-    /// It ends at the first: beyond it the target's shape is on another sheet of the
-    /// branch, and the scene has more than one shape there (`by_walk`).
-    Stop,
 }
 
 /// A walk to a scene whose direct solve failed (`walk_start`).
@@ -798,9 +793,9 @@ fn walk_start(run: &Run, direct: &SolveReport) -> Option<Walk> {
 
 /// A scene reached from its free value (`walk_start`) after the direct solve `direct` from
 /// spindle's own start failed: the start is solved, and its quantity followed to the run's
-/// up to the first fold in it ([`by_continuation`] with [`Folds::Stop`]). The direct
-/// attempt's work and the free solve's are counted in, and a failure is reported on the
-/// direct solve's last iterate, naming the walk's reason and the direct solve's.
+/// ([`by_continuation`]). The direct attempt's work and the free solve's are counted in, and
+/// a failure is reported on the direct solve's last iterate, naming the walk's reason and
+/// the direct solve's.
 ///
 /// # The start's reach
 /// The spheroid start is built for the scene (for a force, its tension and length from it,
@@ -813,21 +808,18 @@ fn walk_start(run: &Run, direct: &SolveReport) -> Option<Walk> {
 /// own start at the same height, `tests/thermodynamics.rs`), so the direct solve, ten times
 /// cheaper, is tried first.
 ///
-/// A walk ends at its first fold in the parameter: past it the branch comes back to values
-/// it has had, on another sheet, and the target's shape there is one of several, not the free
-/// vesicle's continuation. A push on the prolate (`nu = 0.9`, `force = -2`) folds at
-/// `-1.836`; `guess.continue_from = { force = 0 }` follows the branch past the fold, where it
-/// meets `-2` after a second fold (the message says so). A pull grows a tether whose radius
-/// falls as `1 / force`: beyond about `force = 70` at `nu = 0.9` its shots need more than
-/// [`MAX_SEGMENTS`] segments, and the walk stops there with the reason.
+/// The walk passes folds in the parameter, and lands on the first shape along the branch
+/// with the run's value; the report lists the folds (`continuation_folds`). Pulling at
+/// `nu = 0.95`, the force rises to a barrier at `17.57`, where the tether forms, dips to
+/// `17.43` and rises again: `force = 25` is the tether past both folds, the one shape of the
+/// walked branch there (between the folds three of its shapes share a force). A push on the
+/// prolate (`nu = 0.9`, `force = -2`) folds at `-1.836` and `4.059` first and lands past
+/// both, on a shape of higher energy (2.27 against 1.19 at zero force); the message of a
+/// walk that does not arrive says at how many folds it turned and how near it came. A pull
+/// grows a tether whose radius falls as `1 / force`: beyond about `force = 70` at `nu = 0.9`
+/// its shots need more than [`MAX_SEGMENTS`] segments, and the walk stops there, saying so.
 fn by_walk(run: &Run, walk: WalkStart, direct: SolveReport, started: Instant) -> SolveReport {
-    let mut report = by_continuation(
-        run,
-        &walk.start,
-        (walk.parameter, &walk.what),
-        Folds::Stop,
-        started,
-    );
+    let mut report = by_continuation(run, &walk.start, (walk.parameter, &walk.what), started);
     report.add_counts(walk.counts);
     if report.converged() {
         report.add_counts(direct.counts());
@@ -1063,33 +1055,6 @@ fn started_free(run: &Run) -> bool {
         && run.guess.is_default()
 }
 
-/// A walk's observer: contact as [`ContactWatch`] sees it, and, when `stop`, an end at the
-/// first fold in the parameter, whose value it keeps.
-struct FoldWatch {
-    contact: ContactWatch,
-    stop: bool,
-    fold: Option<f64>,
-}
-
-impl Observer for FoldWatch {
-    fn in_contact(&mut self, point: &BranchPoint) -> bool {
-        self.contact.in_contact(point)
-    }
-
-    fn accepted(&mut self, point: &BranchPoint) -> std::ops::ControlFlow<()> {
-        if self.stop
-            && matches!(
-                point.kind,
-                continuation::PointKind::Fold(Monitored::Parameter(_))
-            )
-        {
-            self.fold = Some(point.parameter);
-            return std::ops::ControlFlow::Break(());
-        }
-        std::ops::ControlFlow::Continue(())
-    }
-}
-
 /// Whether a branch point's shape touches itself, to the run's tolerance. The last shape is
 /// kept (a point is asked about contact, then accepted, and may be recorded).
 pub struct ContactWatch {
@@ -1131,14 +1096,12 @@ impl Observer for ContactWatch {
 }
 
 /// Solves `start` (the run's scene with `parameter` elsewhere), follows the branch in
-/// `parameter` to the run's own value (through its folds in `parameter` or up to the first,
-/// as `folds` says), and solves the run from the point landed there; `what` names the path
-/// in messages.
+/// `parameter` to the run's own value (through any folds in `parameter`, which the report
+/// lists), and solves the run from the point landed there; `what` names the path in messages.
 fn by_continuation(
     run: &Run,
     start: &Run,
     (parameter, what): (Parameter, &str),
-    folds: Folds,
     started: Instant,
 ) -> SolveReport {
     let target = parameter.value_in(&run.scene).expect("the scene fixes it");
@@ -1173,11 +1136,7 @@ fn by_continuation(
         }
     };
     let settings = continuation::Settings::towards(parameter, target);
-    let mut watch = FoldWatch {
-        contact: ContactWatch::new(start.solver.tolerance),
-        stop: folds == Folds::Stop,
-        fold: None,
-    };
+    let mut watch = ContactWatch::new(start.solver.tolerance);
     let branch = continuation::continue_branch(&problem, &x, &settings, &start.solver, &mut watch);
     let steps = first.continuation_steps
         + branch
@@ -1193,19 +1152,11 @@ fn by_continuation(
         .filter(|_| branch.stop == BranchStop::Target);
     let Some(point) = landed else {
         let end = branch.points.last().map_or(f64::NAN, |p| p.parameter);
-        let why = match (branch.stop, watch.fold) {
-            (BranchStop::Interrupted, Some(fold)) => {
-                let from = parameter.value_in(&start.scene).unwrap_or(f64::NAN);
-                format!(
-                    "{what} folds at {parameter} = {fold:.6} before reaching {target}: past the fold the branch comes back on another sheet, where a shape at {parameter} = {target} would be one of several; to follow it there, set guess.continue_from = {{ {} = {} }}",
-                    parameter.key(),
-                    crate::display::show((from * 1e6).round() / 1e6)
-                )
-            }
-            (BranchStop::SelfContact, _) => format!(
+        let why = match branch.stop {
+            BranchStop::SelfContact => format!(
                 "{what} ends by self-contact at {parameter} = {end:.6}: it has no shape at {parameter} = {target}"
             ),
-            (other, _) => {
+            other => {
                 let capped = branch
                     .points
                     .last()
@@ -1228,11 +1179,7 @@ fn by_continuation(
                 )
             }
         };
-        // (A walk that ended at its fold has said so.)
-        let why = match watch.fold {
-            Some(_) => why,
-            None => format!("{why}{}", folds_note(&branch.points, parameter, target)),
-        };
+        let why = format!("{why}{}", folds_note(&branch.points, parameter, target));
         return SolveReport {
             status: SolveStatus::FamilyNotReached,
             // The mesh the walk ended on, not its start's (which may have been two segments).
@@ -1273,14 +1220,14 @@ fn by_continuation(
     counts += outcome.counts;
     let mut report = finish_recorded(run, &prepared.problem, (outcome, last), counts, started);
     report.continuation_steps = steps;
+    report.continuation_parameter = Some(parameter);
+    report.continuation_folds = parameter_folds(&branch.points);
     report
 }
 
-/// For a walk that did not reach `target`: where it came nearest, if it turned back at folds
-/// in the parameter on the way (so that a walk ending far off, beyond the start even, says
-/// that the branch never got closer); empty otherwise.
-fn folds_note(points: &[BranchPoint], parameter: Parameter, target: f64) -> String {
-    let folds = points
+/// The parameter's values at a walk's folds in it, in order.
+fn parameter_folds(points: &[BranchPoint]) -> Vec<f64> {
+    points
         .iter()
         .filter(|p| {
             matches!(
@@ -1288,7 +1235,15 @@ fn folds_note(points: &[BranchPoint], parameter: Parameter, target: f64) -> Stri
                 continuation::PointKind::Fold(Monitored::Parameter(_))
             )
         })
-        .count();
+        .map(|p| p.parameter)
+        .collect()
+}
+
+/// For a walk that did not reach `target`: where it came nearest, if it turned back at folds
+/// in the parameter on the way (so that a walk ending far off, beyond the start even, says
+/// that the branch never got closer); empty otherwise.
+fn folds_note(points: &[BranchPoint], parameter: Parameter, target: f64) -> String {
+    let folds = parameter_folds(points).len();
     let nearest = points
         .iter()
         .map(|p| p.parameter)

@@ -110,13 +110,53 @@ fn the_thinnest_tether_pulls_with_the_force_of_its_tube() {
 }
 
 #[test]
-fn a_walk_from_the_free_vesicle_ends_at_its_first_fold_and_says_how_to_go_past() {
-    // The prolate at nu = 0.9 pushed with force -2: the direct solve fails, and the walk from
-    // zero force folds at -1.836 (the most a push holds on the free vesicle's sheet). Past the
-    // fold, -2 would be met on another sheet; the message says how to get there, and that way
-    // works.
-    let solve = |text: &str| spindle::solve::solve(&spindle::config::parse(text, "push").unwrap());
-    let report = solve("[fixed]\nreduced_volume = 0.9\nforce = -2\n");
+fn a_walk_from_the_free_vesicle_passes_folds_and_lists_them() {
+    let solve = |text: &str| spindle::solve::solve(&spindle::config::parse(text, "walk").unwrap());
+    // Pulled at nu = 0.95, the force rises to the barrier where the tether forms (17.57),
+    // dips (17.43) and rises again: force 25, which the direct solve misses, is the tether
+    // past both folds, under the tube's tension (force^2 / 2) and thinning as 1 / force.
+    let pulled = solve("[fixed]\nreduced_volume = 0.95\nforce = 25\n");
+    let o = &pulled.converged_shape().expect("converged").observables;
+    assert_eq!(
+        pulled.continuation_parameter,
+        Some(spindle::scene::Parameter::Fixed(
+            spindle::scene::Quantity::Force
+        ))
+    );
+    match pulled.continuation_folds.as_slice() {
+        [barrier, dip] => assert!(
+            17.0 < *dip && dip < barrier && *barrier < 18.0,
+            "{barrier} {dip}"
+        ),
+        other => panic!("{other:?}"),
+    }
+    assert!(
+        (o.tension / (0.5 * 25.0 * 25.0) - 1.0).abs() < 0.05,
+        "{}",
+        o.tension
+    );
+    assert!(o.min_gap < 1.0 / 25.0 && !o.self_contact, "{}", o.min_gap);
+    // Pushed at nu = 0.9: the branch folds at -1.836 and 4.059 before it first meets -2.
+    let pushed = solve("[fixed]\nreduced_volume = 0.9\nforce = -2\n");
+    let o = &pushed.converged_shape().expect("converged").observables;
+    assert_eq!(o.force, -2.0);
+    assert!(!o.self_contact);
+    match pushed.continuation_folds.as_slice() {
+        [a, b] => assert!(
+            (a + 1.836).abs() < 1e-3 && (b - 4.059).abs() < 1e-3,
+            "{a} {b}"
+        ),
+        other => panic!("{other:?}"),
+    }
+}
+
+#[test]
+fn a_walk_the_branch_does_not_finish_says_why_and_what_was_tried() {
+    // The peanut at nu = 0.5 pushed with force -2: the direct solve fails, and the walk from
+    // zero force turns back at four folds, nearest at -1.739, and ends by self-contact.
+    let run =
+        spindle::config::parse("[fixed]\nreduced_volume = 0.5\nforce = -2\n", "push").unwrap();
+    let report = spindle::solve::solve(&run);
     assert_eq!(
         report.status,
         spindle::solve::SolveStatus::FamilyNotReached,
@@ -126,17 +166,12 @@ fn a_walk_from_the_free_vesicle_ends_at_its_first_fold_and_says_how_to_go_past()
     let hint = report.hint.unwrap();
     for said in [
         "the continuation in the force from force = 0",
-        "folds at force = -1.83",
-        "guess.continue_from = { force = 0 }",
+        "ends by self-contact",
+        "turned back at 4 folds in force, and came nearest to -2 at force = -1.739",
         "the direct solve from spindle's own start",
     ] {
         assert!(hint.contains(said), "{said}: {hint}");
     }
-    let past = solve(
-        "[fixed]\nreduced_volume = 0.9\nforce = -2\n[guess]\ncontinue_from = { force = 0 }\n",
-    );
-    let shape = &past.converged_shape().expect("past the fold").observables;
-    assert_eq!(shape.force, -2.0);
 }
 
 #[test]

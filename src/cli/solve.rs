@@ -165,8 +165,25 @@ fn summary_text(report: &SolveReport, run: &Run, default: bool) -> String {
     };
     let reached = report.continuation_steps > 0 && report.status != SolveStatus::FamilyNotReached;
     let work = if reached {
+        let folds = match (
+            report.continuation_folds.as_slice(),
+            report.continuation_parameter,
+        ) {
+            ([], _) | (_, None) => String::new(),
+            (values, Some(parameter)) => format!(
+                " (through {} fold{} in {}: at {})",
+                values.len(),
+                if values.len() == 1 { "" } else { "s" },
+                parameter.key(),
+                values
+                    .iter()
+                    .map(|v| format!("{v:.6}"))
+                    .collect::<Vec<_>>()
+                    .join(", ")
+            ),
+        };
         format!(
-            "{} continuation steps, then {work}",
+            "{} continuation steps{folds}, then {work}",
             report.continuation_steps
         )
     } else {

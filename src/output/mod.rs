@@ -173,6 +173,8 @@ pub fn summary(report: &SolveReport, run: &Run) -> Value {
         "stop": report.status,
         "segments": report.segments,
         "continuation_steps": report.continuation_steps,
+        "continuation_parameter": report.continuation_parameter,
+        "continuation_folds": report.continuation_folds,
         "residual": finite_or_null(report.residual),
         "jacobian_condition": report.jacobian_condition.map_or(Value::Null, finite_or_null),
         "error_estimate": report.error_estimate.map_or(Value::Null, finite_or_null),

@@ -25,6 +25,8 @@ pub fn summary(solve: &SpectralSolve, run: &Run) -> Value {
         "nodes": report.nodes,
         "segments": Value::Null,
         "continuation_steps": 0,
+        "continuation_parameter": Value::Null,
+        "continuation_folds": [],
         "residual": finite_or_null(report.residual),
         "jacobian_condition": Value::Null,
         "error_estimate": Value::Null,
