@@ -117,13 +117,16 @@ pub struct SolveReport {
     pub status: SolveStatus,
     /// Shooting segments per chain.
     pub segments: usize,
-    /// Continuation steps along the family before the last solve (0 for a direct solve).
+    /// Continuation steps before the last solve, of every walk on the way (a walk's start
+    /// may itself be reached by one: a free vesicle below its family's anchor pulled by a
+    /// force); 0 for a direct solve.
     pub continuation_steps: usize,
-    /// The parameter the continuation to the scene walked in (`None` for a direct solve).
+    /// The parameter the last continuation to the scene walked in, also when it did not
+    /// arrive (`None` for a direct solve).
     pub continuation_parameter: Option<Parameter>,
     /// Its values at the folds in it that the walk passed, in order (empty for a direct
-    /// solve and a walk without one). Between the first and the last, the branch meets a
-    /// value more than once; the scene's is the first landing on it.
+    /// solve and a walk without one). Between two consecutive folds the branch meets a value
+    /// more than once; the scene's shape is the walk's first landing on its value.
     pub continuation_folds: Vec<f64>,
     /// Newton iterations.
     pub iterations: u64,
@@ -812,7 +815,7 @@ fn walk_start(run: &Run, direct: &SolveReport) -> Option<Walk> {
 /// with the run's value; the report lists the folds (`continuation_folds`). Pulling at
 /// `nu = 0.95`, the force rises to a barrier at `17.57`, where the tether forms, dips to
 /// `17.43` and rises again: `force = 25` is the tether past both folds, the one shape of the
-/// walked branch there (between the folds three of its shapes share a force). A push on the
+/// walked branch there (between the two folds three of its shapes share a force). A push on the
 /// prolate (`nu = 0.9`, `force = -2`) folds at `-1.836` and `4.059` first and lands past
 /// both, on a shape of higher energy (2.27 against 1.19 at zero force); the message of a
 /// walk that does not arrive says at how many folds it turned and how near it came. A pull
@@ -829,6 +832,8 @@ fn by_walk(run: &Run, walk: WalkStart, direct: SolveReport, started: Instant) ->
     let mut failed = walk_failed(direct, &report, why, started);
     failed.add_counts(walk.counts);
     failed.continuation_steps = report.continuation_steps;
+    failed.continuation_parameter = report.continuation_parameter;
+    failed.continuation_folds = report.continuation_folds;
     failed
 }
 
@@ -1117,6 +1122,9 @@ fn by_continuation(
             shape: None,
             linearized: None,
             wall_seconds: started.elapsed().as_secs_f64(),
+            // The walk never began.
+            continuation_parameter: Some(parameter),
+            continuation_folds: Vec::new(),
             ..first
         };
     }
@@ -1131,6 +1139,8 @@ fn by_continuation(
                 shape: None,
                 linearized: None,
                 wall_seconds: started.elapsed().as_secs_f64(),
+                continuation_parameter: Some(parameter),
+                continuation_folds: Vec::new(),
                 ..first
             };
         }
@@ -1204,6 +1214,8 @@ fn by_continuation(
             residual: f64::INFINITY,
             dampings: Vec::new(),
             residual_history: Vec::new(),
+            continuation_parameter: Some(parameter),
+            continuation_folds: parameter_folds(&branch.points),
             ..first
         };
     };

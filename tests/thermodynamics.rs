@@ -103,6 +103,12 @@ fn a_force_the_start_cannot_reach_is_walked_from_zero_force() {
     let text = "[fixed]\nreduced_volume = 0.9\nforce = 12\n[solver]\ntolerance = 1e-12\n";
     let (report, pulled) = common::solved(&common::parse(text));
     assert!(report.continuation_steps > 0, "{report:?}");
+    // Walked in the force, through no fold.
+    assert_eq!(
+        report.continuation_parameter.map(|p| p.key()),
+        Some("force")
+    );
+    assert!(report.continuation_folds.is_empty());
     assert_eq!(pulled.force, 12.0);
     let held = at_height(pulled.height);
     assert!((held.force - 12.0).abs() < 1e-8, "{}", held.force);
@@ -134,8 +140,8 @@ fn the_direct_solve_of_a_force_is_the_shape_the_walk_from_zero_force_lands_on() 
 
 /// A height the default start cannot reach (`6` at `nu = 0.90`, a tether) is walked in the
 /// height from the free vesicle's (`2.86`), and a fixed force of the shape's own (`29.02`,
-/// itself beyond the start's reach today and walked from zero force) lands on the same
-/// shape: two ensembles, two paths.
+/// solved however spindle reaches it: today by the walk from zero force) lands on the same
+/// shape: two ensembles.
 #[test]
 fn a_height_the_start_cannot_reach_is_walked_from_the_free_height() {
     let solve = |fixed: &str| {
@@ -145,6 +151,11 @@ fn a_height_the_start_cannot_reach_is_walked_from_the_free_height() {
     };
     let (report, held) = solve("height = 6");
     assert!(report.continuation_steps > 0, "{report:?}");
+    assert_eq!(
+        report.continuation_parameter.map(|p| p.key()),
+        Some("height")
+    );
+    assert!(report.continuation_folds.is_empty());
     let (_, pulled) = solve(&format!("force = {:?}", held.force));
     assert!((pulled.height - 6.0).abs() < 1e-8, "{}", pulled.height);
     assert!((pulled.energy - held.energy).abs() < 1e-9 * held.energy);
@@ -161,6 +172,8 @@ fn walks_in_a_tension_and_a_pressure_land_on_the_shapes_that_hold_them() {
             "[fixed]\nreduced_volume = 0.7\n{fixed} = {value}\n"
         )));
         assert!(report.continuation_steps > 0, "{fixed}: {report:?}");
+        assert_eq!(report.continuation_parameter.map(|p| p.key()), Some(fixed));
+        assert!(report.continuation_folds.is_empty(), "{fixed}");
         assert!((walked.reduced_volume - 0.7).abs() < 1e-9);
         let held = if fixed == "tension" {
             walked.tension

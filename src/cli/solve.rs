@@ -153,7 +153,11 @@ fn summary_text(report: &SolveReport, run: &Run, default: bool) -> String {
     };
     let work = if report.status == SolveStatus::FamilyNotReached {
         // The scene itself was never solved: only the walk towards it counts.
-        format!("{} continuation steps", report.continuation_steps)
+        format!(
+            "{} continuation steps{}",
+            report.continuation_steps,
+            folds_passed(report)
+        )
     } else if report.residual.is_finite() {
         format!(
             "{}, residual {:.2e}",
@@ -165,26 +169,10 @@ fn summary_text(report: &SolveReport, run: &Run, default: bool) -> String {
     };
     let reached = report.continuation_steps > 0 && report.status != SolveStatus::FamilyNotReached;
     let work = if reached {
-        let folds = match (
-            report.continuation_folds.as_slice(),
-            report.continuation_parameter,
-        ) {
-            ([], _) | (_, None) => String::new(),
-            (values, Some(parameter)) => format!(
-                " (through {} fold{} in {}: at {})",
-                values.len(),
-                if values.len() == 1 { "" } else { "s" },
-                parameter.key(),
-                values
-                    .iter()
-                    .map(|v| format!("{v:.6}"))
-                    .collect::<Vec<_>>()
-                    .join(", ")
-            ),
-        };
         format!(
-            "{} continuation steps{folds}, then {work}",
-            report.continuation_steps
+            "{} continuation steps{}, then {work}",
+            report.continuation_steps,
+            folds_passed(report)
         )
     } else {
         work
@@ -231,4 +219,26 @@ fn summary_text(report: &SolveReport, run: &Run, default: bool) -> String {
         let _ = writeln!(s, "  {:<20} {e:>18.3e}", "estimated error");
     }
     s
+}
+
+/// ` (through N folds in PARAMETER: at v1, v2)` for a walk that passed folds in its
+/// parameter, empty otherwise.
+fn folds_passed(report: &SolveReport) -> String {
+    match (
+        report.continuation_folds.as_slice(),
+        report.continuation_parameter,
+    ) {
+        ([], _) | (_, None) => String::new(),
+        (values, Some(parameter)) => format!(
+            " (through {} fold{} in {}: at {})",
+            values.len(),
+            if values.len() == 1 { "" } else { "s" },
+            parameter.key(),
+            values
+                .iter()
+                .map(|v| format!("{v:.6}"))
+                .collect::<Vec<_>>()
+                .join(", ")
+        ),
+    }
 }

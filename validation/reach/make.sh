@@ -33,7 +33,7 @@ for name in sorted(f[:-5] for f in os.listdir(work) if f.endswith(".json")):
     nu, key, value = name.split(",")
     d = json.load(open(f"{work}/{name}.json"))
     if d["converged"]:
-        how = "walk" if d["continuation_steps"] > 0 else "direct"
+        how = "walk" if d["continuation_parameter"] is not None else "direct"
     else:
         how = "not reached"
     counts[how] += 1
