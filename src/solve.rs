@@ -1341,6 +1341,26 @@ fn hint(
     } else {
         String::new()
     };
+    // A walk from where the scene converges, named by the quantity to walk: a force, pressure
+    // or tension if the scene fixes one (what grows the harder shape: Table 1's tethers are
+    // walked in the pressure), else its fixed quantity other than the reduced volume.
+    let fixed: Vec<Quantity> = run.scene.fixed().iter().map(|(q, _)| *q).collect();
+    let multiplier =
+        |q: &&Quantity| matches!(q, Quantity::Force | Quantity::Pressure | Quantity::Tension);
+    let walk = fixed
+        .iter()
+        .find(multiplier)
+        .or_else(|| fixed.iter().find(|q| **q != Quantity::ReducedVolume))
+        .filter(|_| run.guess.continue_from.is_none())
+        .map(|q| {
+            format!(
+                ", or walk to it: guess.continue_from = {{ {} = ... }} at a value where it converges",
+                q.key()
+            )
+        })
+        .unwrap_or_default();
+    let closer =
+        format!("start closer (guess.from = the --out directory of a nearby converged run{walk})");
     let what = match status {
         SolveStatus::Converged => String::new(),
         SolveStatus::RecordFailed => {
@@ -1370,14 +1390,14 @@ fn hint(
                 _ => String::new(),
             };
             format!(
-                "over the last {window} iterations the residual fell by less than a quarter of what their Newton steps promise (it is {residual:.3e}){cause}; the fixed values may have no solution near this start{room}: check them, or start closer (guess.from = the --out directory of a nearby converged run){more_segments}"
+                "over the last {window} iterations the residual fell by less than a quarter of what their Newton steps promise (it is {residual:.3e}){cause}; the fixed values may have no solution near this start{room}: check them, or {closer}{more_segments}"
             )
         }
         SolveStatus::LineSearchFailed => format!(
-            "Newton stalled at residual {residual:.3e}{cause}; start closer (guess.from = the --out directory of a nearby converged run){more_segments}",
+            "Newton stalled at residual {residual:.3e}{cause}; {closer}{more_segments}",
         ),
         SolveStatus::MaxIterations => format!(
-            "solver.max_iterations = {} reached at residual {residual:.3e}{cause}; raise solver.max_iterations, or start closer (guess.from = the --out directory of a nearby converged run){more_segments}",
+            "solver.max_iterations = {} reached at residual {residual:.3e}{cause}; raise solver.max_iterations, or {closer}{more_segments}",
             run.solver.max_iterations
         ),
         SolveStatus::PoleSeriesInaccurate => {
@@ -1682,6 +1702,19 @@ mod tests {
         ] {
             assert!((x - y).abs() <= 1e-9 * y.abs().max(1.0), "{x} against {y}");
         }
+    }
+
+    #[test]
+    fn a_failed_solve_names_the_quantity_to_walk_in() {
+        // A tether pulled by force 60 at the length of the free prolate: the default start
+        // cannot hold it, and no reduced volume is fixed to walk from the free vesicle.
+        let report = solve(&run("[fixed]\nlength = 3.62\nforce = 60\n"));
+        assert!(!report.converged() && report.continuation_steps == 0);
+        let hint = report.hint.unwrap();
+        assert!(
+            hint.contains("guess.continue_from = { force = ... } at a value where it converges"),
+            "{hint}"
+        );
     }
 
     #[test]
