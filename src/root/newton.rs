@@ -42,8 +42,9 @@
 //! still need, is at most the cost (for a steady `q <= MAX_KEPT_RATE`). A solve from the
 //! previous point of a family with its Jacobian (`nu = 0.89` from `0.90`) on eight segments
 //! goes from `1e-2` to `1e-10` at rates of 0.02 to 0.06 with no linearization at all, instead
-//! of taking one at `5e-9` (1.80M instructions instead of 2.69M when it was measured;
-//! `solve::tests`, `the_next_point_of_a_family_starts_from_the_previous_solve_at_no_linearization`).
+//! of taking one at `5e-9` (1.80M instructions instead of 2.69M when it was measured; in
+//! `solve::tests`,
+//! `the_next_point_of_a_family_starts_from_the_previous_solve_at_no_linearization`).
 //! On the two segments the default solve converges on, the first step contracts by only
 //! `0.09` (to `8.9e-4`), the six or seven steps left at that rate cost more than a
 //! linearization, and the solve takes one (the `profile_solve previous` benchmark).
