@@ -680,7 +680,7 @@ pub fn solve(run: &Run) -> SolveReport {
                         "the walk from the free vesicle could not start: its solve did not converge: {}",
                         free.hint.as_deref().unwrap_or(free.status.describe())
                     );
-                    walk_failed(direct, &free, why, started)
+                    walk_failed(direct, free, why, started)
                 }
             }
         }
@@ -829,20 +829,16 @@ fn by_walk(run: &Run, walk: WalkStart, direct: SolveReport, started: Instant) ->
         return report;
     }
     let why = report.hint.clone().unwrap_or_else(|| "no details".into());
-    let mut failed = walk_failed(direct, &report, why, started);
-    failed.add_counts(walk.counts);
-    failed.continuation_steps = report.continuation_steps;
-    failed.continuation_parameter = report.continuation_parameter;
-    failed.continuation_folds = report.continuation_folds;
-    failed
+    walk_failed(direct, report, why, started)
 }
 
 /// The report of a scene whose direct solve (`direct`) failed and whose walk (`walked`, with
-/// `why`) did not reach it: the direct solve's last iterate, as the run's own scene's, with
+/// `why`; the free vesicle's solve when the walk could not start) did not reach it: the
+/// direct solve's last iterate, as the run's own scene's, with the walk's steps and folds,
 /// both attempts' work counted and both reasons.
 fn walk_failed(
     direct: SolveReport,
-    walked: &SolveReport,
+    walked: SolveReport,
     why: String,
     started: Instant,
 ) -> SolveReport {
@@ -850,13 +846,17 @@ fn walk_failed(
         "{why}; the direct solve from spindle's own start: {}",
         direct.hint.as_deref().unwrap_or(direct.status.describe())
     );
+    let work = walked.counts();
     let mut report = SolveReport {
         status: SolveStatus::FamilyNotReached,
         hint: Some(hint),
         wall_seconds: started.elapsed().as_secs_f64(),
+        continuation_steps: walked.continuation_steps,
+        continuation_parameter: walked.continuation_parameter,
+        continuation_folds: walked.continuation_folds,
         ..direct
     };
-    report.add_counts(walked.counts());
+    report.add_counts(work);
     report
 }
 
@@ -1702,6 +1702,28 @@ mod tests {
         ] {
             assert!((x - y).abs() <= 1e-9 * y.abs().max(1.0), "{x} against {y}");
         }
+    }
+
+    #[test]
+    fn a_failed_walk_counts_each_attempt_once() {
+        // A squeeze the walk from the free height does not reach (height 1.2 at nu = 0.9): the
+        // report counts the direct solve, the free vesicle's solve and the walk, once each.
+        let run = run("[fixed]\nreduced_volume = 0.9\nheight = 1.2\n");
+        let started = Instant::now();
+        let direct = solve_direct(&run, started);
+        let Some(Walk::Ready(walk)) = walk_start(&run, &direct) else {
+            panic!("a walk from the free height");
+        };
+        let free = walk.counts;
+        let alone = by_continuation(&run, &walk.start, (walk.parameter, &walk.what), started);
+        let report = by_walk(&run, walk, direct.clone(), started);
+        assert_eq!(report.status, SolveStatus::FamilyNotReached);
+        let mut expected = direct.counts();
+        expected += free;
+        expected += alone.counts();
+        assert_eq!(report.counts(), expected);
+        assert_eq!(report.continuation_steps, alone.continuation_steps);
+        assert_eq!(report.continuation_folds, alone.continuation_folds);
     }
 
     #[test]
