@@ -1189,7 +1189,11 @@ fn by_continuation(
                 )
             }
         };
-        let why = format!("{why}{}", folds_note(&branch.points, parameter, target));
+        let folds = parameter_folds(&branch.points);
+        let why = format!(
+            "{why}{}",
+            folds_note(&branch.points, &folds, parameter, target)
+        );
         return SolveReport {
             status: SolveStatus::FamilyNotReached,
             // The mesh the walk ended on, not its start's (which may have been two segments).
@@ -1215,7 +1219,7 @@ fn by_continuation(
             dampings: Vec::new(),
             residual_history: Vec::new(),
             continuation_parameter: Some(parameter),
-            continuation_folds: parameter_folds(&branch.points),
+            continuation_folds: folds,
             ..first
         };
     };
@@ -1252,10 +1256,10 @@ fn parameter_folds(points: &[BranchPoint]) -> Vec<f64> {
 }
 
 /// For a walk that did not reach `target`: where it came nearest, if it turned back at folds
-/// in the parameter on the way (so that a walk ending far off, beyond the start even, says
+/// in the parameter (`folds`, [`parameter_folds`]) on the way (so that a walk ending far off, beyond the start even, says
 /// that the branch never got closer); empty otherwise.
-fn folds_note(points: &[BranchPoint], parameter: Parameter, target: f64) -> String {
-    let folds = parameter_folds(points).len();
+fn folds_note(points: &[BranchPoint], folds: &[f64], parameter: Parameter, target: f64) -> String {
+    let folds = folds.len();
     let nearest = points
         .iter()
         .map(|p| p.parameter)

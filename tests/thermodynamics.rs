@@ -31,13 +31,30 @@ fn force_is_the_derivative_of_energy_with_height() {
     assert!(at_height(2.6).force < 0.0);
 }
 
+/// The fixed-height solve at `pulled`'s height, from its own start, holds `pulled`'s force
+/// and energy.
+fn the_height_ensemble_agrees(pulled: &Observables) {
+    let held = at_height(pulled.height);
+    assert!((held.force - pulled.force).abs() < 1e-8, "{}", held.force);
+    assert!((held.energy - pulled.energy).abs() < 1e-10);
+}
+
+/// A solve reached by a walk in `key` that passed no fold in it.
+fn walked_without_folds(report: &spindle::solve::SolveReport, key: &str) {
+    assert!(report.continuation_steps > 0, "{report:?}");
+    assert_eq!(report.continuation_parameter.map(|p| p.key()), Some(key));
+    assert!(
+        report.continuation_folds.is_empty(),
+        "{:?}",
+        report.continuation_folds
+    );
+}
+
 #[test]
 fn fixed_force_and_fixed_height_ensembles_agree() {
     let pulled = solved(&common::config("fixed-force")).1;
     assert_eq!(pulled.force, 2.0);
-    let held = at_height(pulled.height);
-    assert!((held.force - 2.0).abs() < 1e-8, "{}", held.force);
-    assert!((held.energy - pulled.energy).abs() < 1e-10);
+    the_height_ensemble_agrees(&pulled);
 }
 
 #[test]
@@ -102,17 +119,9 @@ fn fixed_forces_from_the_default_start() {
 fn a_force_the_start_cannot_reach_is_walked_from_zero_force() {
     let text = "[fixed]\nreduced_volume = 0.9\nforce = 12\n[solver]\ntolerance = 1e-12\n";
     let (report, pulled) = common::solved(&common::parse(text));
-    assert!(report.continuation_steps > 0, "{report:?}");
-    // Walked in the force, through no fold.
-    assert_eq!(
-        report.continuation_parameter.map(|p| p.key()),
-        Some("force")
-    );
-    assert!(report.continuation_folds.is_empty());
+    walked_without_folds(&report, "force");
     assert_eq!(pulled.force, 12.0);
-    let held = at_height(pulled.height);
-    assert!((held.force - 12.0).abs() < 1e-8, "{}", held.force);
-    assert!((held.energy - pulled.energy).abs() < 1e-10);
+    the_height_ensemble_agrees(&pulled);
 }
 
 /// Where the direct solve converges, the walk from zero force lands on the same shape
@@ -150,12 +159,7 @@ fn a_height_the_start_cannot_reach_is_walked_from_the_free_height() {
         )))
     };
     let (report, held) = solve("height = 6");
-    assert!(report.continuation_steps > 0, "{report:?}");
-    assert_eq!(
-        report.continuation_parameter.map(|p| p.key()),
-        Some("height")
-    );
-    assert!(report.continuation_folds.is_empty());
+    walked_without_folds(&report, "height");
     let (_, pulled) = solve(&format!("force = {:?}", held.force));
     assert!((pulled.height - 6.0).abs() < 1e-8, "{}", pulled.height);
     assert!((pulled.energy - held.energy).abs() < 1e-9 * held.energy);
@@ -171,9 +175,7 @@ fn walks_in_a_tension_and_a_pressure_land_on_the_shapes_that_hold_them() {
         let (report, walked) = common::solved(&common::parse(&format!(
             "[fixed]\nreduced_volume = 0.7\n{fixed} = {value}\n"
         )));
-        assert!(report.continuation_steps > 0, "{fixed}: {report:?}");
-        assert_eq!(report.continuation_parameter.map(|p| p.key()), Some(fixed));
-        assert!(report.continuation_folds.is_empty(), "{fixed}");
+        walked_without_folds(&report, fixed);
         assert!((walked.reduced_volume - 0.7).abs() < 1e-9);
         let held = if fixed == "tension" {
             walked.tension
