@@ -1,4 +1,5 @@
-//! The `spindle` binary: default run, JSON, output files, non-convergence and bad input.
+//! The `spindle` binary: default run, JSON, output files, non-convergence, bad input, and the
+//! README's synopsis of its subcommands.
 
 mod common;
 use common::spindle;
@@ -233,4 +234,57 @@ fn stdout_failures_are_errors_and_a_closed_pipe_is_not() {
         !stderr.contains("panicked") && !stderr.contains("cannot write"),
         "{stderr}"
     );
+}
+
+/// The subcommands `spindle --help` lists (its `Commands:` section, without `help`).
+fn subcommands(dir: &std::path::Path) -> Vec<String> {
+    let out = spindle(&["--help"], dir);
+    assert!(out.status.success());
+    text(&out.stdout)
+        .lines()
+        .skip_while(|l| !l.starts_with("Commands:"))
+        .skip(1)
+        .take_while(|l| !l.trim().is_empty())
+        .filter_map(|l| l.split_whitespace().next().map(str::to_string))
+        .filter(|name| name != "help")
+        .collect()
+}
+
+#[test]
+fn the_readme_synopsis_lists_every_subcommand_with_flags_it_has() {
+    let dir = tempfile::tempdir().unwrap();
+    let readme = std::fs::read_to_string(common::root().join("README.md")).unwrap();
+    // The first code block under "## Commands": one `spindle NAME ...` line per subcommand.
+    let synopsis: Vec<&str> = readme
+        .split("## Commands")
+        .nth(1)
+        .and_then(|s| s.split("```sh").nth(1))
+        .and_then(|s| s.split("```").next())
+        .expect("a ```sh block under ## Commands")
+        .lines()
+        .filter(|l| l.starts_with("spindle "))
+        .collect();
+    let listed: Vec<String> = synopsis
+        .iter()
+        .map(|l| l.split_whitespace().nth(1).unwrap().to_string())
+        .collect();
+    assert_eq!(
+        listed,
+        subcommands(dir.path()),
+        "README synopsis against --help"
+    );
+    for line in synopsis {
+        let name = line.split_whitespace().nth(1).unwrap();
+        let out = spindle(&[name, "--help"], dir.path());
+        let help = text(&out.stdout);
+        for flag in line
+            .split(|c: char| c.is_whitespace() || "[]|".contains(c))
+            .filter(|w| w.starts_with("--"))
+        {
+            assert!(
+                help.contains(&format!("{flag} ")) || help.contains(&format!("{flag}\n")),
+                "`spindle {name} --help` has no {flag}"
+            );
+        }
+    }
 }
