@@ -190,7 +190,13 @@ pub fn follow(
         return report;
     }
     let (problem, x) = match crate::solve::continuation_start_on(run, &report.start) {
-        Ok(on) => on,
+        Ok((problem, x, carried)) => {
+            report.start.add_counts(crate::root::Counts {
+                work: carried,
+                ..Default::default()
+            });
+            (problem, x)
+        }
         Err(e) => {
             report.start.status = crate::solve::SolveStatus::RecordFailed;
             report.start.hint = Some(format!(

@@ -37,7 +37,7 @@ pub struct SolverSettings {
 /// a large tension).
 pub const MIN_AUTO_SEGMENTS: usize = 8;
 /// The largest number of segments per chain.
-pub const MAX_SEGMENTS: usize = 64;
+pub const MAX_SEGMENTS: usize = 128;
 
 /// The finest integrator tolerance (Dop853 above round-off).
 pub const MIN_INTEGRATOR_TOLERANCE: f64 = 1e-14;

@@ -119,7 +119,8 @@ pub struct SolveReport {
     pub segments: usize,
     /// Continuation steps before the last solve, of every walk on the way (a walk's start
     /// may itself be reached by one: a free vesicle below its family's anchor pulled by a
-    /// force); 0 for a direct solve.
+    /// force); 0 for a direct solve. The steps whose end a walk kept: the step that crossed
+    /// the run's value, whose end the landing on it replaced, is not among them.
     pub continuation_steps: usize,
     /// The parameter the last continuation to the scene walked in, also when it did not
     /// arrive (`None` for a direct solve).
@@ -130,7 +131,11 @@ pub struct SolveReport {
     pub continuation_folds: Vec<f64>,
     /// Newton iterations.
     pub iterations: u64,
-    /// `max |F_i|` at the last iterate (infinite if the start could not be integrated).
+    /// `max |F_i|` at Newton's last iterate (infinite if the start could not be integrated).
+    /// When the error estimate moved the unknowns by the refined problem's Newton step (an
+    /// estimate above [`crate::accuracy::HELD_SHARE`] of the tolerance but small enough for
+    /// its linear model, [`crate::accuracy::hold_recorded`]) it is the residual before that
+    /// step.
     pub residual: f64,
     /// Right-hand-side evaluations, all shots included.
     pub rhs_evaluations: u64,
@@ -155,7 +160,9 @@ pub struct SolveReport {
     /// of the unknowns by about `condition * r`. `None` without a Jacobian.
     pub jacobian_condition: Option<f64>,
     /// The estimated relative error of the converged unknowns, from one evaluation of the
-    /// residual ten times more accurate ([`crate::accuracy`]); `None` unless converged.
+    /// residual ten times more accurate ([`crate::accuracy`]); after the estimate's own Newton
+    /// step was taken (see [`Self::residual`]), that estimate's model of the corrected point's
+    /// error (a tenth of it, plus its square). `None` unless converged.
     pub error_estimate: Option<f64>,
     /// The converged unknowns with the last Jacobian, on the solve's mesh: a start for the
     /// next point of a family ([`Self::as_previous`]). `None` unless converged (and for a
@@ -675,11 +682,15 @@ pub fn solve(run: &Run) -> SolveReport {
             match walk_start(run, &direct) {
                 None => direct,
                 Some(Walk::Ready(walk)) => by_walk(run, walk, direct, started),
-                Some(Walk::FreeFailed(free)) => {
+                Some(Walk::FreeFailed(mut free, parameter)) => {
                     let why = format!(
                         "the walk from the free vesicle could not start: its solve did not converge: {}",
                         free.hint.as_deref().unwrap_or(free.status.describe())
                     );
+                    // The walk to the scene never began: its parameter, and no folds of its
+                    // own (the free solve's steps and work are counted: they were made).
+                    free.continuation_parameter = Some(parameter);
+                    free.continuation_folds.clear();
                     walk_failed(direct, free, why, started)
                 }
             }
@@ -691,8 +702,9 @@ pub fn solve(run: &Run) -> SolveReport {
 enum Walk {
     /// Its start.
     Ready(WalkStart),
-    /// The free vesicle whose value it was to start from did not converge.
-    FreeFailed(SolveReport),
+    /// The free vesicle whose value it was to start from did not converge (its report), and
+    /// the quantity the walk was to follow.
+    FreeFailed(SolveReport, Parameter),
 }
 
 /// Where a walk to a scene whose direct solve failed starts.
@@ -774,7 +786,7 @@ fn walk_start(run: &Run, direct: &SolveReport) -> Option<Walk> {
     }));
     let (Some(shape), Some(previous)) = (free.converged_shape(), free.as_previous(run.scene.c0))
     else {
-        return Some(Walk::FreeFailed(free));
+        return Some(Walk::FreeFailed(free, parameter));
     };
     let from = shape.observables.value(q);
     let start = Run {
@@ -822,9 +834,12 @@ fn walk_start(run: &Run, direct: &SolveReport) -> Option<Walk> {
 /// grows a tether whose radius falls as `1 / force`: beyond about `force = 70` at `nu = 0.9`
 /// its shots need more than [`MAX_SEGMENTS`] segments, and the walk stops there, saying so.
 fn by_walk(run: &Run, walk: WalkStart, direct: SolveReport, started: Instant) -> SolveReport {
-    let mut report = by_continuation(run, &walk.start, (walk.parameter, &walk.what), started);
+    let (mut report, arrived) = walked_to(run, &walk.start, (walk.parameter, &walk.what), started);
     report.add_counts(walk.counts);
-    if report.converged() {
+    // A walk that arrived reports the run's own solve from where it landed, also when that
+    // solve did not converge (its status and hint say why: a pole series not accurate to the
+    // tolerance, say), rather than a walk that did not arrive.
+    if arrived {
         report.add_counts(direct.counts());
         return report;
     }
@@ -959,19 +974,19 @@ fn auto_mesh(segments: usize, length: f64, tension: f64) -> bool {
 /// ([`ShootingProblem::refined`]) when the solve converged on [`COARSE_SEGMENTS`]. The coarse
 /// mesh serves one solve near its start; a walk across shapes keeps the mesh chosen for
 /// Newton's basin (on two segments a height slope along a force branch fell 1.3 % off the
-/// branch's central differences).
+/// branch's central differences). With the right-hand sides the carry took.
 pub fn continuation_start_on(
     run: &Run,
     report: &SolveReport,
-) -> Result<(ShootingProblem, DVector<f64>), crate::shooting::ShootingError> {
+) -> Result<(ShootingProblem, DVector<f64>, u64), crate::shooting::ShootingError> {
     let problem = problem_for(run, report.segments);
     if run.solver.segments.is_some() {
-        return Ok((problem, report.unknowns.clone()));
+        return Ok((problem, report.unknowns.clone(), 0));
     }
     let (length, tension) = StartScalars::of(run).length_and_tension();
     let own = auto_segments(length, tension);
     if report.segments == own || report.segments != COARSE_SEGMENTS {
-        return Ok((problem, report.unknowns.clone()));
+        return Ok((problem, report.unknowns.clone(), 0));
     }
     problem.refined(&report.unknowns, own)
 }
@@ -1067,6 +1082,8 @@ pub struct ContactWatch {
     tolerance: f64,
     /// The last shape, by the unknowns it was recorded from.
     last: Option<(DVector<f64>, Shape)>,
+    /// The right-hand sides its recordings took.
+    pub work: u64,
 }
 
 impl ContactWatch {
@@ -1075,6 +1092,7 @@ impl ContactWatch {
         Self {
             tolerance,
             last: None,
+            work: 0,
         }
     }
 
@@ -1087,6 +1105,7 @@ impl ContactWatch {
             return Some(s.clone());
         }
         let recorded = point.problem.record(&point.unknowns).ok()?;
+        self.work += recorded.rhs_evaluations();
         let s = shape(&recorded, point.problem.layout.symmetry, self.tolerance);
         self.last = Some((point.unknowns.clone(), s.clone()));
         Some(s)
@@ -1106,9 +1125,21 @@ impl Observer for ContactWatch {
 fn by_continuation(
     run: &Run,
     start: &Run,
-    (parameter, what): (Parameter, &str),
+    path: (Parameter, &str),
     started: Instant,
 ) -> SolveReport {
+    walked_to(run, start, path, started).0
+}
+
+/// [`by_continuation`], and whether the walk arrived: `true` when it landed on the run's value
+/// and the run was solved from there (whatever that solve's status), `false` when it never
+/// began or stopped short.
+fn walked_to(
+    run: &Run,
+    start: &Run,
+    (parameter, what): (Parameter, &str),
+    started: Instant,
+) -> (SolveReport, bool) {
     let target = parameter.value_in(&run.scene).expect("the scene fixes it");
     let start = &on_the_way(start);
     let first = solve(start);
@@ -1117,7 +1148,7 @@ fn by_continuation(
             "{what}: its start did not converge: {}",
             first.hint.as_deref().unwrap_or("no details")
         );
-        return SolveReport {
+        let report = SolveReport {
             hint: Some(hint),
             shape: None,
             linearized: None,
@@ -1127,11 +1158,12 @@ fn by_continuation(
             continuation_folds: Vec::new(),
             ..first
         };
+        return (report, false);
     }
-    let (problem, x) = match continuation_start_on(start, &first) {
+    let (problem, x, carried) = match continuation_start_on(start, &first) {
         Ok(on) => on,
         Err(e) => {
-            return SolveReport {
+            let report = SolveReport {
                 status: SolveStatus::RecordFailed,
                 hint: Some(format!(
                     "{what}: its start could not be carried onto its mesh: {e}"
@@ -1143,6 +1175,7 @@ fn by_continuation(
                 continuation_folds: Vec::new(),
                 ..first
             };
+            return (report, false);
         }
     };
     let settings = continuation::Settings::towards(parameter, target);
@@ -1156,6 +1189,8 @@ fn by_continuation(
             .count();
     let mut counts = branch.counts;
     counts += first.counts();
+    // The shapes recorded to watch for self-contact and the carry onto the walk's mesh.
+    counts.work += watch.work + carried;
     let landed = branch
         .points
         .last()
@@ -1194,7 +1229,7 @@ fn by_continuation(
             "{why}{}",
             folds_note(&branch.points, &folds, parameter, target)
         );
-        return SolveReport {
+        let report = SolveReport {
             status: SolveStatus::FamilyNotReached,
             // The mesh the walk ended on, not its start's (which may have been two segments).
             segments: branch
@@ -1222,6 +1257,7 @@ fn by_continuation(
             continuation_folds: folds,
             ..first
         };
+        return (report, false);
     };
     // The landed point is a solution of the target scene: Newton confirms it at once.
     let problem = problem_for(run, point.problem.layout.segments);
@@ -1238,7 +1274,7 @@ fn by_continuation(
     report.continuation_steps = steps;
     report.continuation_parameter = Some(parameter);
     report.continuation_folds = parameter_folds(&branch.points);
-    report
+    (report, true)
 }
 
 /// The parameter's values at a walk's folds in it, in order.
@@ -1728,6 +1764,45 @@ mod tests {
         assert_eq!(report.counts(), expected);
         assert_eq!(report.continuation_steps, alone.continuation_steps);
         assert_eq!(report.continuation_folds, alone.continuation_folds);
+    }
+
+    #[test]
+    fn a_walk_that_arrives_reports_the_scenes_own_solve() {
+        // Height 4.4 at nu = 0.9 is walked to from the free height; with a pole offset the
+        // series cannot hold to the tolerance, the solve there says so, not that the walk
+        // fell short.
+        let report = solve(&run(
+            "[fixed]\nreduced_volume = 0.9\nheight = 4.4\n[solver]\npole_offset = 0.02\n",
+        ));
+        assert_eq!(report.status, SolveStatus::PoleSeriesInaccurate);
+        assert!(report.continuation_steps > 0);
+        assert_eq!(
+            report.continuation_parameter,
+            Some(Parameter::Fixed(Quantity::Height))
+        );
+        let hint = report.hint.unwrap();
+        assert!(hint.contains("lower solver.pole_offset"), "{hint}");
+    }
+
+    #[test]
+    fn a_walk_whose_free_vesicle_fails_names_the_scenes_quantity() {
+        // Height 2.5 at nu = 0.45 from the oblate family, which ends by self-contact above
+        // 0.45: the walk in the height never begins, and the report says it was that walk
+        // (not the free vesicle's own walk in the reduced volume).
+        let report = solve(&run(
+            "[fixed]\nreduced_volume = 0.45\nheight = 2.5\n[shape]\nfamily = \"oblate\"\n",
+        ));
+        assert_eq!(report.status, SolveStatus::FamilyNotReached);
+        assert_eq!(
+            report.continuation_parameter,
+            Some(Parameter::Fixed(Quantity::Height))
+        );
+        assert!(report.continuation_folds.is_empty());
+        let hint = report.hint.unwrap();
+        assert!(
+            hint.contains("the walk from the free vesicle could not start"),
+            "{hint}"
+        );
     }
 
     #[test]

@@ -158,7 +158,7 @@ fn shape_guess_and_solver() {
             "solver.tolerance",
             "[1e-13, 1e-3]",
         ),
-        ("[solver]\nsegments = 0\n", "solver.segments", "1..=64"),
+        ("[solver]\nsegments = 0\n", "solver.segments", "1..=128"),
         (
             "[solver]\nmax_iterations = 0\n",
             "solver.max_iterations",

@@ -783,17 +783,19 @@ impl<O: Observer> Walker<'_, O> {
 
     /// The point of `anchor` on a mesh of `segments` segments.
     fn refine(&mut self, anchor: &Anchor, segments: usize) -> Result<Anchor, String> {
-        let (mesh, y) = anchor
+        let (mesh, y, work) = anchor
             .problem
             .refined(&anchor.y, segments)
             .map_err(|e| e.to_string())?;
+        self.counts.work += work;
         // The old tangent carried onto the new mesh orients the new one: the refined point a
         // small way along it, less the refined point.
         let eps = 1e-6;
-        let (_, ahead) = anchor
+        let (_, ahead, work) = anchor
             .problem
             .refined(&(&anchor.y + &anchor.tangent * eps), segments)
             .map_err(|e| e.to_string())?;
+        self.counts.work += work;
         let reference = (ahead - &y) / eps;
         let mut refined = self.anchor(&mesh, y, Along::Tangent(&reference), anchor.iterations)?;
         if refined.residual.amax() > self.solver.tolerance {
@@ -805,8 +807,14 @@ impl<O: Observer> Walker<'_, O> {
                 &refined.jacobian,
                 self.newton(),
                 self.settings.max_corrector_iterations,
-            )
-            .map_err(|f| f.reason)?;
+            );
+            let corrected = match corrected {
+                Ok(c) => c,
+                Err(f) => {
+                    self.counts += f.counts;
+                    return Err(f.reason);
+                }
+            };
             self.counts += corrected.counts;
             let tangent = refined.tangent.clone();
             refined = self.anchor(

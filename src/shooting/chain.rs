@@ -486,16 +486,18 @@ impl ChainSpec<'_> {
     /// The dynamic state of the chain through `nodes` at each scaled arclength in `at`
     /// (ascending, inside the chain's span): each integrated from the start of the segment that
     /// holds it (the pole series or a node). On a converged chain these are the nodes of a finer
-    /// mesh of the same shape.
+    /// mesh of the same shape. With the right-hand sides the shots took.
     pub fn states_at(
         &self,
         nodes: &[[f64; idx::DYNAMIC]],
         at: &[f64],
-    ) -> Result<Vec<[f64; idx::DYNAMIC]>, ChainError> {
+    ) -> Result<(Vec<[f64; idx::DYNAMIC]>, u64), ChainError> {
         let rule = self.offset_rule();
         let (s0, pole, _) = pole_start_value(self.slope, self.params, &rule);
         let m = self.breakpoints.len() - 1;
-        at.iter()
+        let mut work = 0;
+        let states = at
+            .iter()
             .map(|&t| {
                 let segment = self.breakpoints[1..m].partition_point(|b| *b <= t);
                 let (from, start) = if segment == 0 {
@@ -508,15 +510,17 @@ impl ChainSpec<'_> {
                 };
                 let to = self.length * t;
                 let end = if to > from {
-                    shoot(self.params, start, from, to, self.integrator)
-                        .map_err(|e| self.fail(segment, e))?
-                        .end
+                    let shot = shoot(self.params, start, from, to, self.integrator)
+                        .map_err(|e| self.fail(segment, e))?;
+                    work += shot.rhs_evaluations;
+                    shot.end
                 } else {
                     start
                 };
                 Ok(std::array::from_fn(|c| end[c]))
             })
-            .collect()
+            .collect::<Result<_, _>>()?;
+        Ok((states, work))
     }
 }
 
@@ -653,7 +657,7 @@ mod tests {
         let (fine_nodes, failure) = fine.spec().march();
         assert!(failure.is_none());
         let at: Vec<f64> = fine.breakpoints[1..7].to_vec();
-        let states = coarse.spec().states_at(&coarse.nodes, &at).unwrap();
+        let (states, _) = coarse.spec().states_at(&coarse.nodes, &at).unwrap();
         assert_eq!(states.len(), fine_nodes.len());
         let tol = coarse.integrator.rtol;
         for (a, b) in states.iter().zip(&fine_nodes) {
@@ -665,7 +669,7 @@ mod tests {
             }
         }
         // A breakpoint of the coarse mesh itself is its node.
-        let at_node = coarse
+        let (at_node, _) = coarse
             .spec()
             .states_at(&coarse.nodes, &[coarse.breakpoints[2]])
             .unwrap();

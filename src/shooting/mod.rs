@@ -392,7 +392,7 @@ impl ShootingProblem {
         x: &DVector<f64>,
         chain: usize,
         at: &[f64],
-    ) -> Result<Vec<[f64; idx::DYNAMIC]>, ShootingError> {
+    ) -> Result<(Vec<[f64; idx::DYNAMIC]>, u64), ShootingError> {
         let point = self.check(x)?;
         let south = point.south_params();
         let spec = self
@@ -408,16 +408,21 @@ impl ShootingProblem {
         &self,
         x: &DVector<f64>,
         segments: usize,
-    ) -> Result<(ShootingProblem, DVector<f64>), ShootingError> {
+    ) -> Result<(ShootingProblem, DVector<f64>, u64), ShootingError> {
         let layout = self.layout.with_segments(segments);
         let at: Vec<f64> = (1..layout.segments).map(|i| layout.breakpoint(i)).collect();
         let mut point = self.check(x)?;
+        let mut work = 0;
         point.nodes = (0..layout.chains())
-            .map(|chain| self.states_at(x, chain, &at))
-            .collect::<Result<_, _>>()?;
+            .map(|chain| {
+                let (states, rhs) = self.states_at(x, chain, &at)?;
+                work += rhs;
+                Ok(states)
+            })
+            .collect::<Result<_, ShootingError>>()?;
         let problem = ShootingProblem::new(layout, self.offset, self.integrator);
         let y = problem.layout.encode(&point);
-        Ok((problem, y))
+        Ok((problem, y, work))
     }
 
     /// Integrates the shape at `x` once more at the finest accuracy, keeping every accepted
