@@ -71,6 +71,10 @@ pub enum SolveStatus {
     /// Newton converged, but the shape could not be integrated again for output (or gave a
     /// non-finite number).
     RecordFailed,
+    /// Newton met the tolerance, but the error estimate ([`crate::accuracy`]) puts the
+    /// unknowns' relative error above [`UNTRUSTED_ERROR`]: the fixed quantities hardly
+    /// determine the shape (a reduced volume within rounding of the sphere's, say).
+    ErrorUntrusted,
     /// The continuation that was to reach the scene (along the family from its anchor, from
     /// `guess.continue_from`, or from the free vesicle's value where the direct solve failed)
     /// did not get there: the branch ended by self-contact, or a step failed.
@@ -91,6 +95,9 @@ impl SolveStatus {
                 "the pole series is not accurate to the tolerance at the pole offset"
             }
             SolveStatus::RecordFailed => "the converged shape could not be integrated for output",
+            SolveStatus::ErrorUntrusted => {
+                "the residual met the tolerance, but the shape's estimated error exceeds 1e-2"
+            }
             SolveStatus::FamilyNotReached => "the continuation did not reach the scene",
         }
     }
@@ -615,6 +622,14 @@ fn finish_recorded(
             Some(s) if s.observables.pole_truncation > run.solver.tolerance => {
                 SolveStatus::PoleSeriesInaccurate
             }
+            // Nor one whose estimate finds the unknowns undetermined.
+            Some(_)
+                if held
+                    .estimate
+                    .is_some_and(|e| e.is_nan() || e > UNTRUSTED_ERROR) =>
+            {
+                SolveStatus::ErrorUntrusted
+            }
             Some(_) => SolveStatus::Converged,
         };
     }
@@ -652,7 +667,9 @@ fn finish_recorded(
     SolveReport {
         linearized,
         jacobian_condition,
-        error_estimate: held.estimate.filter(|_| status == SolveStatus::Converged),
+        error_estimate: held
+            .estimate
+            .filter(|_| matches!(status, SolveStatus::Converged | SolveStatus::ErrorUntrusted)),
         status,
         segments: problem.layout.segments,
         continuation_steps: 0,
@@ -1440,6 +1457,15 @@ fn hint(
             "solver.max_iterations = {} reached at residual {residual:.3e}{cause}; raise solver.max_iterations, or {closer}{more_segments}",
             run.solver.max_iterations
         ),
+        SolveStatus::ErrorUntrusted => match near_sphere(run) {
+            Some(nu) => format!(
+                "reduced_volume = {} is so close to 1 that the fixed quantities hardly determine the shape (its Jacobian is nearly singular); fix reduced_volume further from 1, or fix the tension or pressure instead",
+                crate::display::show(nu)
+            ),
+            None => format!(
+                "the error estimate (error_estimate), made on a problem ten times more accurate, exceeds 1e-2: the fixed quantities hardly determine the shape here; lower solver.tolerance{more_segments}"
+            ),
+        },
         SolveStatus::PoleSeriesInaccurate => {
             let (s0, error) = truncation.unwrap_or((f64::NAN, f64::NAN));
             format!(
@@ -1782,6 +1808,24 @@ mod tests {
         );
         let hint = report.hint.unwrap();
         assert!(hint.contains("lower solver.pole_offset"), "{hint}");
+    }
+
+    #[test]
+    fn a_residual_within_the_tolerance_with_an_undetermined_shape_is_not_converged() {
+        // A reduced volume one rounding below the sphere's: the residual meets the tolerance,
+        // but the estimate's relative error is in the hundreds (the reduced volume came out
+        // 9e-10 off); at 1 - 1e-9 the same scene converges, its estimate 5e-10.
+        let report = solve(&run(
+            "[fixed]\nreduced_volume = 0.9999999999999999\nforce = 0\n",
+        ));
+        assert!(report.residual <= 1e-10);
+        assert_eq!(report.status, SolveStatus::ErrorUntrusted);
+        assert!(report.error_estimate.is_some_and(|e| e > UNTRUSTED_ERROR));
+        let hint = report.hint.unwrap();
+        assert!(hint.contains("fix reduced_volume further from 1"), "{hint}");
+        let near = solve(&run("[fixed]\nreduced_volume = 0.999999999\nforce = 0\n"));
+        assert!(near.converged(), "{:?}", near.hint);
+        assert!(near.error_estimate.is_some_and(|e| e < 1e-8));
     }
 
     #[test]

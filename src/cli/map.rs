@@ -57,8 +57,9 @@ pub fn run(args: &MapArgs) -> anyhow::Result<ExitCode> {
         indicatif::ProgressStyle::with_template("{bar:30} {pos}/{len} branches, {elapsed} {msg}")
             .expect("a valid template"),
     );
+    // More threads than jobs would only idle (and thousands of them cost seconds to start).
     let pool = rayon::ThreadPoolBuilder::new()
-        .num_threads(threads)
+        .num_threads(threads.min(chosen.len()).max(1))
         .build()
         .context("starting the threads")?;
     let cancelled = || signals::received().is_some();

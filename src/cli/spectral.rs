@@ -119,8 +119,16 @@ fn summary_text(
     if let Some(a) = o.pole_slope_south {
         let _ = writeln!(s, "  {:<20} {a:>18.12}", "pole slope (south)");
     }
+    // Without a pole fit (too few nodes near the pole) the line says so, as `null` in JSON.
+    match so.eta_pole_fit {
+        Some(eta) => {
+            let _ = writeln!(s, "  {:<20} {eta:>18.3e}", "eta (pole fit)");
+        }
+        None => {
+            let _ = writeln!(s, "  {:<20} {:>18}", "eta (pole fit)", "-");
+        }
+    }
     for (name, value) in [
-        ("eta (pole fit)", so.eta_pole_fit.unwrap_or(f64::NAN)),
         ("max |shape eq.|", so.shape_residual_max),
         ("first-int. spread", so.first_integral_spread),
         ("arclength error", so.arclength_error),
