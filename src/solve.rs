@@ -848,7 +848,7 @@ fn walk_start(run: &Run, direct: &SolveReport) -> Option<Walk> {
 /// prolate (`nu = 0.9`, `force = -2`) folds at `-1.836` and `4.059` first and lands past
 /// both, on a shape of higher energy (2.27 against 1.19 at zero force); the message of a
 /// walk that does not arrive says at how many folds it turned and how near it came. A pull
-/// grows a tether whose radius falls as `1 / force`: beyond about `force = 70` at `nu = 0.9`
+/// grows a tether whose radius falls as `1 / force`: beyond about `force = 102` at `nu = 0.9`
 /// its shots need more than [`MAX_SEGMENTS`] segments, and the walk stops there, saying so.
 fn by_walk(run: &Run, walk: WalkStart, direct: SolveReport, started: Instant) -> SolveReport {
     let (mut report, arrived) = walked_to(run, &walk.start, (walk.parameter, &walk.what), started);

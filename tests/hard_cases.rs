@@ -87,8 +87,8 @@ fn the_free_prolate_converges_to_itself_from_starts_ten_percent_off() {
 
 #[test]
 fn the_thinnest_tether_pulls_with_the_force_of_its_tube() {
-    // P = -4e4 on row (a)'s branch: a neck under 0.005, 64 segments (the cap) and a
-    // condition of about 2e10, yet the force is the tube law's with pressure to 1e-3
+    // P = -4e4 on row (a)'s branch: a neck under 0.005, 128 segments (the cap) and a
+    // condition of about 5e9, yet the force is the tube law's with pressure to 1e-3
     // (the check `spindle validate` makes up to P = -1e4).
     let cases = hard_cases();
     let case = cases.iter().find(|c| c.name == "tether-40000").unwrap();
