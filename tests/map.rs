@@ -208,6 +208,12 @@ fn one_and_two_threads_and_a_merge_of_shards_write_the_same_files() {
     let out = spindle(&["merge", "s1", "s1", "s2", "--out", "bad"], dir);
     assert!(String::from_utf8_lossy(&out.stderr).contains("given twice"));
     assert!(!dir.join("bad").exists());
+    // So is a merge into one of its shards, which is left as it was.
+    let before = files_of(&dir.join("s1"));
+    let out = spindle(&["merge", "s1", "s2", "s3", "--out", "./s1"], dir);
+    assert_eq!(out.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&out.stderr).contains("is one of the shards"));
+    assert_eq!(files_of(&dir.join("s1")), before);
 }
 
 #[test]

@@ -366,24 +366,60 @@ pub fn prepare(raw: &RawContour, settings: &CheckSettings) -> Result<Prepared, C
     })
 }
 
-/// The first pair of non-adjacent pieces of the polyline that cross, if any.
+/// The first pair of non-adjacent pieces of the polyline that cross, if any (by the first
+/// piece, then the second; each as the index of its end point).
+///
+/// Only pieces whose bounding boxes overlap can cross: a sweep over the pieces sorted by the
+/// bottom of their boxes pairs each with those that start below its top and keeps those that
+/// overlap in `r` as well, the pairs a test of every two pieces would find crossing (`O(n log
+/// n)` on a meridian whose height is monotone between its turns, instead of `O(n^2)`: 80k
+/// samples took 33 s that way).
 fn crossing(r: &[f64], z: &[f64]) -> Option<(usize, usize)> {
     let n = r.len();
+    if n < 4 {
+        return None;
+    }
     let cross = |o: usize, a: usize, b: usize| {
         (r[a] - r[o]) * (z[b] - z[o]) - (z[a] - z[o]) * (r[b] - r[o])
     };
-    for i in 0..n - 1 {
-        for j in i + 2..n - 1 {
-            let d1 = cross(j, j + 1, i);
-            let d2 = cross(j, j + 1, i + 1);
-            let d3 = cross(i, i + 1, j);
-            let d4 = cross(i, i + 1, j + 1);
-            if d1 * d2 < 0.0 && d3 * d4 < 0.0 {
-                return Some((i + 1, j + 1));
+    let crosses = |i: usize, j: usize| {
+        let (d1, d2) = (cross(j, j + 1, i), cross(j, j + 1, i + 1));
+        let (d3, d4) = (cross(i, i + 1, j), cross(i, i + 1, j + 1));
+        d1 * d2 < 0.0 && d3 * d4 < 0.0
+    };
+    let boxes: Vec<[f64; 4]> = (0..n - 1)
+        .map(|k| {
+            [
+                r[k].min(r[k + 1]),
+                r[k].max(r[k + 1]),
+                z[k].min(z[k + 1]),
+                z[k].max(z[k + 1]),
+            ]
+        })
+        .collect();
+    // (A box with a NaN side crosses nothing, as no comparison with NaN holds.)
+    let mut order: Vec<usize> = (0..n - 1)
+        .filter(|&k| boxes[k].iter().all(|v| !v.is_nan()))
+        .collect();
+    order.sort_unstable_by(|&a, &b| boxes[a][2].total_cmp(&boxes[b][2]));
+    let mut first: Option<(usize, usize)> = None;
+    for (rank, &a) in order.iter().enumerate() {
+        let x = boxes[a];
+        for &b in &order[rank + 1..] {
+            let y = boxes[b];
+            // Sorted by the bottom: `y` overlaps `x` in z exactly when it starts no higher
+            // than x's top, and no later box does if `y` does not.
+            if y[2] > x[3] {
+                break;
+            }
+            let (i, j) = (a.min(b), a.max(b));
+            if j >= i + 2 && x[0] <= y[1] && y[0] <= x[1] && crosses(i, j) {
+                let pair = (i + 1, j + 1);
+                first = Some(first.map_or(pair, |f| f.min(pair)));
             }
         }
     }
-    None
+    first
 }
 
 /// The fitted geometry at one arclength.
@@ -864,4 +900,67 @@ pub fn check(text: &str, settings: &CheckSettings) -> Result<CheckReport, CheckE
         stationary: reasons.is_empty(),
         reasons,
     })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// [`crossing`] as every two pieces tested in order (what it replaced).
+    fn crossing_by_pairs(r: &[f64], z: &[f64]) -> Option<(usize, usize)> {
+        let n = r.len();
+        let cross = |o: usize, a: usize, b: usize| {
+            (r[a] - r[o]) * (z[b] - z[o]) - (z[a] - z[o]) * (r[b] - r[o])
+        };
+        for i in 0..n.saturating_sub(1) {
+            for j in i + 2..n - 1 {
+                let (d1, d2) = (cross(j, j + 1, i), cross(j, j + 1, i + 1));
+                let (d3, d4) = (cross(i, i + 1, j), cross(i, i + 1, j + 1));
+                if d1 * d2 < 0.0 && d3 * d4 < 0.0 {
+                    return Some((i + 1, j + 1));
+                }
+            }
+        }
+        None
+    }
+
+    #[test]
+    fn the_sweep_finds_the_first_crossing_of_every_pair_test() {
+        // Random walks (a linear congruential generator: no dependence on a seed crate), some
+        // crossing themselves many times, and closed smooth meridians, which do not.
+        let mut state = 12345u64;
+        let mut next = || {
+            state = state
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
+            (state >> 11) as f64 / (1u64 << 53) as f64 - 0.5
+        };
+        for n in [4usize, 5, 9, 30, 120] {
+            for _ in 0..40 {
+                let (mut r, mut z) = (vec![0.0], vec![0.0]);
+                for _ in 1..n {
+                    r.push(r.last().unwrap() + next());
+                    z.push(z.last().unwrap() + next());
+                }
+                assert_eq!(crossing(&r, &z), crossing_by_pairs(&r, &z), "{r:?} {z:?}");
+            }
+        }
+        let m = 2000;
+        let (r, z): (Vec<f64>, Vec<f64>) = (0..m)
+            .map(|i| {
+                let t = PI * i as f64 / (m - 1) as f64;
+                (1.1 * t.sin(), 0.9 * t.cos())
+            })
+            .unzip();
+        assert_eq!(crossing(&r, &z), None);
+        // A figure eight's crossing.
+        let (r, z): (Vec<f64>, Vec<f64>) = (0..200)
+            .map(|i| {
+                let t = 2.0 * PI * i as f64 / 199.0;
+                (2.0 + t.sin(), (2.0 * t).sin())
+            })
+            .unzip();
+        assert_eq!(crossing(&r, &z), crossing_by_pairs(&r, &z));
+        assert!(crossing(&r, &z).is_some());
+    }
 }

@@ -20,6 +20,8 @@ pub struct RawContour {
 
 /// Parses the CSV `text`. Errors name the line (1-based) and what is wrong there.
 pub fn parse(text: &str) -> Result<RawContour, CheckError> {
+    // A byte-order mark (spreadsheets write one) is not part of the header.
+    let text = text.strip_prefix('\u{feff}').unwrap_or(text);
     let mut lines = text
         .lines()
         .enumerate()
@@ -95,6 +97,15 @@ pub fn parse(text: &str) -> Result<RawContour, CheckError> {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn a_byte_order_mark_before_the_header_is_ignored() {
+        let rows: String = (0..MIN_POINTS).map(|i| format!("{i},1\n")).collect();
+        let plain = format!("r,z\n{rows}");
+        let marked = format!("\u{feff}{plain}");
+        let plain = plain.as_str();
+        assert_eq!(parse(&marked).unwrap(), parse(plain).unwrap());
+    }
 
     fn rows(n: usize) -> String {
         (0..n)

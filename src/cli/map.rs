@@ -89,6 +89,18 @@ pub fn run(args: &MapArgs) -> anyhow::Result<ExitCode> {
 }
 
 pub fn merge(args: &MergeArgs) -> anyhow::Result<ExitCode> {
+    // Writing the merged map over one of its shards would lose that shard.
+    let same = |a: &std::path::Path, b: &std::path::Path| match (a.canonicalize(), b.canonicalize())
+    {
+        (Ok(a), Ok(b)) => a == b,
+        _ => false,
+    };
+    if let Some(dir) = args.dirs.iter().find(|d| same(d, &args.out)) {
+        bail!(
+            "--out {} is one of the shards being merged: write the merged map to another directory",
+            dir.display()
+        );
+    }
     let prepared = output::prepare(&args.out, &output::map::FILES)?;
     signals::install(signals::Mode::Exit, prepared);
     let dirs: Vec<&std::path::Path> = args.dirs.iter().map(|d| d.as_path()).collect();
