@@ -1136,6 +1136,63 @@ impl Observer for ContactWatch {
     }
 }
 
+/// Consecutive folds in the walked parameter within [`DITHER_BAND`] of each other after
+/// which a walk to a scene stops ([`WalkWatch`]).
+pub const DITHER_FOLDS: usize = 4;
+
+/// The relative width (`|max - min| / (1 + |value|)`) of the band [`DITHER_FOLDS`] folds must
+/// lie in to stop a walk. The folds a walk passes on its way are far apart (the tether's
+/// `17.570` and `17.434`, a squeeze's six between `1.295` and `4.3`); a walk that turns back
+/// and forth on one value is at a singular point, where its tangent does not say which way
+/// the branch goes: the whole contour's walk to `tension = -43.9` at `nu = 0.7096` from the
+/// oblate family (`symmetry = "none"`, 39 segments) turned 34 times within `1e-4` of
+/// `-11.3196` over 1242 steps (23 s) before it ended by self-contact; it is now stopped at
+/// the fifth fold, after 608 steps (7 s).
+pub const DITHER_BAND: f64 = 1e-5;
+
+/// The observer of a walk to a scene: self-contact ([`ContactWatch`]), and a walk that turns
+/// back and forth on one value of its parameter ([`DITHER_FOLDS`] folds within
+/// [`DITHER_BAND`]), which it stops.
+struct WalkWatch {
+    contact: ContactWatch,
+    /// The parameter's values at the folds in it so far.
+    folds: Vec<f64>,
+    /// Where the walk was stopped for turning on one value, if it was.
+    dithering: Option<f64>,
+}
+
+impl Observer for WalkWatch {
+    fn in_contact(&mut self, point: &BranchPoint) -> bool {
+        self.contact.in_contact(point)
+    }
+
+    fn accepted(&mut self, point: &BranchPoint) -> std::ops::ControlFlow<()> {
+        if matches!(
+            point.kind,
+            continuation::PointKind::Fold(Monitored::Parameter(_))
+        ) {
+            self.folds.push(point.parameter);
+            if let Some(last) = self
+                .folds
+                .len()
+                .checked_sub(DITHER_FOLDS)
+                .map(|k| &self.folds[k..])
+            {
+                let (lo, hi) = last
+                    .iter()
+                    .fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), &v| {
+                        (lo.min(v), hi.max(v))
+                    });
+                if hi - lo <= DITHER_BAND * (1.0 + point.parameter.abs()) {
+                    self.dithering = Some(point.parameter);
+                    return std::ops::ControlFlow::Break(());
+                }
+            }
+        }
+        std::ops::ControlFlow::Continue(())
+    }
+}
+
 /// Solves `start` (the run's scene with `parameter` elsewhere), follows the branch in
 /// `parameter` to the run's own value (through any folds in `parameter`, which the report
 /// lists), and solves the run from the point landed there; `what` names the path in messages.
@@ -1196,7 +1253,11 @@ fn walked_to(
         }
     };
     let settings = continuation::Settings::towards(parameter, target);
-    let mut watch = ContactWatch::new(start.solver.tolerance);
+    let mut watch = WalkWatch {
+        contact: ContactWatch::new(start.solver.tolerance),
+        folds: Vec::new(),
+        dithering: None,
+    };
     let branch = continuation::continue_branch(&problem, &x, &settings, &start.solver, &mut watch);
     let steps = first.continuation_steps
         + branch
@@ -1207,18 +1268,22 @@ fn walked_to(
     let mut counts = branch.counts;
     counts += first.counts();
     // The shapes recorded to watch for self-contact and the carry onto the walk's mesh.
-    counts.work += watch.work + carried;
+    counts.work += watch.contact.work + carried;
     let landed = branch
         .points
         .last()
         .filter(|_| branch.stop == BranchStop::Target);
     let Some(point) = landed else {
         let end = branch.points.last().map_or(f64::NAN, |p| p.parameter);
-        let why = match branch.stop {
-            BranchStop::SelfContact => format!(
+        let why = match (branch.stop, watch.dithering) {
+            (BranchStop::SelfContact, _) => format!(
                 "{what} ends by self-contact at {parameter} = {end:.6}: it has no shape at {parameter} = {target}"
             ),
-            other => {
+            (BranchStop::Interrupted, Some(at)) => format!(
+                "{what} turned back and forth at {parameter} = {at:.6} ({DITHER_FOLDS} folds in a row within {:.0e} of each other, relative: a singular point of the branch, where the walk cannot tell which way it goes) and was stopped there",
+                DITHER_BAND
+            ),
+            (other, _) => {
                 let capped = branch
                     .points
                     .last()
@@ -1826,6 +1891,23 @@ mod tests {
         let near = solve(&run("[fixed]\nreduced_volume = 0.999999999\nforce = 0\n"));
         assert!(near.converged(), "{:?}", near.hint);
         assert!(near.error_estimate.is_some_and(|e| e < 1e-8));
+    }
+
+    #[test]
+    fn a_walk_that_turns_back_and_forth_on_one_value_is_stopped() {
+        let report = solve(&run(
+            "[fixed]\nreduced_volume = 0.709584709872275\ntension = -43.9096295232622\n[shape]\nsymmetry = \"none\"\nfamily = \"oblate\"\n[solver]\nsegments = 39\n",
+        ));
+        assert_eq!(report.status, SolveStatus::FamilyNotReached);
+        let folds = &report.continuation_folds;
+        let last = &folds[folds.len() - DITHER_FOLDS..];
+        let spread = last.iter().fold(0.0f64, |m, v| m.max((v - last[0]).abs()));
+        assert!(spread <= DITHER_BAND * (1.0 + last[0].abs()), "{folds:?}");
+        let hint = report.hint.unwrap();
+        assert!(
+            hint.contains("turned back and forth at tension = -11.3196"),
+            "{hint}"
+        );
     }
 
     #[test]
