@@ -496,3 +496,30 @@ fn a_stop_crossed_twice_in_one_step_where_the_parameter_folds_is_landed_on_twice
         assert!((p.shape.observables.reduced_volume - 0.8532259).abs() < 1e-9);
     }
 }
+
+#[test]
+fn options_that_shape_files_are_refused_without_them_and_a_mirror_has_no_south_slope() {
+    let dir = tempfile::tempdir().unwrap();
+    let config = root().join("configs/table1-branch.toml");
+    let config = config.to_str().unwrap();
+    for (args, says) in [
+        (
+            vec!["branch", config, "--contours", "3"],
+            "--contours 3 writes",
+        ),
+        (
+            vec!["branch", config, "--plot", "height"],
+            "--plot height draws",
+        ),
+        (
+            vec!["branch", config, "--plot", "pole_slope_south", "--out", "w"],
+            "mirror-symmetric",
+        ),
+    ] {
+        let out = spindle(&args, dir.path());
+        assert_eq!(out.status.code(), Some(2), "{args:?}");
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert!(err.contains(says), "{err}");
+    }
+    assert!(!dir.path().join("w").exists());
+}

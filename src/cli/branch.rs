@@ -40,6 +40,23 @@ pub fn run(args: &BranchArgs) -> anyhow::Result<ExitCode> {
                 .join(", ")
         );
     }
+    // The south pole's slope is a column only where the shape has its own south pole.
+    if quantity == "pole_slope_south" && run.scene.symmetry == spindle::scene::Symmetry::Mirror {
+        bail!(
+            "--plot pole_slope_south: a mirror-symmetric shape's south pole is its north pole's image (use pole_slope, or [shape] symmetry = \"none\")"
+        );
+    }
+    // Options that only shape the files are refused without them, not ignored.
+    if args.out.is_none() {
+        if let Some(n) = args.contours {
+            bail!(
+                "--contours {n} writes contours into the --out directory: give --out DIR as well"
+            );
+        }
+        if let Some(q) = &args.plot {
+            bail!("--plot {q} draws branch.svg in the --out directory: give --out DIR as well");
+        }
+    }
     // A bad --out is refused before the walk, not after it.
     let prepared = match &args.out {
         Some(dir) => output::prepare(dir, &output::branch::FILES)?,
@@ -123,7 +140,7 @@ pub fn run(args: &BranchArgs) -> anyhow::Result<ExitCode> {
             .map(|a| {
                 format!(
                     "the arm to {} ended: {}{}",
-                    a.target,
+                    spindle::display::show(a.target),
                     a.stop.describe(),
                     a.message
                         .as_ref()
@@ -190,7 +207,7 @@ fn summary_text(report: &BranchReport, parameter: &str) -> String {
         let _ = writeln!(
             s,
             "arm to {parameter} = {}: {} ({} points)",
-            a.target,
+            spindle::display::show(a.target),
             a.stop.describe(),
             a.points
         );

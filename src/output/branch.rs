@@ -183,7 +183,11 @@ pub fn branch_svg(report: &BranchReport, quantity: &str, title: &str) -> String 
     for (arm, a) in report.arms.iter().enumerate() {
         let points: Vec<(f64, f64)> = report.arm(arm).into_iter().filter_map(xy).collect();
         series.push(Series::new(
-            &format!("to {} = {}", report.parameter, a.target),
+            &format!(
+                "to {} = {}",
+                report.parameter,
+                crate::display::show(a.target)
+            ),
             points,
             arm,
         ));
