@@ -1284,10 +1284,7 @@ fn walked_to(
                 DITHER_BAND
             ),
             (other, _) => {
-                let capped = branch
-                    .points
-                    .last()
-                    .is_some_and(|p| p.problem.layout.segments == MAX_SEGMENTS);
+                let capped = branch.segments == MAX_SEGMENTS;
                 format!(
                     "{what} stopped at {parameter} = {end:.6}: {}{}{}",
                     other.describe(),
@@ -1314,10 +1311,7 @@ fn walked_to(
         let report = SolveReport {
             status: SolveStatus::FamilyNotReached,
             // The mesh the walk ended on, not its start's (which may have been two segments).
-            segments: branch
-                .points
-                .last()
-                .map_or(problem.layout.segments, |p| p.problem.layout.segments),
+            segments: branch.segments,
             continuation_steps: steps,
             rhs_evaluations: counts.work,
             residual_evaluations: counts.residuals,

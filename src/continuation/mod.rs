@@ -190,6 +190,9 @@ pub struct BranchOutcome {
     pub message: Option<String>,
     /// The evaluations made.
     pub counts: Counts,
+    /// The segments per chain of the mesh the walk was on when it ended (a point carried to
+    /// a finer mesh is not emitted again, so the last point's may be coarser).
+    pub segments: usize,
 }
 
 /// What the caller does with the points of a branch as they come.
@@ -276,6 +279,7 @@ pub fn continue_branch<O: Observer>(
         points: Vec::new(),
         arclength: 0.0,
         sign: 1.0,
+        segments: start.layout.segments,
     };
     let Some((layout, lambda0)) = start.layout.released(settings.parameter) else {
         return walker.finish(
@@ -332,6 +336,7 @@ impl<'a> Section<'a> {
             points: Vec::new(),
             arclength: a.arclength,
             sign: 1.0,
+            segments: a.problem.layout.segments,
         };
         let mesh = a.problem.as_ref().clone();
         let from = walker.anchor(
@@ -402,6 +407,7 @@ impl<'a> Section<'a> {
             points: Vec::new(),
             arclength: self.arclength,
             sign: 1.0,
+            segments: self.from.problem.layout.segments,
         }
     }
 }
@@ -417,6 +423,8 @@ struct Walker<'a, O> {
     arclength: f64,
     /// The direction of the parameter at the start.
     sign: f64,
+    /// The segments per chain of the mesh the walk is on.
+    segments: usize,
 }
 
 impl<O: Observer> Walker<'_, O> {
@@ -426,6 +434,7 @@ impl<O: Observer> Walker<'_, O> {
             stop,
             message,
             counts: self.counts,
+            segments: self.segments,
         }
     }
 
@@ -929,7 +938,10 @@ impl<O: Observer> Walker<'_, O> {
             if let Some(segments) = self.finer_mesh(&current) {
                 last_curve = None;
                 match self.refine(&current, segments) {
-                    Ok(refined) => current = refined,
+                    Ok(refined) => {
+                        current = refined;
+                        self.segments = segments;
+                    }
                     Err(e) => {
                         let message = format!("{segments} segments: {e}");
                         return self.finish(BranchStop::SolveFailed, Some(message));
