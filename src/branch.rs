@@ -227,6 +227,9 @@ pub fn follow(
         };
         let outcome =
             continuation::continue_branch(&problem, &x, &continuation, &run.solver, &mut recorder);
+        // The shapes the recorder made to watch for self-contact are work of the arm too.
+        let mut counts = outcome.counts;
+        counts.work += recorder.watch.work;
         let mut points = recorder.points;
         if arm > 0 && points.first().is_some_and(|p| p.arclength == 0.0) {
             // The start (a stop, if it sits on one) belongs to the first arm.
@@ -237,7 +240,7 @@ pub fn follow(
             stop: outcome.stop,
             message: outcome.message,
             points: points.iter().filter(|p| p.arclength != 0.0).count(),
-            counts: outcome.counts,
+            counts,
         });
         arms_points.push(points);
         if outcome.stop == BranchStop::Interrupted {

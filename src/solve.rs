@@ -43,8 +43,9 @@ use serde::Serialize;
 use std::sync::Arc;
 use std::time::Instant;
 
-/// The bound on the unknowns' relative error (`condition * tolerance`) above which a
-/// converged solve is reported as ill-conditioned.
+/// The bound on the unknowns' relative error above which a solve's result is not trusted:
+/// `condition * tolerance` above it is reported as ill-conditioned (a warning), and an error
+/// estimate above it ends the solve as [`SolveStatus::ErrorUntrusted`] (not converged).
 /// (A bound: the error itself is usually far smaller. Table 1 row a, a tether with condition
 /// `2e7` at tolerance `1e-10`, agrees with independent re-solves to `2e-11`.)
 pub const UNTRUSTED_ERROR: f64 = 1e-2;
@@ -169,7 +170,8 @@ pub struct SolveReport {
     /// The estimated relative error of the converged unknowns, from one evaluation of the
     /// residual ten times more accurate ([`crate::accuracy`]); after the estimate's own Newton
     /// step was taken (see [`Self::residual`]), that estimate's model of the corrected point's
-    /// error (a tenth of it, plus its square). `None` unless converged.
+    /// error (a tenth of it, plus its square). `None` unless converged or
+    /// [`SolveStatus::ErrorUntrusted`].
     pub error_estimate: Option<f64>,
     /// The converged unknowns with the last Jacobian, on the solve's mesh: a start for the
     /// next point of a family ([`Self::as_previous`]). `None` unless converged (and for a
@@ -1142,22 +1144,25 @@ pub const DITHER_FOLDS: usize = 4;
 
 /// The relative width (`|max - min| / (1 + |value|)`) of the band [`DITHER_FOLDS`] folds must
 /// lie in to stop a walk. The folds a walk passes on its way are far apart (the tether's
-/// `17.570` and `17.434`, a squeeze's six between `1.295` and `4.3`); a walk that turns back
-/// and forth on one value is at a singular point, where its tangent does not say which way
-/// the branch goes: the whole contour's walk to `tension = -43.9` at `nu = 0.7096` from the
-/// oblate family (`symmetry = "none"`, 39 segments) turned 34 times within `1e-4` of
-/// `-11.3196` over 1242 steps (23 s) before it ended by self-contact; it is now stopped at
-/// the fifth fold, after 608 steps (7 s).
+/// `17.570` and `17.434`, a squeeze's six between `1.295` and `4.3`); folds this close in a
+/// row are noise: the walk is on a stretch where the parameter stalls (its slope along the
+/// branch within the accuracy it is computed to) while the shape goes on changing, and it
+/// cannot follow the parameter through. The whole contour's walk to `tension = -43.9` at
+/// `nu = 0.7096` from the oblate family (`symmetry = "none"`, 39 segments) turned 34 times
+/// within `1e-4` of `-11.3196` (its unknowns moving by 5 % over four of those folds) over 1242
+/// steps (23 s) before it ended by self-contact; it is now stopped at the fifth fold, after
+/// 608 steps (7 s). A branch that leaves such a stretch and goes on to the run's value is
+/// given up with it: a trade for failures that end.
 pub const DITHER_BAND: f64 = 1e-5;
 
-/// The observer of a walk to a scene: self-contact ([`ContactWatch`]), and a walk that turns
-/// back and forth on one value of its parameter ([`DITHER_FOLDS`] folds within
+/// The observer of a walk to a scene: self-contact ([`ContactWatch`]), and a walk whose
+/// parameter stalls, turning back and forth at noise level ([`DITHER_FOLDS`] folds within
 /// [`DITHER_BAND`]), which it stops.
 struct WalkWatch {
     contact: ContactWatch,
     /// The parameter's values at the folds in it so far.
     folds: Vec<f64>,
-    /// Where the walk was stopped for turning on one value, if it was.
+    /// Where the walk was stopped for stalling, if it was.
     dithering: Option<f64>,
 }
 
@@ -1280,7 +1285,7 @@ fn walked_to(
                 "{what} ends by self-contact at {parameter} = {end:.6}: it has no shape at {parameter} = {target}"
             ),
             (BranchStop::Interrupted, Some(at)) => format!(
-                "{what} turned back and forth at {parameter} = {at:.6} ({DITHER_FOLDS} folds in a row within {:.0e} of each other, relative: a singular point of the branch, where the walk cannot tell which way it goes) and was stopped there",
+                "{what} stalled at {parameter} = {at:.6} ({DITHER_FOLDS} folds in a row within {:.0e} of each other, relative: the shape goes on changing while the {parameter} hardly moves, and its folds are noise) and was stopped there",
                 DITHER_BAND
             ),
             (other, _) => {
@@ -1888,7 +1893,7 @@ mod tests {
     }
 
     #[test]
-    fn a_walk_that_turns_back_and_forth_on_one_value_is_stopped() {
+    fn a_walk_whose_parameter_stalls_at_noise_level_folds_is_stopped() {
         let report = solve(&run(
             "[fixed]\nreduced_volume = 0.709584709872275\ntension = -43.9096295232622\n[shape]\nsymmetry = \"none\"\nfamily = \"oblate\"\n[solver]\nsegments = 39\n",
         ));
@@ -1898,10 +1903,7 @@ mod tests {
         let spread = last.iter().fold(0.0f64, |m, v| m.max((v - last[0]).abs()));
         assert!(spread <= DITHER_BAND * (1.0 + last[0].abs()), "{folds:?}");
         let hint = report.hint.unwrap();
-        assert!(
-            hint.contains("turned back and forth at tension = -11.3196"),
-            "{hint}"
-        );
+        assert!(hint.contains("stalled at tension = -11.3196"), "{hint}");
     }
 
     #[test]

@@ -251,7 +251,7 @@ fn subcommands(dir: &std::path::Path) -> Vec<String> {
 }
 
 #[test]
-fn the_readme_synopsis_lists_every_subcommand_with_flags_it_has() {
+fn the_readme_synopsis_lists_every_subcommand_and_flag_the_help_has() {
     let dir = tempfile::tempdir().unwrap();
     let readme = std::fs::read_to_string(common::root().join("README.md")).unwrap();
     // The first code block under "## Commands": one `spindle NAME ...` line per subcommand.
@@ -277,13 +277,26 @@ fn the_readme_synopsis_lists_every_subcommand_with_flags_it_has() {
         let name = line.split_whitespace().nth(1).unwrap();
         let out = spindle(&[name, "--help"], dir.path());
         let help = text(&out.stdout);
-        for flag in line
+        let listed: Vec<&str> = line
             .split(|c: char| c.is_whitespace() || "[]|".contains(c))
             .filter(|w| w.starts_with("--"))
-        {
+            .collect();
+        for flag in &listed {
             assert!(
                 help.contains(&format!("{flag} ")) || help.contains(&format!("{flag}\n")),
                 "`spindle {name} --help` has no {flag}"
+            );
+        }
+        // And every flag the help lists (its option lines) is in the synopsis.
+        for flag in help
+            .lines()
+            .filter_map(|l| l.split_whitespace().find(|w| w.starts_with("--")))
+            .map(|w| w.trim_end_matches(','))
+            .filter(|w| *w != "--help" && *w != "--version")
+        {
+            assert!(
+                listed.contains(&flag),
+                "the README synopsis of `spindle {name}` lacks {flag}"
             );
         }
     }

@@ -193,6 +193,24 @@ fn a_walk_the_branch_does_not_finish_says_why_and_what_was_tried() {
 }
 
 #[test]
+fn a_walk_that_needs_more_segments_than_spindle_takes_says_so() {
+    // A pull of 60 on the peanut (nu = 0.55): its tether needs shorter shots than 128
+    // segments give, and the walk stops near 49.2 on the cap.
+    let run =
+        spindle::config::parse("[fixed]\nreduced_volume = 0.55\nforce = 60\n", "pull").unwrap();
+    let report = spindle::solve::solve(&run);
+    assert_eq!(report.status, spindle::solve::SolveStatus::FamilyNotReached);
+    // (The report is the direct solve's last iterate, on its own mesh; the hint is the walk's.)
+    let hint = report.hint.unwrap();
+    assert!(
+        hint.contains(
+            "on 128 segments, the most spindle takes (shorter shots would be needed there)"
+        ),
+        "{hint}"
+    );
+}
+
+#[test]
 fn a_walk_from_the_free_vesicle_is_not_taken_from_a_guess_nor_near_the_sphere() {
     // Both direct solves fail (force 12 at nu = 0.9 from a guessed tension; force 20 at
     // nu = 0.9995), and neither walks: a guess is the config's own start, and so close to the

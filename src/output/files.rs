@@ -29,7 +29,7 @@ use std::io::Read;
 use std::path::{Path, PathBuf};
 
 /// The most bytes spindle reads from any one input file (a config, an index, a contour):
-/// 16 MiB, far above anything it writes (a contour of 64 segments is under 1 MiB).
+/// 16 MiB, far above anything it writes (a contour of 128 segments is under 2 MiB).
 pub const MAX_INPUT_BYTES: u64 = 16 << 20;
 
 /// Set by [`cancel_waits`].
