@@ -274,8 +274,10 @@ pub fn previous_from_shape(shape: &crate::observables::Shape, c0: f64) -> Previo
         pressure: o.pressure,
         c0,
         length: o.length,
+        // The contour as `contour.csv` holds it, so that a shape in memory and one read back
+        // from its files start a solve alike.
         samples: shape
-            .contour
+            .closed_contour()
             .iter()
             .map(|p| Sample {
                 s: p.s,

@@ -142,6 +142,69 @@ pub struct Shape {
     pub observables: Observables,
     /// The whole contour, north pole to south pole, from `s0` to `L - s0`.
     pub contour: Vec<ContourPoint>,
+    /// The stretches between the poles and the contour's ends, where the pole series holds
+    /// (none where the contour reaches the poles itself, as the spectral solver's does):
+    /// sampled for output ([`Self::closed_contour`]), not for the observables.
+    #[serde(skip)]
+    pub caps: Vec<PoleCap>,
+}
+
+/// The stretch of a shooting meridian between a pole and its chain's first sample, at the
+/// pole offset `s0`, where the pole series the chain started from holds to the tolerance.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct PoleCap {
+    /// The series.
+    pub series: crate::series::PoleSeries,
+    /// The pole offset.
+    pub s0: f64,
+    /// The north pole (the contour's start) or the south pole (its end).
+    pub north: bool,
+}
+
+/// Samples of a pole cap in [`Shape::closed_contour`], the pole offset divided evenly: the
+/// contour then comes within `s0 / CAP_SAMPLES` of the axis (within `6e-3` of it at the
+/// largest offset spindle chooses, `0.1`), where `spindle check` joins it to the pole.
+pub const CAP_SAMPLES: usize = 16;
+
+impl Shape {
+    /// The number of points of [`Self::closed_contour`] (`contour_points` in outputs).
+    pub fn closed_contour_len(&self) -> usize {
+        self.contour.len() + self.caps.len() * (CAP_SAMPLES - 1)
+    }
+
+    /// The contour with its pole caps sampled ([`CAP_SAMPLES`] per pole, from the series):
+    /// from within `s0 / CAP_SAMPLES` of the north pole to as near the south pole. What
+    /// `contour.csv` holds. (The pole itself is left out: its azimuthal curvature is a limit,
+    /// and under a pole force the curvature diverges there like `ln s`.)
+    pub fn closed_contour(&self) -> Vec<ContourPoint> {
+        let (length, height) = (self.observables.length, self.observables.height);
+        let cap = |c: &PoleCap| -> Vec<ContourPoint> {
+            let at: Vec<f64> = (1..CAP_SAMPLES)
+                .map(|k| c.s0 * k as f64 / CAP_SAMPLES as f64)
+                .collect();
+            let states = c.series.states_at(&at);
+            let points = at.iter().zip(&states);
+            if c.north {
+                points
+                    .map(|(s, y)| ContourPoint::new(*s, height + y[idx::Z], y))
+                    .collect()
+            } else {
+                points
+                    .rev()
+                    .map(|(sigma, y)| ContourPoint::new(length - sigma, -y[idx::Z], &reflect(y)))
+                    .collect()
+            }
+        };
+        let mut out = Vec::with_capacity(self.contour.len() + 2 * CAP_SAMPLES);
+        for c in self.caps.iter().filter(|c| c.north) {
+            out.extend(cap(c));
+        }
+        out.extend_from_slice(&self.contour);
+        for c in self.caps.iter().filter(|c| !c.north) {
+            out.extend(cap(c));
+        }
+        out
+    }
 }
 
 /// Observables and contour of a recorded shape; `tolerance` is the distance below which the
@@ -192,6 +255,23 @@ pub fn shape(recorded: &Recorded, symmetry: Symmetry, tolerance: f64) -> Shape {
     );
 
     let south_chain = (symmetry == Symmetry::None).then(|| recorded.chains[1].s0);
+    let north_chain = &recorded.chains[0];
+    let south_cap = match symmetry {
+        Symmetry::Mirror => north_chain,
+        Symmetry::None => &recorded.chains[1],
+    };
+    let caps = vec![
+        PoleCap {
+            series: north_chain.series,
+            s0: north_chain.s0,
+            north: true,
+        },
+        PoleCap {
+            series: south_cap.series,
+            s0: south_cap.s0,
+            north: false,
+        },
+    ];
     let truncation = recorded
         .chains
         .iter()
@@ -227,6 +307,7 @@ pub fn shape(recorded: &Recorded, symmetry: Symmetry, tolerance: f64) -> Shape {
             c1_max,
         },
         contour,
+        caps,
     }
 }
 

@@ -1,6 +1,7 @@
 //! `spindle check` on contours whose verdict is known: a spectral shape (stationary), the same
 //! perturbed by hand (flagged), a point-force shape sampled coarsely (its force recovered),
-//! and each kind of unusable input (exit 2 with its message).
+//! spindle's own contour.csv (stationary), and each kind of unusable input (exit 2 with its
+//! message).
 
 mod common;
 
@@ -280,5 +281,41 @@ fn unusable_contours_exit_2_with_their_message() {
         assert_eq!(out.status.code(), Some(2), "{name} {extra:?}: {stderr}");
         assert!(stderr.contains(message), "{name}: {stderr}");
         assert!(!stderr.contains("panicked"), "{name}: {stderr}");
+    }
+}
+
+#[test]
+fn spindles_own_contours_are_stationary() {
+    // What `spindle solve --out` writes, pole caps included: the default prolate (its first
+    // sample at the pole offset would be 6 % of the largest radius from the axis, beyond the
+    // 2 % the checker joins), a pulled shape, C0 = 1 (checked with its C0) and the
+    // asymmetric pear.
+    let dir = tempfile::tempdir().unwrap();
+    let root = common::root();
+    for (config, c0) in [
+        ("prolate-0.90", "0"),
+        ("fixed-force", "0"),
+        ("spontaneous-curvature", "1"),
+        ("asymmetric", "1.5"),
+    ] {
+        let path = root.join(format!("configs/{config}.toml"));
+        let out = common::spindle(
+            &["solve", path.to_str().unwrap(), "--out", config],
+            dir.path(),
+        );
+        assert!(
+            out.status.success(),
+            "{config}: {}",
+            String::from_utf8_lossy(&out.stderr)
+        );
+        let contour = format!("{config}/contour.csv");
+        let out = common::spindle(&["check", &contour, "--c0", c0, "--json"], dir.path());
+        let json: Value = serde_json::from_slice(&out.stdout).unwrap();
+        assert_eq!(out.status.code(), Some(0), "{config}: {json}");
+        assert_eq!(json["stationary"], true, "{config}");
+        assert!(
+            json["distance"].as_f64().unwrap() < 1e-5,
+            "{config}: {json}"
+        );
     }
 }

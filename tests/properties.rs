@@ -138,11 +138,11 @@ proptest! {
         output::write(&out, &report, &run).unwrap();
         let csv = std::fs::read_to_string(out.join("contour.csv")).unwrap();
         prop_assert!(!csv.contains("NaN") && !csv.contains("inf"));
-        prop_assert_eq!(csv.lines().count() - 1, shape.contour.len());
+        prop_assert_eq!(csv.lines().count() - 1, shape.closed_contour_len());
         let summary: Value =
             serde_json::from_slice(&std::fs::read(out.join("summary.json")).unwrap()).unwrap();
-        prop_assert_eq!(summary["contour_points"].as_u64(), Some(shape.contour.len() as u64));
-        prop_assert_eq!(summary["files"]["contour.csv"]["rows"].as_u64(), Some(shape.contour.len() as u64));
+        prop_assert_eq!(summary["contour_points"].as_u64(), Some(shape.closed_contour_len() as u64));
+        prop_assert_eq!(summary["files"]["contour.csv"]["rows"].as_u64(), Some(shape.closed_contour_len() as u64));
         // And it is a start a later run accepts.
         prop_assert!(output::read_previous(&out).is_ok());
     }

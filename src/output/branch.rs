@@ -67,7 +67,7 @@ pub fn point_json(index: usize, p: &Point) -> Value {
         "parameter": p.parameter,
         "segments": p.segments,
         "iterations": p.iterations,
-        "contour_points": p.shape.contour.len(),
+        "contour_points": p.shape.closed_contour_len(),
     });
     let map = object.as_object_mut().expect("an object");
     match p.kind {

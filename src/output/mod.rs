@@ -194,7 +194,7 @@ pub fn summary(report: &SolveReport, run: &Run) -> Value {
         if let Value::Object(fields) = to_value(&shape.observables) {
             map.extend(fields);
         }
-        map.insert("contour_points".into(), json!(shape.contour.len()));
+        map.insert("contour_points".into(), json!(shape.closed_contour_len()));
     }
     map.insert("config".into(), to_value(run));
     map.insert("spindle_version".into(), json!(env!("CARGO_PKG_VERSION")));
@@ -209,12 +209,14 @@ fn finite_or_null(x: f64) -> Value {
     if x.is_finite() { json!(x) } else { Value::Null }
 }
 
-/// The contour as CSV text, full precision.
+/// The contour as CSV text, full precision: with its pole caps ([`Shape::closed_contour`]), so
+/// that it runs from next to one pole to next to the other.
 pub fn contour_csv(shape: &Shape) -> String {
-    let mut out = String::with_capacity(shape.contour.len() * 200);
+    let contour = shape.closed_contour();
+    let mut out = String::with_capacity(contour.len() * 200);
     out.push_str(CONTOUR_COLUMNS);
     out.push('\n');
-    for p in &shape.contour {
+    for p in &contour {
         let _ = writeln!(
             out,
             "{:e},{:e},{:e},{:e},{:e},{:e},{:e},{:e},{:e}",
@@ -413,7 +415,7 @@ mod tests {
         // Mirror symmetry: the south-pole fields are null, not absent.
         assert_eq!(value["pole_slope_south"], Value::Null);
         assert_eq!(value["tension_split"], Value::Null);
-        assert_eq!(value["contour_points"], json!(shape.contour.len()));
+        assert_eq!(value["contour_points"], json!(shape.closed_contour_len()));
         assert_eq!(value["energy"], json!(shape.observables.energy));
         assert_eq!(value["config"]["scene"]["c0"], json!(0.5));
         // A converged shape reports every observable as a number: none became null.
@@ -454,14 +456,14 @@ mod tests {
             Some("s,r,z,psi,psi_s,gamma,c1,c2,mean_curvature")
         );
         let rows: Vec<&str> = lines.collect();
-        assert_eq!(rows.len(), shape.contour.len());
+        assert_eq!(rows.len(), shape.closed_contour_len());
         assert!(rows.iter().all(|r| r.split(',').count() == 9));
 
         let text = std::fs::read_to_string(dir.join("summary.json")).unwrap();
         assert!(text.ends_with('\n'));
         let written: Value = serde_json::from_str(&text).unwrap();
         assert_eq!(written["converged"], true);
-        assert_eq!(written["contour_points"], json!(shape.contour.len()));
+        assert_eq!(written["contour_points"], json!(shape.closed_contour_len()));
         assert_eq!(written["stop"], "converged");
         // The same object as `summary` (floats to within serde_json's parsing, <= 1 ulp).
         let expected = summary(&report, &run);

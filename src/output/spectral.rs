@@ -65,7 +65,10 @@ pub fn summary(solve: &SpectralSolve, run: &Run) -> Value {
         ] {
             map.insert(key.into(), finite_or_null(value));
         }
-        map.insert("contour_points".into(), json!(solve.shape.contour.len()));
+        map.insert(
+            "contour_points".into(),
+            json!(solve.shape.closed_contour_len()),
+        );
     }
     let mut config = to_value(run);
     if let Some(c) = config.as_object_mut() {

@@ -12,6 +12,7 @@ pub mod scalar;
 
 pub use logseries::LogSeries;
 pub use pole::{
-    OffsetRule, PoleExpansion, PoleStart, expand, expand_reference, pole_start, pole_start_value,
+    OffsetRule, PoleExpansion, PoleSeries, PoleStart, expand, expand_reference, pole_start,
+    pole_start_value,
 };
 pub use scalar::{Dual, Scalar};

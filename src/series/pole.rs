@@ -513,6 +513,39 @@ pub fn pole_start_value(a: f64, params: &Parameters, rule: &OffsetRule) -> (f64,
     (s0, State::from(expansion.state_at(s0)), truncation)
 }
 
+/// The series a chain starts from: its pole's slope, its multipliers and the offset rule
+/// (what [`pole_start_value`] takes), kept with a recorded chain so that the stretch between
+/// the pole and `s0` can be sampled for output ([`Self::states_at`]).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct PoleSeries {
+    /// The pole slope `a`.
+    pub slope: f64,
+    /// The multipliers and `C0`.
+    pub params: Parameters,
+    /// The offset rule (its series order is the expansion's).
+    pub rule: OffsetRule,
+}
+
+impl PoleSeries {
+    /// The series' states at the arclengths `at` from the pole (within `(0, s0]`, where the
+    /// series holds to the tolerance: [`offset_and_truncation`] chose `s0` for that, and the
+    /// truncation falls with `s`). At `s0` the state the chain starts from, to rounding.
+    pub fn states_at(&self, at: &[f64]) -> Vec<State> {
+        let p = &self.params;
+        let expansion = expand(
+            self.slope,
+            p.eta,
+            p.sigma,
+            p.pressure,
+            p.c0,
+            self.rule.series_order,
+        );
+        at.iter()
+            .map(|&s| State::from(expansion.state_at(s)))
+            .collect()
+    }
+}
+
 /// The start at a force-free pole (`eta = 0`, not a derivative variable): the offset, the
 /// state there and the truncation estimate, as [`offset_and_truncation`] and
 /// [`PoleExpansion::state_at`] give them for [`expand`], but from the log-free series of

@@ -20,7 +20,7 @@ use crate::model::variational::{
     pole_rhs_columns, unpack_columns, unpack_seeds,
 };
 use crate::model::{Parameters, State, idx, rhs};
-use crate::series::{OffsetRule, pole_start, pole_start_value};
+use crate::series::{OffsetRule, PoleSeries, pole_start, pole_start_value};
 use nalgebra::SMatrix;
 
 /// A pole series whose truncation estimate at `s0` exceeds this is not an approximation at
@@ -85,6 +85,8 @@ pub struct Recording {
     /// Each segment's end as [`ChainSpec::evaluate`] gives it: the quadratures and `z` of a
     /// segment after the first taken over that segment alone.
     pub segment_ends: Vec<State>,
+    /// The series the chain started from, which holds between its pole and `s0`.
+    pub series: PoleSeries,
 }
 
 impl Recording {
@@ -400,6 +402,11 @@ impl ChainSpec<'_> {
             truncation,
             path,
             segment_ends,
+            series: PoleSeries {
+                slope: self.slope,
+                params: *self.params,
+                rule,
+            },
         })
     }
 }

@@ -115,6 +115,8 @@ pub fn to_shape(report: &SpectralReport, scene: &Scene, tolerance: f64) -> Shape
             c1_max,
         },
         contour,
+        // The collocation's contour reaches both poles.
+        caps: Vec::new(),
     }
 }
 
