@@ -1139,7 +1139,7 @@ impl Observer for ContactWatch {
 }
 
 /// Consecutive folds in the walked parameter within [`DITHER_BAND`] of each other after
-/// which a walk to a scene stops ([`WalkWatch`]).
+/// which a walk to a scene stops (`WalkWatch`).
 pub const DITHER_FOLDS: usize = 4;
 
 /// The relative width (`|max - min| / (1 + |value|)`) of the band [`DITHER_FOLDS`] folds must

@@ -528,7 +528,7 @@ pub struct PoleSeries {
 
 impl PoleSeries {
     /// The series' states at the arclengths `at` from the pole (within `(0, s0]`, where the
-    /// series holds to the tolerance: [`offset_and_truncation`] chose `s0` for that, and the
+    /// series holds to the tolerance: `offset_and_truncation` chose `s0` for that, and the
     /// truncation falls with `s`). At `s0` the state the chain starts from, to rounding.
     pub fn states_at(&self, at: &[f64]) -> Vec<State> {
         let p = &self.params;
