@@ -338,15 +338,30 @@ fn facing(a: &Node, b: &Node) -> bool {
 
 /// Every two pieces, not neighbours, whose chords cross, in order (by the first piece, then
 /// the second).
+fn crossings(nodes: &[Node]) -> Vec<(usize, usize)> {
+    overlapping_pieces(nodes.len(), |k| nodes[k].p, |lo, hi| crosses(nodes, lo, hi))
+}
+
+/// The pairs `(lo, hi)`, `hi >= lo + 2`, of pieces of the polyline through the `n` points
+/// `at(0), ..., at(n - 1)` (piece `k` from point `k` to `k + 1`) whose bounding boxes overlap
+/// and for which `keep(lo, hi)` holds, in order (by `lo`, then `hi`).
 ///
 /// Only pieces whose bounding boxes overlap can cross: a sweep over the pieces sorted by the
 /// bottom of their boxes pairs each with those that start below its top, and keeps those that
-/// overlap in `r` as well (the same pairs as a test of every two boxes).
-fn crossings(nodes: &[Node]) -> Vec<(usize, usize)> {
-    let n = nodes.len();
+/// overlap in the first coordinate as well (the same pairs as a test of every two boxes:
+/// `O(n log n)` on a meridian whose height is monotone between its turns, instead of
+/// `O(n^2)`). A box with a NaN side overlaps nothing.
+pub fn overlapping_pieces(
+    n: usize,
+    at: impl Fn(usize) -> [f64; 2],
+    mut keep: impl FnMut(usize, usize) -> bool,
+) -> Vec<(usize, usize)> {
+    if n < 2 {
+        return Vec::new();
+    }
     let boxes: Vec<[f64; 4]> = (0..n - 1)
         .map(|k| {
-            let (p, q) = (nodes[k].p, nodes[k + 1].p);
+            let (p, q) = (at(k), at(k + 1));
             [
                 p[0].min(q[0]),
                 p[0].max(q[0]),
@@ -355,7 +370,6 @@ fn crossings(nodes: &[Node]) -> Vec<(usize, usize)> {
             ]
         })
         .collect();
-    // A box with a NaN side overlaps nothing (every comparison with NaN is false).
     let mut order: Vec<usize> = (0..n - 1)
         .filter(|&k| boxes[k].iter().all(|v| !v.is_nan()))
         .collect();
@@ -371,7 +385,7 @@ fn crossings(nodes: &[Node]) -> Vec<(usize, usize)> {
                 break;
             }
             let (lo, hi) = (a.min(b), a.max(b));
-            if hi >= lo + 2 && x[0] <= y[1] && y[0] <= x[1] && crosses(nodes, lo, hi) {
+            if hi >= lo + 2 && x[0] <= y[1] && y[0] <= x[1] && keep(lo, hi) {
                 found.push((lo, hi));
             }
         }

@@ -367,18 +367,10 @@ pub fn prepare(raw: &RawContour, settings: &CheckSettings) -> Result<Prepared, C
 }
 
 /// The first pair of non-adjacent pieces of the polyline that cross, if any (by the first
-/// piece, then the second; each as the index of its end point).
-///
-/// Only pieces whose bounding boxes overlap can cross: a sweep over the pieces sorted by the
-/// bottom of their boxes pairs each with those that start below its top and keeps those that
-/// overlap in `r` as well, the pairs a test of every two pieces would find crossing (`O(n log
-/// n)` on a meridian whose height is monotone between its turns, instead of `O(n^2)`: 80k
-/// samples took 33 s that way).
+/// piece, then the second; each as the index of its end point), among the pairs whose
+/// bounding boxes overlap ([`contact::overlapping_pieces`]: 80k samples took 33 s when every
+/// two pieces were tested).
 fn crossing(r: &[f64], z: &[f64]) -> Option<(usize, usize)> {
-    let n = r.len();
-    if n < 4 {
-        return None;
-    }
     let cross = |o: usize, a: usize, b: usize| {
         (r[a] - r[o]) * (z[b] - z[o]) - (z[a] - z[o]) * (r[b] - r[o])
     };
@@ -387,39 +379,9 @@ fn crossing(r: &[f64], z: &[f64]) -> Option<(usize, usize)> {
         let (d3, d4) = (cross(i, i + 1, j), cross(i, i + 1, j + 1));
         d1 * d2 < 0.0 && d3 * d4 < 0.0
     };
-    let boxes: Vec<[f64; 4]> = (0..n - 1)
-        .map(|k| {
-            [
-                r[k].min(r[k + 1]),
-                r[k].max(r[k + 1]),
-                z[k].min(z[k + 1]),
-                z[k].max(z[k + 1]),
-            ]
-        })
-        .collect();
-    // (A box with a NaN side crosses nothing, as no comparison with NaN holds.)
-    let mut order: Vec<usize> = (0..n - 1)
-        .filter(|&k| boxes[k].iter().all(|v| !v.is_nan()))
-        .collect();
-    order.sort_unstable_by(|&a, &b| boxes[a][2].total_cmp(&boxes[b][2]));
-    let mut first: Option<(usize, usize)> = None;
-    for (rank, &a) in order.iter().enumerate() {
-        let x = boxes[a];
-        for &b in &order[rank + 1..] {
-            let y = boxes[b];
-            // Sorted by the bottom: `y` overlaps `x` in z exactly when it starts no higher
-            // than x's top, and no later box does if `y` does not.
-            if y[2] > x[3] {
-                break;
-            }
-            let (i, j) = (a.min(b), a.max(b));
-            if j >= i + 2 && x[0] <= y[1] && y[0] <= x[1] && crosses(i, j) {
-                let pair = (i + 1, j + 1);
-                first = Some(first.map_or(pair, |f| f.min(pair)));
-            }
-        }
-    }
-    first
+    contact::overlapping_pieces(r.len(), |k| [r[k], z[k]], crosses)
+        .first()
+        .map(|&(i, j)| (i + 1, j + 1))
 }
 
 /// The fitted geometry at one arclength.
