@@ -142,11 +142,11 @@ pub struct Shape {
     pub observables: Observables,
     /// The whole contour, north pole to south pole, from `s0` to `L - s0`.
     pub contour: Vec<ContourPoint>,
-    /// The stretches between the poles and the contour's ends, where the pole series holds
-    /// (none where the contour reaches the poles itself, as the spectral solver's does):
-    /// sampled for output ([`Self::closed_contour`]), not for the observables.
+    /// The stretches between the poles and the contour's ends, north then south, where the
+    /// pole series holds (`None` where the contour reaches the poles itself, as the spectral
+    /// solver's does): sampled for output ([`Self::closed_contour`]), not for the observables.
     #[serde(skip)]
-    pub caps: Vec<PoleCap>,
+    pub caps: Option<[PoleCap; 2]>,
 }
 
 /// The stretch of a shooting meridian between a pole and its chain's first sample, at the
@@ -157,8 +157,17 @@ pub struct PoleCap {
     pub series: crate::series::PoleSeries,
     /// The pole offset.
     pub s0: f64,
-    /// The north pole (the contour's start) or the south pole (its end).
-    pub north: bool,
+}
+
+impl PoleCap {
+    /// The arclengths from the pole at which the cap is sampled, and the series' states there.
+    fn samples(&self) -> (Vec<f64>, Vec<State>) {
+        let at: Vec<f64> = (1..CAP_SAMPLES)
+            .map(|k| self.s0 * k as f64 / CAP_SAMPLES as f64)
+            .collect();
+        let states = self.series.states_at(&at);
+        (at, states)
+    }
 }
 
 /// Samples of a pole cap in [`Shape::closed_contour`], the pole offset divided evenly: the
@@ -169,7 +178,7 @@ pub const CAP_SAMPLES: usize = 16;
 impl Shape {
     /// The number of points of [`Self::closed_contour`] (`contour_points` in outputs).
     pub fn closed_contour_len(&self) -> usize {
-        self.contour.len() + self.caps.len() * (CAP_SAMPLES - 1)
+        self.contour.len() + self.caps.map_or(0, |_| 2 * (CAP_SAMPLES - 1))
     }
 
     /// The contour with its pole caps sampled ([`CAP_SAMPLES`] per pole, from the series):
@@ -177,32 +186,26 @@ impl Shape {
     /// `contour.csv` holds. (The pole itself is left out: its azimuthal curvature is a limit,
     /// and under a pole force the curvature diverges there like `ln s`.)
     pub fn closed_contour(&self) -> Vec<ContourPoint> {
-        let (length, height) = (self.observables.length, self.observables.height);
-        let cap = |c: &PoleCap| -> Vec<ContourPoint> {
-            let at: Vec<f64> = (1..CAP_SAMPLES)
-                .map(|k| c.s0 * k as f64 / CAP_SAMPLES as f64)
-                .collect();
-            let states = c.series.states_at(&at);
-            let points = at.iter().zip(&states);
-            if c.north {
-                points
-                    .map(|(s, y)| ContourPoint::new(*s, height + y[idx::Z], y))
-                    .collect()
-            } else {
-                points
-                    .rev()
-                    .map(|(sigma, y)| ContourPoint::new(length - sigma, -y[idx::Z], &reflect(y)))
-                    .collect()
-            }
+        let Some([north, south]) = &self.caps else {
+            return self.contour.clone();
         };
-        let mut out = Vec::with_capacity(self.contour.len() + 2 * CAP_SAMPLES);
-        for c in self.caps.iter().filter(|c| c.north) {
-            out.extend(cap(c));
-        }
+        let (length, height) = (self.observables.length, self.observables.height);
+        let mut out = Vec::with_capacity(self.closed_contour_len());
+        let (at, states) = north.samples();
+        out.extend(
+            at.iter()
+                .zip(&states)
+                .map(|(s, y)| ContourPoint::new(*s, height + y[idx::Z], y)),
+        );
         out.extend_from_slice(&self.contour);
-        for c in self.caps.iter().filter(|c| !c.north) {
-            out.extend(cap(c));
-        }
+        // The south cap as the south half is placed: `s = L - sigma`, reflected.
+        let (at, states) = south.samples();
+        out.extend(
+            at.iter()
+                .zip(&states)
+                .rev()
+                .map(|(sigma, y)| ContourPoint::new(length - sigma, -y[idx::Z], &reflect(y))),
+        );
         out
     }
 }
@@ -255,23 +258,15 @@ pub fn shape(recorded: &Recorded, symmetry: Symmetry, tolerance: f64) -> Shape {
     );
 
     let south_chain = (symmetry == Symmetry::None).then(|| recorded.chains[1].s0);
-    let north_chain = &recorded.chains[0];
-    let south_cap = match symmetry {
-        Symmetry::Mirror => north_chain,
+    let cap = |c: &crate::shooting::chain::Recording| PoleCap {
+        series: c.series,
+        s0: c.s0,
+    };
+    let south_recording = match symmetry {
+        Symmetry::Mirror => &recorded.chains[0],
         Symmetry::None => &recorded.chains[1],
     };
-    let caps = vec![
-        PoleCap {
-            series: north_chain.series,
-            s0: north_chain.s0,
-            north: true,
-        },
-        PoleCap {
-            series: south_cap.series,
-            s0: south_cap.s0,
-            north: false,
-        },
-    ];
+    let caps = Some([cap(&recorded.chains[0]), cap(south_recording)]);
     let truncation = recorded
         .chains
         .iter()

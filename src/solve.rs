@@ -718,6 +718,8 @@ pub fn solve(run: &Run) -> SolveReport {
 }
 
 /// A walk to a scene whose direct solve failed (`walk_start`).
+// Made once per solve that fails and moved once: its variants' sizes do not matter.
+#[allow(clippy::large_enum_variant)]
 enum Walk {
     /// Its start.
     Ready(WalkStart),

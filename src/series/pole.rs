@@ -858,6 +858,39 @@ mod tests {
     }
 
     #[test]
+    fn a_recorded_series_gives_back_the_start_at_its_offset() {
+        // With and without a pole force (the force-free start takes the log-free series).
+        for eta in [ETA, 0.0] {
+            let p = Parameters { eta, ..params() };
+            let rule = OffsetRule {
+                series_order: 5,
+                tolerance: 1e-10,
+                fixed: None,
+                s_min: 1e-6,
+                s_max: 0.1,
+            };
+            let (s0, start, _) = pole_start_value(A, &p, &rule);
+            let series = PoleSeries {
+                slope: A,
+                params: p,
+                rule,
+            };
+            let at = series.states_at(&[0.5 * s0, s0]);
+            for c in 0..idx::LEN {
+                assert_relative_eq!(at[1][c], start[c], epsilon = 1e-15, max_relative = 1e-12);
+            }
+            // Half way to the pole: r about s, psi about its leading terms a s - (eta/2) s ln s.
+            let h = 0.5 * s0;
+            assert_relative_eq!(at[0][idx::R], h, max_relative = 1e-2);
+            assert_relative_eq!(
+                at[0][idx::PSI],
+                A * h - 0.5 * eta * h * h.ln(),
+                max_relative = 1e-2
+            );
+        }
+    }
+
+    #[test]
     fn dual_derivatives_match_finite_differences() {
         let rule = OffsetRule {
             series_order: 7,

@@ -116,7 +116,7 @@ pub fn to_shape(report: &SpectralReport, scene: &Scene, tolerance: f64) -> Shape
         },
         contour,
         // The collocation's contour reaches both poles.
-        caps: Vec::new(),
+        caps: None,
     }
 }
 
